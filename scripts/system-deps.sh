@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# System packages planhrc's optional parts need (Debian): a JRE for HermiT (ontology).
+# Installs only what is missing; quiet when everything is there.
+set -euo pipefail
+need=()
+command -v java >/dev/null 2>&1 || need+=(default-jre-headless)
+command -v gcc >/dev/null 2>&1 || need+=(gcc)
+if [ "${#need[@]}" -gt 0 ]; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" >/dev/null
+  else
+    echo "planhrc: please install: ${need[*]}" >&2
+  fi
+fi

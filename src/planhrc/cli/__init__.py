@@ -1,0 +1,1 @@
+"""The ``planhrc`` command line."""

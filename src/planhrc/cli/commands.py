@@ -1,0 +1,116 @@
+"""The subcommands' bodies: parse inputs into the model, plan, report."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from rich.console import Console
+
+from planhrc.cli.output import print_human, print_json, result_json, write_outputs
+from planhrc.errors import InvalidValueError
+from planhrc.model.articulated import ArticulatedObject
+from planhrc.model.configuration import Configuration, Frame, Goal
+from planhrc.model.orientations import JointLimits, OrientationSet
+from planhrc.model.rotation import MotionModel, replay
+from planhrc.pddl.encoding import Encoding
+from planhrc.planning.backend import get_planner
+from planhrc.planning.service import plan_and_validate
+from planhrc.planning.task import Formulation, PlanningTask
+
+
+def _limits(specs: list[str], n: int) -> list[JointLimits | None] | None:
+    if not specs:
+        return None
+    limits: list[JointLimits | None] = [None] * n
+    for spec in specs:
+        if "=" in spec:
+            joint, _, rng = spec.partition("=")
+            try:
+                k = int(joint.strip().lstrip("jJ"))
+            except ValueError:
+                raise InvalidValueError(f"--limits {spec!r}: {joint!r} is not a joint jK") from None
+            if not 1 <= k <= n:
+                raise InvalidValueError(f"--limits {spec!r}: joint j{k} is not in j1..j{n}")
+            limits[k - 1] = JointLimits.parse(rng)
+        else:
+            lim = JointLimits.parse(spec)
+            for k in range(2, n + 1):
+                limits[k - 1] = lim
+    return limits
+
+
+def task_from_args(args: argparse.Namespace) -> PlanningTask:
+    """The planning task the ``plan`` options describe."""
+    if args.orientations is not None:
+        o = OrientationSet.uniform(args.orientations)
+    else:
+        o = OrientationSet.from_angles(args.angles)
+    obj = ArticulatedObject.chain(
+        args.links, o, anchored=args.anchored, limits=_limits(args.limits, args.links)
+    )
+    frame = Frame(args.frame)
+    init = Configuration.from_angles(obj, frame, args.init)
+    goal = Goal.from_angles(obj, frame, args.goal)
+    return PlanningTask(
+        obj,
+        init,
+        goal,
+        Formulation(args.formulation),
+        MotionModel.for_object(obj, upstream=args.upstream),
+        name="planhrc-task",
+    )
+
+
+def _run(encoding: Encoding, args: argparse.Namespace, console: Console) -> int:
+    backend = get_planner(args.planner)
+    result = plan_and_validate(encoding, backend, args.timeout, validate=not args.no_validate)
+    if args.out is not None:
+        write_outputs(args.out, result, encoding)
+    picture = getattr(args, "picture", None)
+    if picture is not None and result.status.solved:
+        from planhrc.viz.storyboard import draw_storyboard
+
+        states = replay(encoding.task.initial, result.plan)
+        draw_storyboard(states, [None, *result.plan], picture, title=encoding.task.goal.describe())
+    if args.json:
+        print_json(result_json(result, encoding))
+    else:
+        print_human(result, encoding, console)
+    if result.status.solved:
+        return 0 if result.valid is not False else 1
+    return 1
+
+
+def cmd_plan(args: argparse.Namespace, console: Console) -> int:
+    """``planhrc plan``."""
+    return _run(Encoding.native(task_from_args(args)), args, console)
+
+
+def cmd_solve(args: argparse.Namespace, console: Console) -> int:
+    """``planhrc solve DOMAIN PROBLEM``."""
+    from planhrc.pddl.published import load_encoding
+
+    return _run(load_encoding(args.domain, args.problem), args, console)
+
+
+def cmd_demo(args: argparse.Namespace, console: Console) -> int:
+    """``planhrc demo``: the paper's 5-link wooden object brought to a goal, with a storyboard."""
+    from planhrc.viz.storyboard import draw_storyboard
+
+    o = OrientationSet.uniform(8)
+    obj = ArticulatedObject.chain(5, o)
+    init = Configuration.from_angles(obj, Frame.RELATIVE, [0, 45, 315, 90, 0])
+    goal = Goal.from_angles(obj, Frame.RELATIVE, [0, 0, 90, 270, 45])
+    task = PlanningTask(obj, init, goal, name="demo")
+    enc = Encoding.native(task)
+    result = plan_and_validate(enc, get_planner("builtin"))
+    print_human(result, enc, console)
+    out: Path = args.out
+    write_outputs(out, result, enc)
+    states = replay(task.initial, result.plan)
+    pic = draw_storyboard(
+        states, [None, *result.plan], out / "storyboard.png", title="planhrc demo"
+    )
+    console.print(f"wrote {out}/domain.pddl, problem.pddl, plan.txt and {pic}")
+    return 0

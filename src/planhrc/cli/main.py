@@ -1,0 +1,105 @@
+"""``planhrc``: plan, solve published or generated PDDL, benchmark, and run the demo."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+
+from planhrc.cli.parsing import ArgumentParser, csv_values
+from planhrc.errors import PlanhrcError
+
+
+def _add_plan(sub: argparse._SubParsersAction[ArgumentParser]) -> None:
+    p = sub.add_parser("plan", help="plan a rotation sequence for an object")
+    p.add_argument("--links", type=int, required=True, help="number of links n")
+    og = p.add_mutually_exclusive_group(required=True)
+    og.add_argument("--orientations", type=int, help="|O|: angles of resolution 360/|O|")
+    og.add_argument("--angles", type=csv_values, help="explicit angles of O, e.g. 30,45")
+    p.add_argument("--init", type=csv_values, required=True, help="degrees per joint j1..jn")
+    p.add_argument("--goal", type=csv_values, required=True, help="degrees per joint, * = any")
+    p.add_argument("--frame", choices=["relative", "absolute"], default="relative")
+    p.add_argument("--formulation", choices=["relative", "absolute"], default="relative")
+    p.add_argument("--upstream", action="store_true", help="also allow upstream rotations")
+    p.add_argument("--anchored", action="store_true", help="l0 is a fixture; j1 can turn")
+    p.add_argument(
+        "--limits",
+        action="append",
+        default=[],
+        metavar="[jK=]LO:HI",
+        help="joint limits in degrees (all of j2..jn, or jK=LO:HI for one joint); repeatable",
+    )
+    p.add_argument("--planner", default="builtin")
+    p.add_argument("--timeout", type=float, default=300.0, help="seconds")
+    p.add_argument("--out", type=Path, help="write domain.pddl, problem.pddl, plan.txt here")
+    p.add_argument("--picture", type=Path, help="write a storyboard PNG/SVG of the plan")
+    p.add_argument("--no-validate", action="store_true", help="skip VAL")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _add_solve(sub: argparse._SubParsersAction[ArgumentParser]) -> None:
+    p = sub.add_parser("solve", help="solve a PDDL domain and problem (published ones too)")
+    p.add_argument("domain", type=Path)
+    p.add_argument("problem", type=Path)
+    p.add_argument("--planner", default="builtin")
+    p.add_argument("--timeout", type=float, default=300.0)
+    p.add_argument("--out", type=Path, help="write the plan (IPC) and result.json here")
+    p.add_argument("--no-validate", action="store_true")
+    p.add_argument("--json", action="store_true")
+
+
+def _add_demo(sub: argparse._SubParsersAction[ArgumentParser]) -> None:
+    p = sub.add_parser("demo", help="the simulated cooperation demo")
+    p.add_argument("--out", type=Path, default=Path("planhrc-demo"))
+
+
+def build_parser() -> ArgumentParser:
+    """The top-level parser."""
+    parser = ArgumentParser(prog="planhrc", description=__doc__)
+    from planhrc import __version__
+
+    parser.add_argument("--version", action="version", version=f"planhrc {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
+    _add_plan(sub)
+    _add_solve(sub)
+    _add_demo(sub)
+    for module in _command_modules():
+        module.register(sub)
+    return parser
+
+
+def _command_modules() -> list[Any]:
+    """Subcommands contributed by ``planhrc.cli.cmd_*`` modules (each: register(sub), run(args, console))."""
+    import planhrc.cli as pkg
+
+    names = sorted(m.name for m in pkgutil.iter_modules(pkg.__path__) if m.name.startswith("cmd_"))
+    return [importlib.import_module(f"planhrc.cli.{name}") for name in names]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point: every bad input ends in one line on stderr and exit code 2."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    console = Console(stderr=False)
+    try:
+        from planhrc.cli import commands
+
+        handler = getattr(args, "run", None) or getattr(commands, f"cmd_{args.command}")
+        code: int = handler(args, console)
+        return code
+    except PlanhrcError as exc:
+        sys.stderr.write(f"planhrc {args.command}: error: {exc}\n")
+        return 2
+    except KeyboardInterrupt:
+        sys.stderr.write("planhrc: interrupted\n")
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

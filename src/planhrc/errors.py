@@ -1,0 +1,29 @@
+"""The project's exception hierarchy: one root, subclasses that also inherit the matching builtin."""
+
+
+class PlanhrcError(Exception):
+    """Root of every error planhrc raises on misuse or bad input."""
+
+
+class InvalidValueError(PlanhrcError, ValueError):
+    """A value that cannot be built: an angle outside O, a joint out of range, a bad option."""
+
+
+class OrientationError(InvalidValueError):
+    """An angle that is not in the orientation set (or outside a joint's limits)."""
+
+
+class PDDLError(PlanhrcError, ValueError):
+    """A PDDL file or plan that cannot be read or does not fit the model."""
+
+
+class UnsupportedError(PlanhrcError, ValueError):
+    """A combination of options that a component does not support."""
+
+
+class PlannerError(PlanhrcError, RuntimeError):
+    """A planner backend that cannot be used (unknown, not installed)."""
+
+
+class ExternalToolError(PlanhrcError, RuntimeError):
+    """An external binary that is missing or could not be run."""

@@ -1,0 +1,208 @@
+"""The allowed orientations O (SPEC §1) and per-joint ranges: circular rings or bounded chains."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+
+from planhrc.errors import InvalidValueError, OrientationError
+
+FULL_TURN = Fraction(360)
+
+
+def to_angle(value: float | int | str | Fraction) -> Fraction:
+    """Exact angle in degrees from a number or a decimal string (``"22.5"``, ``"-90"``)."""
+    try:
+        angle = Fraction(str(value)) if not isinstance(value, Fraction) else value
+    except (ValueError, ZeroDivisionError) as exc:
+        raise InvalidValueError(f"angle {value!r} is not a number of degrees") from exc
+    return angle
+
+
+def normalize(angle: Fraction) -> Fraction:
+    """The angle taken modulo 360, in [0, 360)."""
+    return angle % FULL_TURN
+
+
+def format_angle(angle: Fraction) -> str:
+    """Human-readable degrees: ``90``, ``22.5``, ``51.43`` (rounded to 2 decimals)."""
+    if angle.denominator == 1:
+        return str(angle.numerator)
+    text = f"{float(angle):.2f}".rstrip("0").rstrip(".")
+    return text
+
+
+@dataclass(frozen=True)
+class OrientationSet:
+    """An ordered set O of allowed angles (Section 3); ``circular`` makes its order a ring."""
+
+    angles: tuple[Fraction, ...]
+    circular: bool
+
+    def __post_init__(self) -> None:
+        if len(self.angles) < 2:
+            raise InvalidValueError(f"an orientation set needs at least 2 angles, got {len(self)}")
+        for a in self.angles:
+            if not 0 <= a < FULL_TURN:
+                raise OrientationError(f"angle {format_angle(a)} is outside [0, 360)")
+        if any(b <= a for a, b in zip(self.angles, self.angles[1:], strict=False)):
+            raise InvalidValueError(
+                "orientation angles must be strictly increasing: "
+                + ",".join(format_angle(a) for a in self.angles)
+            )
+        if self.circular and len(self.angles) < 3:
+            raise InvalidValueError("a circular orientation set needs at least 3 angles")
+
+    @classmethod
+    def uniform(cls, count: int) -> OrientationSet:
+        """The paper's |O| values of resolution 360/|O|, starting at 0, as a ring."""
+        if count < 3:
+            raise InvalidValueError(f"--orientations must be at least 3, got {count}")
+        return cls(tuple(FULL_TURN * i / count for i in range(count)), circular=True)
+
+    @classmethod
+    def from_angles(
+        cls, values: Iterable[float | int | str | Fraction], circular: bool | None = None
+    ) -> OrientationSet:
+        """An explicit list (Appendix eq. 11); circular by default only when it is a full ring."""
+        angles = tuple(sorted(normalize(to_angle(v)) for v in values))
+        if len(set(angles)) != len(angles):
+            raise InvalidValueError("orientation angles must be distinct")
+        if circular is None:
+            circular = len(angles) >= 3 and _is_group(angles)
+        return cls(angles, circular=circular)
+
+    def __len__(self) -> int:
+        return len(self.angles)
+
+    @property
+    def size(self) -> int:
+        """|O|."""
+        return len(self.angles)
+
+    @property
+    def is_uniform(self) -> bool:
+        """True when successive angles are equally spaced (upstream rotations need it)."""
+        steps = {b - a for a, b in zip(self.angles, self.angles[1:], strict=False)}
+        if self.circular:
+            steps.add(self.angles[0] + FULL_TURN - self.angles[-1])
+        return len(steps) == 1
+
+    @property
+    def is_group(self) -> bool:
+        """True when O = {i·360/|O|}: sums and differences of angles stay in O (frame changes)."""
+        return self.circular and _is_group(self.angles)
+
+    @property
+    def resolution(self) -> Fraction:
+        """The angle of one step (uniform sets only)."""
+        return self.angles[1] - self.angles[0]
+
+    def describe(self) -> str:
+        """The values, for error messages."""
+        return "{" + ", ".join(format_angle(a) for a in self.angles) + "}"
+
+    def index(self, value: float | int | str | Fraction) -> int:
+        """Position of an angle in O; raises naming the valid values."""
+        angle = normalize(to_angle(value))
+        for i, a in enumerate(self.angles):
+            if a == angle:
+                return i
+        raise OrientationError(
+            f"angle {format_angle(to_angle(value))} is not in the orientation set O = "
+            f"{self.describe()}"
+        )
+
+    def nearest(self, value: float) -> tuple[int, float]:
+        """The index of the value of O nearest to a (continuous) angle and the distance in degrees."""
+        best, best_d = 0, 360.0
+        for i, a in enumerate(self.angles):
+            d = abs((value - float(a) + 180.0) % 360.0 - 180.0)
+            if d < best_d:
+                best, best_d = i, d
+        return best, best_d
+
+    def angle(self, index: int) -> Fraction:
+        """The angle at a position of O."""
+        return self.angles[index]
+
+
+def _is_group(angles: Sequence[Fraction]) -> bool:
+    m = len(angles)
+    return all(a == FULL_TURN * i / m for i, a in enumerate(angles))
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Bounds of a joint's relative angle: the arc from ``lower`` to ``upper`` going clockwise."""
+
+    lower: Fraction
+    upper: Fraction
+
+    @classmethod
+    def parse(cls, text: str) -> JointLimits:
+        """From ``LO:HI`` in degrees, e.g. ``-90:90``."""
+        parts = text.split(":")
+        if len(parts) != 2:
+            raise InvalidValueError(f"joint limits {text!r} must be LO:HI in degrees, e.g. -90:90")
+        return cls(to_angle(parts[0]), to_angle(parts[1]))
+
+    def describe(self) -> str:
+        """``-90:90``."""
+        return f"{format_angle(self.lower)}:{format_angle(self.upper)}"
+
+
+@dataclass(frozen=True)
+class JointRange:
+    """The orientation indices one joint may take, in order: a ring, or a bounded chain."""
+
+    positions: tuple[int, ...]
+    circular: bool
+
+    @classmethod
+    def of(cls, orientations: OrientationSet, limits: JointLimits | None) -> JointRange:
+        """The range of a joint with the given limits (None: the whole of O in O's own order)."""
+        m = orientations.size
+        if limits is None:
+            return cls(tuple(range(m)), circular=orientations.circular)
+        lo = orientations.index(limits.lower)
+        hi = orientations.index(limits.upper)
+        if not orientations.circular:
+            if hi < lo:
+                raise InvalidValueError(
+                    f"joint limits {limits.describe()} run backwards in O = {orientations.describe()}"
+                )
+            positions = tuple(range(lo, hi + 1))
+        else:
+            length = (hi - lo) % m + 1
+            if length >= m:
+                raise InvalidValueError(
+                    f"joint limits {limits.describe()} cover all of O; give no limits for a free joint"
+                )
+            positions = tuple((lo + i) % m for i in range(length))
+        if len(positions) < 2:
+            raise InvalidValueError(f"joint limits {limits.describe()} leave a joint no motion")
+        return cls(positions, circular=False)
+
+    @property
+    def size(self) -> int:
+        """Number of values the joint can take."""
+        return len(self.positions)
+
+    def contains(self, index: int) -> bool:
+        """True when the orientation index is within the range."""
+        return index in self.positions
+
+    def position(self, index: int) -> int:
+        """Place of an orientation index along the range."""
+        return self.positions.index(index)
+
+    def step(self, index: int, sign: int) -> int | None:
+        """The index one step clockwise (+1) or anticlockwise (−1), or None past a bound."""
+        p = self.positions.index(index) + sign
+        if self.circular:
+            return self.positions[p % len(self.positions)]
+        if 0 <= p < len(self.positions):
+            return self.positions[p]
+        return None

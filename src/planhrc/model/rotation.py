@@ -1,0 +1,139 @@
+"""Rotations about joints and their physics on configurations: the kinematic simulator (SPEC §2)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from enum import StrEnum
+
+from planhrc.errors import InvalidValueError, UnsupportedError
+from planhrc.model.articulated import ArticulatedObject
+from planhrc.model.configuration import Configuration, Frame
+
+
+class Direction(StrEnum):
+    """Clockwise is +1 in the order of O; anticlockwise is −1."""
+
+    CLOCKWISE = "clockwise"
+    ANTICLOCKWISE = "anticlockwise"
+
+    @property
+    def sign(self) -> int:
+        """+1 or −1."""
+        return 1 if self is Direction.CLOCKWISE else -1
+
+    @classmethod
+    def of_sign(cls, sign: int) -> Direction:
+        """The direction of a step of the given sign."""
+        return cls.CLOCKWISE if sign > 0 else cls.ANTICLOCKWISE
+
+
+class MovingSide(StrEnum):
+    """Downstream: l(k−1) held, lk and after turn. Upstream: lk held, l(k−1) and before turn."""
+
+    DOWNSTREAM = "downstream"
+    UPSTREAM = "upstream"
+
+
+@dataclass(frozen=True, order=True)
+class Rotation:
+    """One step of O about joint jk in a direction, turning one side of the joint."""
+
+    joint: int
+    direction: Direction
+    moving: MovingSide = MovingSide.DOWNSTREAM
+
+    def __post_init__(self) -> None:
+        if self.joint < 1:
+            raise InvalidValueError(f"joint j{self.joint} does not exist: joints start at j1")
+        if self.moving is MovingSide.UPSTREAM and self.joint < 2:
+            raise InvalidValueError("an upstream rotation about j1 would turn l0, which is held")
+
+    def relative_delta(self) -> dict[int, int]:
+        """Index change of each relative angle θr_k (1-based) this step causes."""
+        s = self.direction.sign
+        if self.moving is MovingSide.DOWNSTREAM:
+            return {self.joint: s}
+        return {1: s, self.joint: -s}
+
+    def describe(self) -> str:
+        """``j3 clockwise downstream``."""
+        return f"j{self.joint} {self.direction.value} {self.moving.value}"
+
+
+@dataclass(frozen=True)
+class MotionModel:
+    """Which rotations an object admits: downstream about some joints, upstream about others."""
+
+    downstream: frozenset[int]
+    upstream: frozenset[int]
+
+    @classmethod
+    def for_object(cls, obj: ArticulatedObject, upstream: bool = False) -> MotionModel:
+        """Downstream about j2..jn (and j1 when anchored); upstream about j2..jn if asked."""
+        first = 1 if obj.anchored else 2
+        down = frozenset(range(first, obj.n + 1))
+        up = frozenset(range(2, obj.n + 1)) if upstream else frozenset()
+        if up and not obj.orientations.is_uniform:
+            raise UnsupportedError(
+                "upstream rotations need equally spaced orientations (one step of jk must be "
+                f"one step of j1); O = {obj.orientations.describe()}"
+            )
+        return cls(down, up)
+
+    def allows(self, rotation: Rotation) -> bool:
+        """True when the rotation is one this model admits."""
+        joints = self.downstream if rotation.moving is MovingSide.DOWNSTREAM else self.upstream
+        return rotation.joint in joints
+
+    @property
+    def has_upstream(self) -> bool:
+        """True when some upstream rotation is admitted."""
+        return bool(self.upstream)
+
+
+def apply_rotation(config: Configuration, rotation: Rotation) -> Configuration:
+    """The configuration after one rotation; raises if it leaves a joint's range."""
+    obj = config.object
+    obj.check_joint(rotation.joint)
+    rel = list(config.relative_indices())
+    for k, d in rotation.relative_delta().items():
+        nxt = obj.ranges[k - 1].step(rel[k - 1], d)
+        if nxt is None:
+            raise InvalidValueError(
+                f"{rotation.describe()} takes j{k} past its limit from "
+                f"{obj.orientations.angle(rel[k - 1])}"
+            )
+        rel[k - 1] = nxt
+    return Configuration(obj, Frame.RELATIVE, tuple(rel)).to(config.frame)
+
+
+def can_apply(config: Configuration, rotation: Rotation) -> bool:
+    """True when the rotation keeps every joint within its range."""
+    rel = config.relative_indices()
+    obj = config.object
+    if not 1 <= rotation.joint <= obj.n:
+        return False
+    return all(
+        obj.ranges[k - 1].step(rel[k - 1], d) is not None
+        for k, d in rotation.relative_delta().items()
+    )
+
+
+def replay(config: Configuration, plan: Iterable[Rotation]) -> list[Configuration]:
+    """Every configuration along a plan, the initial one first (the expected states)."""
+    states = [config]
+    for r in plan:
+        states.append(apply_rotation(states[-1], r))
+    return states
+
+
+def merge_rotations(plan: Sequence[Rotation]) -> list[tuple[Rotation, int]]:
+    """Consecutive equal steps merged into (rotation, steps) for execution (Section 3)."""
+    merged: list[tuple[Rotation, int]] = []
+    for r in plan:
+        if merged and merged[-1][0] == r:
+            merged[-1] = (r, merged[-1][1] + 1)
+        else:
+            merged.append((r, 1))
+    return merged

@@ -1,0 +1,1 @@
+"""PDDL: the paper's two formulations, the published benchmark's vocabularies, IPC plans."""

@@ -1,0 +1,31 @@
+"""An encoding: a task, the PDDL texts that state it, and the vocabulary its plans use."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from planhrc.pddl.actions import Vocabulary
+from planhrc.pddl.native import DomainOptions, NativeVocabulary, generate_domain, generate_problem
+from planhrc.planning.task import PlanningTask
+
+
+@dataclass(frozen=True)
+class Encoding:
+    """What a planner is given (domain, problem) and how its plan maps back to rotations."""
+
+    task: PlanningTask
+    domain: str
+    problem: str
+    vocabulary: Vocabulary
+    kind: str = "native"
+
+    @classmethod
+    def native(cls, task: PlanningTask) -> Encoding:
+        """The generated PDDL of SPEC §3 for a task."""
+        return cls(
+            task,
+            generate_domain(DomainOptions.of(task)),
+            generate_problem(task),
+            NativeVocabulary(task),
+            f"native-{task.formulation.value}",
+        )

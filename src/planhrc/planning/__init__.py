@@ -1,0 +1,1 @@
+"""Planning: tasks, the exact built-in planner, VAL validation and results (SPEC §3)."""

@@ -1,0 +1,86 @@
+"""A storyboard: one panel per configuration along a plan, in the style of Figures 12–14."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+from planhrc.model.configuration import Configuration
+from planhrc.model.kinematics import forward_kinematics
+from planhrc.model.rotation import MovingSide, Rotation
+
+
+def draw_storyboard(
+    states: Sequence[Configuration],
+    steps: Sequence[Rotation | None],
+    path: Path,
+    title: str = "",
+    captions: Sequence[str] | None = None,
+    max_columns: int = 6,
+) -> Path:
+    """Write a PNG/SVG (by suffix) with each state drawn and the step that produced it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon
+
+    count = len(states)
+    cols = min(max_columns, count)
+    rows = math.ceil(count / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(2.6 * cols, 2.6 * rows + 0.4), squeeze=False)
+    obj = states[0].object
+    reach = sum(link.length for link in obj.links) * 1.08
+    for i, ax in enumerate(axes.flat):
+        ax.set_axis_off()
+        if i >= count:
+            continue
+        poses = forward_kinematics(states[i])
+        step = steps[i] if i < len(steps) else None
+        for k, pose in enumerate(poses, start=1):
+            moving = step is not None and (
+                (step.moving is MovingSide.DOWNSTREAM and k >= step.joint)
+                or (step.moving is MovingSide.UPSTREAM and k < step.joint)
+            )
+            ax.add_patch(
+                Polygon(
+                    pose.corners,
+                    closed=True,
+                    facecolor="#e9a23b" if moving else "#c8a878",
+                    edgecolor="#5b3a12",
+                    linewidth=0.8,
+                )
+            )
+            ax.text(
+                (pose.start[0] + pose.end[0]) / 2,
+                (pose.start[1] + pose.end[1]) / 2,
+                f"{k}",
+                fontsize=6,
+                ha="center",
+                va="center",
+            )
+        xs = [p.start[0] for p in poses]
+        ys = [p.start[1] for p in poses]
+        ax.plot(xs, ys, "o", color="#2b4c7e", markersize=2.5)
+        if obj.anchored:
+            ax.plot([0], [0], "s", color="black", markersize=5)
+        if step is not None:
+            j = poses[step.joint - 1].start
+            ax.plot([j[0]], [j[1]], "o", color="#c0392b", markersize=6, fillstyle="none")
+        ax.set_xlim(-reach, reach)
+        ax.set_ylim(-reach, reach)
+        ax.set_aspect("equal")
+        label = (
+            captions[i]
+            if captions is not None and i < len(captions)
+            else ("initial" if i == 0 else f"{i}: " + (step.describe() if step else ""))
+        )
+        ax.set_title(label, fontsize=7)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
