@@ -1,0 +1,1 @@
+"""Perception: from camera images of fiducial markers to configurations that admit uncertainty."""
