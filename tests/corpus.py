@@ -20,8 +20,18 @@ class Example:
     optimal: int | None  # None: unsolvable
 
 
-def _task(n, m, init, goal, frame=Frame.RELATIVE, formulation=Formulation.RELATIVE,
-          upstream=False, anchored=False, limits=None, name="example"):
+def _task(
+    n,
+    m,
+    init,
+    goal,
+    frame=Frame.RELATIVE,
+    formulation=Formulation.RELATIVE,
+    upstream=False,
+    anchored=False,
+    limits=None,
+    name="example",
+):
     obj = ArticulatedObject.chain(n, OrientationSet.uniform(m), anchored=anchored, limits=limits)
     return PlanningTask(
         obj,
@@ -36,7 +46,11 @@ def _task(n, m, init, goal, frame=Frame.RELATIVE, formulation=Formulation.RELATI
 EXAMPLES = [
     # The paper's 3-4 problem (Figure 14 style): two joints, one step each.
     Example("paper-3-4", _task(3, 4, [0, 270, 180], [0, 0, 90]), 2),
-    Example("paper-3-4-absolute", _task(3, 4, [0, 270, 180], [0, 0, 90], formulation=Formulation.ABSOLUTE), 2),
+    Example(
+        "paper-3-4-absolute",
+        _task(3, 4, [0, 270, 180], [0, 0, 90], formulation=Formulation.ABSOLUTE),
+        2,
+    ),
     # The wooden object of the demo: five links, eight orientations.
     Example("wooden-5-8", _task(5, 8, [0, 45, 315, 90, 0], [0, 0, 90, 270, 45]), 1 + 3 + 4 + 1),
     # The base must turn: impossible downstream-only for a free object, 2 steps upstream.
@@ -46,7 +60,17 @@ EXAMPLES = [
     # One upstream step does what two downstream steps do (anchored: θr_1 +1, θr_3 −1).
     Example("upstream-saves", _task(3, 4, [0, 0, 90], [90, 0, 0], upstream=True, anchored=True), 1),
     # Bounded joint: j2 in [-90, 90] must go the long way round (0 → 270 is -90 directly... ).
-    Example("bounded-long-way", _task(2, 4, [0, 90], [0, 270], limits=[None, JointLimits.parse("-90:90")]), 2),
+    Example(
+        "bounded-long-way",
+        _task(2, 4, [0, 90], [0, 270], limits=[None, JointLimits.parse("-90:90")]),
+        2,
+    ),
     # Partial absolute goal: only the tip's absolute angle matters.
-    Example("absolute-partial", _task(3, 4, [0, 0, 0], ["*", "*", 180], frame=Frame.ABSOLUTE, formulation=Formulation.ABSOLUTE), 2),
+    Example(
+        "absolute-partial",
+        _task(
+            3, 4, [0, 0, 0], ["*", "*", 180], frame=Frame.ABSOLUTE, formulation=Formulation.ABSOLUTE
+        ),
+        2,
+    ),
 ]

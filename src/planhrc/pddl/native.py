@@ -4,7 +4,7 @@ Defaults reproduce the paper: the relative domain is Figure 6; the absolute doma
 with its misprint fixed (the second effect is (HasOrientation ?o2 ?j1)) and a static
 ``(Moves ?l ?j)`` so that only physical rotations are admitted (as printed, ?l1 could be the
 upstream link, which has no Affected facts, and one link would turn alone). Options add
-upstream rotations (``RotateUpstream*`` actions) and joint limits (``Within`` facts).
+upstream rotations (``RotateUpstream*`` actions) and joint limits (``InRange`` facts).
 """
 
 from __future__ import annotations
@@ -79,7 +79,7 @@ def _relative_actions(opts: DomainOptions) -> list[str]:
             _ord("?o1", "?o2", sign),
         ]
         if opts.bounded:
-            pre.append("(Within ?j1 ?o2)")
+            pre.append("(InRange ?j1 ?o2)")
         eff = ["(not (HasOrientation ?o1 ?j1))", "(HasOrientation ?o2 ?j1)"]
         params = "?l1 ?l2 - Link ?j1 - Joint ?o1 ?o2 - Orientation"
         out.append(
@@ -100,7 +100,7 @@ def _relative_actions(opts: DomainOptions) -> list[str]:
             _ord("?o3", "?o4", sign),
         ]
         if opts.bounded:
-            pre += ["(Within ?j1 ?o2)", "(Within ?j0 ?o4)"]
+            pre += ["(InRange ?j1 ?o2)", "(InRange ?j0 ?o4)"]
         eff = [
             "(not (HasOrientation ?o1 ?j1))",
             "(HasOrientation ?o2 ?j1)",
@@ -126,7 +126,7 @@ def _absolute_actions(opts: DomainOptions) -> list[str]:
         ]
         if opts.bounded:
             params += " ?jh - Joint ?oh - Orientation"
-            pre += ["(Precedes ?jh ?j1)", "(HasOrientation ?oh ?jh)", "(Within ?j1 ?oh ?o2)"]
+            pre += ["(Precedes ?jh ?j1)", "(HasOrientation ?oh ?jh)", "(InRange ?j1 ?oh ?o2)"]
         eff = ["(not (HasOrientation ?o1 ?j1))", "(HasOrientation ?o2 ?j1)", _forall(sign, True)]
         out.append(
             _action(_PRETTY[ACTION_NAMES[direction, MovingSide.DOWNSTREAM]], params, pre, eff)
@@ -142,19 +142,19 @@ def _absolute_actions(opts: DomainOptions) -> list[str]:
             "(MovesUpstream ?l1 ?j1)",
         ]
         if opts.bounded:
-            params += " ?jm ?jb ?jr - Joint ?om1 ?om2 ?oh ?ob1 ?ob2 ?or - Orientation"
+            params += " ?jm ?jb ?jr - Joint ?om1 ?om2 ?oh ?ob1 ?ob2 ?oref - Orientation"
             pre += [
                 "(Precedes ?jm ?j1)",
                 "(HasOrientation ?om1 ?jm)",
                 _ord("?om1", "?om2", sign),
                 "(HasOrientation ?oh ?j1)",
-                "(Within ?j1 ?om2 ?oh)",
+                "(InRange ?j1 ?om2 ?oh)",
                 "(Base ?jb)",
                 "(Precedes ?jr ?jb)",
                 "(HasOrientation ?ob1 ?jb)",
                 _ord("?ob1", "?ob2", sign),
-                "(HasOrientation ?or ?jr)",
-                "(Within ?jb ?or ?ob2)",
+                "(HasOrientation ?oref ?jr)",
+                "(InRange ?jb ?oref ?ob2)",
             ]
         eff = [_forall(sign, False)]
         out.append(_action(_PRETTY[ACTION_NAMES[direction, MovingSide.UPSTREAM]], params, pre, eff))
@@ -174,7 +174,7 @@ def generate_domain(opts: DomainOptions) -> str:
         if opts.upstream:
             preds += ["(Base ?j - Joint)", "(Upstream ?l - Link ?j - Joint)"]
         if opts.bounded:
-            preds.append("(Within ?j - Joint ?o - Orientation)")
+            preds.append("(InRange ?j - Joint ?o - Orientation)")
         actions = _relative_actions(opts)
     else:
         reqs += " :conditional-effects"
@@ -184,7 +184,7 @@ def generate_domain(opts: DomainOptions) -> str:
         if opts.bounded:
             preds += [
                 "(Precedes ?jp ?j - Joint)",
-                "(Within ?j - Joint ?oprev ?onext - Orientation)",
+                "(InRange ?j - Joint ?oprev ?onext - Orientation)",
             ]
             if opts.upstream:
                 preds.append("(Base ?j - Joint)")
@@ -239,7 +239,7 @@ def generate_problem(task: PlanningTask) -> str:
         if opts.bounded:
             for k in range(1, n + 1):
                 rng = obj.ranges[k - 1]
-                facts += [f"(Within {joint_name(k)} {names[i]})" for i in rng.positions]
+                facts += [f"(InRange {joint_name(k)} {names[i]})" for i in rng.positions]
     else:
         for k in sorted(moves.downstream):
             facts.append(f"(Moves {link_name(k)} {joint_name(k)})")
@@ -262,7 +262,7 @@ def generate_problem(task: PlanningTask) -> str:
                 rng = obj.ranges[k - 1]
                 for a in range(m):
                     facts += [
-                        f"(Within {joint_name(k)} {names[a]} {names[(a + r) % m]})"
+                        f"(InRange {joint_name(k)} {names[a]} {names[(a + r) % m]})"
                         for r in rng.positions
                     ]
     goal = task.formulation_goal()

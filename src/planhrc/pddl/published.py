@@ -512,7 +512,7 @@ def _read_native(p: _Problem, domain_name: str, where: str) -> PlanningTask:
         int(j[1:]) for _, j in p.of("movesupstream")
     )
     limits: list[JointLimits | None] = [None] * n
-    within_rel = p.of("within")
+    within_rel = p.of("inrange")
     for k in range(1, n + 1):
         if formulation is Formulation.RELATIVE:
             allowed = {idx[a] for j, a in within_rel if j == f"j{k}"}
