@@ -42,11 +42,13 @@ class ExactOutcome:
 
 
 @dataclass(frozen=True)
-class _Choice:
-    g_add: int
-    u: int
-    d: int
-    cost: int
+class _Choices:
+    """One joint's options as parallel arrays: group-sum increment, upstream count, steps, cost."""
+
+    g_add: npt.NDArray[np.int64]
+    u: npt.NDArray[np.int64]
+    d: npt.NDArray[np.int64]
+    cost: npt.NDArray[np.int64]
 
 
 def _signed_min(delta: int, m: int) -> int:
@@ -63,16 +65,31 @@ def _choices(
     may_down: bool,
     track: bool,
     m: int,
-) -> list[_Choice]:
-    out = []
-    cpos = rng.position(current)
-    for f in finals:
-        for u in us:
-            d = _signed_min(f - current + u, m) if rng.circular else rng.position(f) - cpos + u
-            if d != 0 and not may_down:
-                continue
-            out.append(_Choice(f % m if track else 0, u, d, abs(d) + abs(u)))
-    return out
+) -> _Choices:
+    """Every (final angle, upstream count) of one joint with its cost; dominated ones dropped."""
+    f_arr = np.array(finals)[:, None]
+    u_arr = np.array(us)[None, :]
+    if rng.circular:
+        d = (f_arr - current + u_arr) % m
+        d = np.where(d <= m // 2, d, d - m)
+    else:
+        pos = np.array([rng.position(f) for f in finals])[:, None]
+        d = pos - rng.position(current) + u_arr
+    cost = np.abs(d) + np.abs(u_arr)
+    if not may_down:
+        cost = np.where(d == 0, cost, 10**9)
+    if not track:  # the final angle is free: keep the cheapest per upstream count
+        best = np.argmin(cost, axis=0)
+        cols = np.arange(len(us))
+        c, dd = cost[best, cols], d[best, cols]
+        keep = c < 10**9
+        return _Choices(
+            np.zeros(int(keep.sum()), dtype=np.int64), np.array(us)[keep], dd[keep], c[keep]
+        )
+    g = np.broadcast_to(f_arr % m, cost.shape).ravel()
+    u = np.broadcast_to(u_arr, cost.shape).ravel()
+    keep = cost.ravel() < 10**9
+    return _Choices(g[keep], u[keep], d.ravel()[keep], cost.ravel()[keep])
 
 
 def plan_exact(task: PlanningTask) -> ExactOutcome:
@@ -80,7 +97,7 @@ def plan_exact(task: PlanningTask) -> ExactOutcome:
     obj, moves = task.object, task.moves
     n, m = obj.n, obj.orientations.size
     rel = task.initial_relative.indices
-    goal = task.goal
+    goal = task.goal.to(Frame.RELATIVE) if task.goal.is_full else task.goal
     base_rng = obj.ranges[0]
     absolute = goal.frame is Frame.ABSOLUTE
 
@@ -120,7 +137,7 @@ def plan_exact(task: PlanningTask) -> ExactOutcome:
 
     dp = np.full((g_dim, s_dim), INF)
     dp[0, s_off] = 0.0
-    trace: list[tuple[int, list[_Choice], npt.NDArray[np.int64], bool]] = []
+    trace: list[tuple[int, _Choices, npt.NDArray[np.int64], bool]] = []
     gi = np.arange(g_dim)[:, None]
     si = np.arange(s_dim)[:, None]
     for k in range(n, 1, -1):
@@ -130,11 +147,10 @@ def plan_exact(task: PlanningTask) -> ExactOutcome:
         us = u_values if k in moves.upstream else [0]
         in_group = group_of[k - 1] >= 0
         choices = _choices(rng, rel[k - 1], finals, us, k in moves.downstream, in_group, m)
-        if not choices:
+        if len(choices.cost) == 0:
             return ExactOutcome(None, _diagnose(task))
-        g_add = np.array([c.g_add for c in choices])
-        u_arr = np.array([c.u for c in choices])
-        cost = np.array([c.cost for c in choices], dtype=float)
+        g_add, u_arr = choices.g_add, choices.u
+        cost = choices.cost.astype(float)
         src_g = (gi - g_add[None, :]) % g_dim
         if base_circular or not up_any:
             src_s = (si - u_arr[None, :]) % s_dim
@@ -176,10 +192,11 @@ def plan_exact(task: PlanningTask) -> ExactOutcome:
     for k, choices, best, reset in reversed(trace):
         if reset:
             g = group_target[group_of[k - 1]]
-        c = choices[int(best[g, s])]
-        counts[k] = (c.d, c.u)
-        g = (g - c.g_add) % g_dim
-        s = (s - c.u) % s_dim if (base_circular or not up_any) else s - c.u
+        i = int(best[g, s])
+        cd, cu, cg = int(choices.d[i]), int(choices.u[i]), int(choices.g_add[i])
+        counts[k] = (cd, cu)
+        g = (g - cg) % g_dim
+        s = (s - cu) % s_dim if (base_circular or not up_any) else s - cu
     _normalize(counts, task)
     return ExactOutcome(_schedule(task, counts))
 
