@@ -92,6 +92,52 @@ def _choices(
     return _Choices(g[keep], u[keep], d.ravel()[keep], cost.ravel()[keep])
 
 
+@dataclass(frozen=True)
+class _TwoStage:
+    """Backtracking record of a circular joint inside an absolute group (two 1-D stages)."""
+
+    u_values: npt.NDArray[np.int64]
+    arg_u: npt.NDArray[np.int64]
+    arg_d: npt.NDArray[np.int64]
+    current: int
+
+
+def _two_stage(
+    dp: npt.NDArray[np.float64],
+    current: int,
+    us: list[int],
+    may_down: bool,
+    m: int,
+    s_mod: bool,
+) -> tuple[npt.NDArray[np.float64], _TwoStage]:
+    """new[g, s] = min_{u,d} dp[g − c − d + u, s − u] + |u| + |d| without enumerating (d, u) pairs.
+
+    Stage 1 folds the upstream count: B[h, s] = min_u dp[h + u, s − u] + |u|. Stage 2 folds the
+    downstream steps: new[g, s] = min_d B[g − c − d, s] + min(d, m − d).
+    """
+    g_dim, s_dim = dp.shape
+    u_arr = np.array(us)
+    gi = np.arange(g_dim)[None, :, None]
+    si = np.arange(s_dim)[None, None, :]
+    src_g = (gi + u_arr[:, None, None]) % g_dim
+    src_s = si - u_arr[:, None, None]
+    if s_mod:
+        stage1 = dp[src_g, src_s % s_dim]
+    else:
+        ok = (src_s >= 0) & (src_s < s_dim)
+        stage1 = np.where(ok, dp[src_g, np.clip(src_s, 0, s_dim - 1)], INF)
+    stage1 = stage1 + np.abs(u_arr)[:, None, None]
+    arg_u = np.argmin(stage1, axis=0)
+    b = np.take_along_axis(stage1, arg_u[None], axis=0)[0]
+    ds = np.arange(m) if may_down else np.array([0])
+    dcost = np.minimum(ds, m - ds)
+    src = (np.arange(g_dim)[None, :] - current - ds[:, None]) % g_dim
+    stage2 = b[src] + dcost[:, None, None]
+    arg_d = np.argmin(stage2, axis=0)
+    new = np.take_along_axis(stage2, arg_d[None], axis=0)[0]
+    return new, _TwoStage(u_arr, arg_u, ds[arg_d], current)
+
+
 def plan_exact(task: PlanningTask) -> ExactOutcome:
     """The minimum-length plan for the task, or why none exists."""
     obj, moves = task.object, task.moves
@@ -137,7 +183,7 @@ def plan_exact(task: PlanningTask) -> ExactOutcome:
 
     dp = np.full((g_dim, s_dim), INF)
     dp[0, s_off] = 0.0
-    trace: list[tuple[int, _Choices, npt.NDArray[np.int64], bool]] = []
+    trace: list[tuple[int, _Choices | _TwoStage, npt.NDArray[np.int64], bool]] = []
     gi = np.arange(g_dim)[:, None]
     si = np.arange(s_dim)[:, None]
     for k in range(n, 1, -1):
@@ -146,6 +192,15 @@ def plan_exact(task: PlanningTask) -> ExactOutcome:
         finals = [tgt] if tgt is not None else list(rng.positions)
         us = u_values if k in moves.upstream else [0]
         in_group = group_of[k - 1] >= 0
+        record: _Choices | _TwoStage
+        if in_group and rng.circular:
+            dp, record = _two_stage(
+                dp, rel[k - 1], us, k in moves.downstream, m, base_circular or not up_any
+            )
+            best = np.zeros((1, 1), dtype=np.int64)
+            dp, reset = _reset(dp, k, group_of, group_start, group_target)
+            trace.append((k, record, best, reset))
+            continue
         choices = _choices(rng, rel[k - 1], finals, us, k in moves.downstream, in_group, m)
         if len(choices.cost) == 0:
             return ExactOutcome(None, _diagnose(task))
@@ -163,12 +218,7 @@ def plan_exact(task: PlanningTask) -> ExactOutcome:
         cand = np.where(ok[None, :, :], cand, INF)
         best = np.argmin(cand, axis=2)
         dp = np.take_along_axis(cand, best[:, :, None], axis=2)[:, :, 0]
-        reset = in_group and group_start[group_of[k - 1]] == k and group_of[k - 1] != 0
-        if reset:
-            target = group_target[group_of[k - 1]]
-            row = dp[target].copy()
-            dp = np.full((g_dim, s_dim), INF)
-            dp[0] = row
+        dp, reset = _reset(dp, k, group_of, group_start, group_target)
         trace.append((k, choices, best, reset))
 
     # The base joint j1: r_1' = r_1 + d_1 + s.
@@ -189,9 +239,18 @@ def plan_exact(task: PlanningTask) -> ExactOutcome:
     # Backtrack j2..jn.
     counts: dict[int, tuple[int, int]] = {1: (best_d1, 0)}
     g, s = best_state
-    for k, choices, best, reset in reversed(trace):
+    for k, rec, best, reset in reversed(trace):
         if reset:
             g = group_target[group_of[k - 1]]
+        if isinstance(rec, _TwoStage):
+            d_res = int(rec.arg_d[g, s])
+            h = (g - rec.current - d_res) % g_dim
+            u = int(rec.u_values[rec.arg_u[h, s]])
+            counts[k] = (_signed_min(d_res, m), u)
+            g = (h + u) % g_dim
+            s = (s - u) % s_dim if (base_circular or not up_any) else s - u
+            continue
+        choices = rec
         i = int(best[g, s])
         cd, cu, cg = int(choices.d[i]), int(choices.u[i]), int(choices.g_add[i])
         counts[k] = (cd, cu)
@@ -199,6 +258,22 @@ def plan_exact(task: PlanningTask) -> ExactOutcome:
         s = (s - cu) % s_dim if (base_circular or not up_any) else s - cu
     _normalize(counts, task)
     return ExactOutcome(_schedule(task, counts))
+
+
+def _reset(
+    dp: npt.NDArray[np.float64],
+    k: int,
+    group_of: list[int],
+    group_start: list[int],
+    group_target: list[int],
+) -> tuple[npt.NDArray[np.float64], bool]:
+    """At the first joint of a group (other than j1's), require its sum and start afresh."""
+    gid = group_of[k - 1]
+    if gid <= 0 or group_start[gid] != k:
+        return dp, False
+    out = np.full_like(dp, INF)
+    out[0] = dp[group_target[gid]]
+    return out, True
 
 
 def _base_steps(
