@@ -1,0 +1,270 @@
+"""The ABox (eq. 18–26): an object's individuals, its static facts, states, problems and plans."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from typing import Any
+
+import owlready2 as ow
+
+from planhrc.knowledge.state import Fact, State
+from planhrc.model.articulated import ArticulatedObject
+from planhrc.model.orientations import JointLimits, OrientationSet
+from planhrc.model.rotation import MotionModel
+from planhrc.ontology.expected import GroundCondition, GroundStep
+from planhrc.ontology.facts import FactIndex, read_atom, read_atoms, term
+from planhrc.ontology.schemas import domain_model
+from planhrc.pddl.actions import GroundAction
+from planhrc.pddl.names import joint_name, link_name, orientation_name
+from planhrc.planning.task import Formulation
+
+IRI = "http://planhrc.org/ontology/abox"
+
+
+def static_facts(obj: ArticulatedObject, moves: MotionModel, formulation: Formulation) -> State:
+    """What the problem's init states besides the perceived state: O's order and the options."""
+    names = [orientation_name(a) for a in obj.orientations.angles]
+    n, m = obj.n, len(names)
+    order = [(i, i + 1) for i in range(m - 1)] + ([(m - 1, 0)] if obj.orientations.circular else [])
+    facts: set[Fact] = {("orientationord", names[a], names[b]) for a, b in order}
+    up = sorted(moves.upstream)
+    if formulation is Formulation.RELATIVE:
+        if up:
+            facts.add(("base", "j1"))
+            facts |= {("upstream", link_name(k - 1), joint_name(k)) for k in up}
+        if obj.bounded:
+            for k in range(1, n + 1):
+                facts |= {("inrange", joint_name(k), names[i]) for i in obj.ranges[k - 1].positions}
+        return frozenset(facts)
+    for k in sorted(moves.downstream):
+        facts.add(("moves", link_name(k), joint_name(k)))
+        facts |= {
+            ("affected", joint_name(j), link_name(k), joint_name(k)) for j in range(k + 1, n + 1)
+        }
+    for k in up:
+        facts.add(("movesupstream", link_name(k - 1), joint_name(k)))
+        facts |= {("affected", joint_name(j), link_name(k - 1), joint_name(k)) for j in range(1, k)}
+    if obj.bounded:
+        facts.add(("hasorientation", names[0], "j0"))
+        if up:
+            facts.add(("base", "j1"))
+        for k in range(1, n + 1):
+            facts.add(("precedes", joint_name(k - 1), joint_name(k)))
+            for a in range(m):
+                facts |= {
+                    ("inrange", joint_name(k), names[a], names[(a + r) % m])
+                    for r in obj.ranges[k - 1].positions
+                }
+    return frozenset(facts)
+
+
+def connected_facts(obj: ArticulatedObject) -> State:
+    """The object's structure (eq. 20): jk joins l(k−1) and lk; j1 ties l1 to l0."""
+    facts = {("connected", "j1", "l1")} | ({("connected", "j1", "l0")} if obj.anchored else set())
+    for k in range(2, obj.n + 1):
+        facts |= {
+            ("connected", joint_name(k), link_name(k - 1)),
+            ("connected", joint_name(k), link_name(k)),
+        }
+    return frozenset(facts)
+
+
+def describe_object(obj: ArticulatedObject, motion: MotionModel) -> str:
+    """The object and its motion model as JSON, so that a restarted process can rebuild them."""
+    return json.dumps(
+        {
+            "links": [[lk.length, lk.width, lk.marker_id] for lk in obj.links],
+            "angles": [str(a) for a in obj.orientations.angles],
+            "circular": obj.orientations.circular,
+            "anchored": obj.anchored,
+            "limits": [None if lim is None else lim.describe() for lim in obj.limits],
+            "downstream": sorted(motion.downstream),
+            "upstream": sorted(motion.upstream),
+        }
+    )
+
+
+def object_of(text: str) -> tuple[ArticulatedObject, MotionModel]:
+    """The object and motion model stored by ``describe_object``."""
+    from fractions import Fraction
+
+    from planhrc.model.articulated import Link
+
+    d = json.loads(text)
+    o = OrientationSet(tuple(Fraction(a) for a in d["angles"]), d["circular"])
+    links = tuple(Link(*lk) for lk in d["links"])
+    limits = tuple(None if x is None else JointLimits.parse(x) for x in d["limits"])
+    obj = ArticulatedObject(links, o, d["anchored"], limits)
+    return obj, MotionModel(frozenset(d["downstream"]), frozenset(d["upstream"]))
+
+
+class ABox:
+    """The assertional ontology of one articulated object, importing the TBox."""
+
+    def __init__(self, world: Any, tbox: Any) -> None:
+        self.tbox = tbox
+        self.onto = world.get_ontology(IRI + "#")
+        if tbox not in self.onto.imported_ontologies:
+            self.onto.imported_ontologies.append(tbox)
+        self.index = FactIndex(tbox, self.onto)
+
+    def stored_object(self) -> tuple[ArticulatedObject, MotionModel] | None:
+        """The object this ABox describes and its motion model, if any."""
+        ind = self.onto["object"]
+        return None if ind is None else object_of(ind.specification)
+
+    def register(self, obj: ArticulatedObject, motion: MotionModel, perceived: str) -> None:
+        """Individuals of links, joints (eq. 18–19), O (eq. 11) and the perceived state (eq. 24)."""
+        t, idx = self.tbox, self.index
+        with self.onto:
+            spec = t.ArticulatedObject("object")
+            spec.specification = describe_object(obj, motion)
+            for k in range(0 if obj.anchored else 1, obj.n + 1):
+                idx.add_object("Link", link_name(k))
+            for k in range(obj.n + 1):
+                idx.add_object("Joint", joint_name(k))
+            allowed = idx.add_orientations(obj.orientations)
+            # O is closed: every orientation is one of its values (or a schema's variable).
+            t.Orientation.is_a.append(ow.OneOf(allowed) | t.Parameter)
+            # state_c: one HasOrientation per joint, whose arg2 each perception updates.
+            per_joint = []
+            for k in range(1, obj.n + 1):
+                ind = t.HasOrientation(f"{perceived}_hasorientation_{joint_name(k)}")
+                ind.arg1 = [idx.obj(joint_name(k))]
+                per_joint.append(ind)
+            self.state(perceived).madeof = idx.facts(connected_facts(obj)) + per_joint
+
+    def state(self, name: str) -> Any:
+        """A State individual (eq. 15), created empty if new."""
+        ind = self.index.find(name)
+        if ind is None:
+            with self.onto:
+                ind = self.tbox.State(name)
+            self.index.remember(ind)
+        return ind
+
+    def write_state(self, name: str, facts: State, old: State | None = None) -> Any:
+        """Set a state's ``madeof`` to the facts, touching only the difference from ``old``."""
+        ind = self.state(name)
+        with self.onto:
+            if old is None:
+                ind.madeof = self.index.facts(facts)
+            else:
+                for f in sorted(old - facts):
+                    ind.madeof.remove(self.index.fact(f))
+                for f in sorted(facts - old):
+                    ind.madeof.append(self.index.fact(f))
+        return ind
+
+    def read_state(self, name: str) -> State:
+        """The facts a state is made of."""
+        ind = self.index.find(name)
+        return frozenset() if ind is None else read_atoms(ind.madeof)
+
+    def problem(
+        self,
+        name: str,
+        init: State,
+        goal: Any,
+        formulation: Formulation,
+        options: tuple[bool, bool],
+    ) -> Any:
+        """Problem(problem) with init and goal states (eq. 16, 25) and the domain it is stated in."""
+        init_ind = self.write_state(f"{name}_init", init)
+        with self.onto:
+            p = self.tbox.Problem(name)
+            p.problemName = name
+            p.init = [init_ind]
+            p.goal = [goal]
+            p.describedBy = domain_model(self.tbox, formulation.value, *options)
+        return p
+
+    def write_plan(self, name: str, problem: Any, steps: Sequence[tuple[Any, GroundAction]]) -> Any:
+        """The plan's Action individuals (eq. 17) with params, pre, eff−, eff+ and condEff."""
+        with self.onto:
+            plan = self.tbox.Plan(name)
+            plan.solves = problem
+            acts = [self._write_step(f"{name}_a{j + 1}", j, s, g) for j, (s, g) in enumerate(steps)]
+            plan.madeof = acts
+        return plan
+
+    def _write_step(self, name: str, j: int, schema: Any, action: GroundAction) -> Any:
+        cls = next(c for c in schema.is_a if c.name != "ActionSchema")
+        params = sorted(schema.params, key=lambda p: p.position)
+        binding = {p.variableName: a for p, a in zip(params, action.args, strict=True)}
+
+        def ground(atoms: Any, variables: dict[str, Any] | None = None) -> list[Any]:
+            out = []
+            for a in atoms:
+                fact = tuple(binding.get(t, t) for t in read_atom(a))
+                if variables is None:
+                    out.append(self.index.fact(fact))
+                else:
+                    out.append(self.index.atom(fact, variables, name))
+            return out
+
+        idx = self.index
+        act = cls(name)
+        act.instantiates = schema
+        act.stepIndex = j
+        act.groundAction = str(action)
+        act.params = [idx.obj(a) for a in dict.fromkeys(action.args)]
+        act.pre, act.preNot = ground(schema.pre), ground(schema.preNot)
+        act.effNeg, act.effPos = ground(schema.effNeg), ground(schema.effPos)
+        conds = []
+        for k, c in enumerate(schema.condEff):
+            variables = {v.variableName: v for v in c.forall}
+            ce = self.tbox.CondPredicate(f"{name}_cond{k + 1}")
+            ce.forall = list(c.forall)
+            ce.when, ce.whenNot = ground(c.when, variables), ground(c.whenNot, variables)
+            ce.effNegA, ce.effPosA = ground(c.effNegA, variables), ground(c.effPosA, variables)
+            conds.append(ce)
+        act.condEff = conds
+        return act
+
+    def read_steps(self, plan: Any) -> tuple[GroundStep, ...]:
+        """The plan's steps as stored, ordered by ``stepIndex``."""
+        out = []
+        for act in sorted(plan.madeof, key=lambda a: a.stepIndex):
+            conds = tuple(
+                GroundCondition(
+                    tuple(term(v) for v in sorted(c.forall, key=lambda v: v.position)),
+                    tuple(read_atom(a) for a in c.when),
+                    tuple(read_atom(a) for a in c.whenNot),
+                    tuple(read_atom(a) for a in c.effNegA),
+                    tuple(read_atom(a) for a in c.effPosA),
+                )
+                for c in act.condEff
+            )
+            text = str(act.groundAction).strip("()").split()
+            out.append(
+                GroundStep(
+                    text[0],
+                    tuple(text[1:]),
+                    read_atoms(act.pre),
+                    read_atoms(act.preNot),
+                    read_atoms(act.effNeg),
+                    read_atoms(act.effPos),
+                    conds,
+                )
+            )
+        return tuple(out)
+
+    def destroy_plan(self, plan: str | None, problem: str) -> None:
+        """Remove a plan, its steps and conditional effects, its expected states and its problem."""
+        doomed = []
+        p = None if plan is None else self.index.find(plan)
+        if p is not None:
+            doomed += [p, *p.expectedState]
+            for act in p.madeof:
+                doomed.append(act)
+                for c in act.condEff:
+                    doomed += [c, *c.when, *c.whenNot, *c.effNegA, *c.effPosA]
+        q = self.index.find(problem)
+        if q is not None:
+            doomed += [q, *q.init]
+        with self.onto:
+            for ind in doomed:
+                self.index.forget(ind.name)
+                ow.destroy_entity(ind)
