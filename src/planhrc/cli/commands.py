@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from rich.console import Console
 
@@ -92,25 +91,3 @@ def cmd_solve(args: argparse.Namespace, console: Console) -> int:
     from planhrc.pddl.published import load_encoding
 
     return _run(load_encoding(args.domain, args.problem), args, console)
-
-
-def cmd_demo(args: argparse.Namespace, console: Console) -> int:
-    """``planhrc demo``: the paper's 5-link wooden object brought to a goal, with a storyboard."""
-    from planhrc.viz.storyboard import draw_storyboard
-
-    o = OrientationSet.uniform(8)
-    obj = ArticulatedObject.chain(5, o)
-    init = Configuration.from_angles(obj, Frame.RELATIVE, [0, 45, 315, 90, 0])
-    goal = Goal.from_angles(obj, Frame.RELATIVE, [0, 0, 90, 270, 45])
-    task = PlanningTask(obj, init, goal, name="demo")
-    enc = Encoding.native(task)
-    result = plan_and_validate(enc, get_planner("builtin"))
-    print_human(result, enc, console)
-    out: Path = args.out
-    write_outputs(out, result, enc)
-    states = replay(task.initial, result.plan)
-    pic = draw_storyboard(
-        states, [None, *result.plan], out / "storyboard.png", title="planhrc demo"
-    )
-    console.print(f"wrote {out}/domain.pddl, problem.pddl, plan.txt and {pic}")
-    return 0

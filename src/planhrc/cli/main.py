@@ -54,11 +54,6 @@ def _add_solve(sub: argparse._SubParsersAction[ArgumentParser]) -> None:
     p.add_argument("--json", action="store_true")
 
 
-def _add_demo(sub: argparse._SubParsersAction[ArgumentParser]) -> None:
-    p = sub.add_parser("demo", help="the simulated cooperation demo")
-    p.add_argument("--out", type=Path, default=Path("planhrc-demo"))
-
-
 def build_parser() -> ArgumentParser:
     """The top-level parser."""
     parser = ArgumentParser(prog="planhrc", description=__doc__)
@@ -68,7 +63,6 @@ def build_parser() -> ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
     _add_plan(sub)
     _add_solve(sub)
-    _add_demo(sub)
     for module in _command_modules():
         module.register(sub)
     return parser

@@ -31,7 +31,11 @@ def draw_storyboard(
     rows = math.ceil(count / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(2.6 * cols, 2.6 * rows + 0.4), squeeze=False)
     obj = states[0].object
-    reach = sum(link.length for link in obj.links) * 1.08
+    all_pts = [c for st in states for pose in forward_kinematics(st) for c in pose.corners]
+    xs_all, ys_all = [p[0] for p in all_pts], [p[1] for p in all_pts]
+    margin = max(link.width for link in obj.links) * 1.5
+    x0, x1 = min(xs_all) - margin, max(xs_all) + margin
+    y0, y1 = min(ys_all) - margin, max(ys_all) + margin
     for i, ax in enumerate(axes.flat):
         ax.set_axis_off()
         if i >= count:
@@ -68,8 +72,8 @@ def draw_storyboard(
         if step is not None:
             j = poses[step.joint - 1].start
             ax.plot([j[0]], [j[1]], "o", color="#c0392b", markersize=6, fillstyle="none")
-        ax.set_xlim(-reach, reach)
-        ax.set_ylim(-reach, reach)
+        ax.set_xlim(x0, x1)
+        ax.set_ylim(y0, y1)
         ax.set_aspect("equal")
         label = (
             captions[i]

@@ -1,0 +1,223 @@
+"""``planhrc run``, ``planhrc demo`` and ``planhrc soak``: the cooperation loop, simulated."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+from rich.live import Live
+from rich.progress import Progress
+from rich.table import Table
+
+from planhrc.errors import PlannerError
+from planhrc.execution.episode import (
+    Episode,
+    EpisodeSummary,
+    build_episode,
+    default_knowledge_base,
+    ontology_knowledge_base,
+)
+from planhrc.execution.scenario import Scenario, load_scenario, shipped_scenarios
+from planhrc.execution.trace import Decision, DecisionKind
+from planhrc.knowledge.base import KnowledgeBase, MemoryKnowledgeBase
+
+_COLOURS = {
+    DecisionKind.EXECUTE: "green",
+    DecisionKind.RESUME: "cyan",
+    DecisionKind.REPLAN: "yellow",
+    DecisionKind.RESTORE: "magenta",
+    DecisionKind.WAIT: "red",
+    DecisionKind.GOAL_REACHED: "bold green",
+    DecisionKind.PLAN: "blue",
+}
+
+
+def _episode_options(p: argparse.ArgumentParser, out: bool) -> None:
+    if out:
+        p.add_argument("--out", type=Path, help="directory for trace.jsonl, storyboard, summary")
+    p.add_argument("--seed", type=int, help="override the scenario's seed")
+    p.add_argument("--kb", choices=["auto", "memory", "ontology"], default="auto")
+    p.add_argument("--perception", choices=["auto", "simulated", "camera"])
+    p.add_argument("--quiet", action="store_true", help="no live progress, only the summary")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+
+
+def register(sub: Any) -> None:
+    """Add ``run`` and ``soak``, and take over ``demo``."""
+    p = sub.add_parser("run", help="run a cooperation scenario on the simulated robot")
+    p.add_argument(
+        "scenario", help="a scenario YAML file or a shipped name: " + ", ".join(shipped_scenarios())
+    )
+    _episode_options(p, out=True)
+    p.set_defaults(run=cmd_run)
+    demo = sub.choices.get("demo")
+    if demo is None:
+        demo = sub.add_parser("demo", help="the 5-link wooden object with a human intervention")
+        demo.add_argument("--out", type=Path, default=Path("planhrc-demo"))
+    _episode_options(demo, out=False)
+    demo.set_defaults(run=cmd_demo)
+    s = sub.add_parser("soak", help="many random episodes with faults and interventions")
+    s.add_argument("--episodes", type=int, default=100)
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--no-validate", action="store_true", help="skip VAL on every plan")
+    s.add_argument("--json", action="store_true", help="print the report as one JSON object")
+    s.add_argument("--out", type=Path, help="write one JSON line per episode here")
+    s.set_defaults(run=cmd_soak)
+
+
+def _knowledge(args: argparse.Namespace, scenario: Scenario) -> tuple[KnowledgeBase, str]:
+    if args.kb == "memory":
+        return MemoryKnowledgeBase(scenario.task.formulation), "memory (asked for)"
+    if args.kb == "ontology":
+        try:
+            return ontology_knowledge_base(scenario), "ontology (owlready2)"
+        except ImportError as exc:
+            raise PlannerError(f"--kb ontology: the ontology is not available: {exc}") from None
+    return default_knowledge_base(scenario)
+
+
+def cmd_run(args: argparse.Namespace, console: Console) -> int:
+    """``planhrc run SCENARIO``."""
+    scenario = load_scenario(args.scenario)
+    out = args.out or Path("planhrc-run") / scenario.name
+    return _run_scenario(scenario, out, args, console)
+
+
+def cmd_demo(args: argparse.Namespace, console: Console) -> int:
+    """``planhrc demo``: the shipped ``demo`` scenario end to end."""
+    return _run_scenario(load_scenario("demo"), Path(args.out), args, console)
+
+
+def _run_scenario(scenario: Scenario, out: Path, args: argparse.Namespace, console: Console) -> int:
+    if args.seed is not None:
+        scenario = dataclasses.replace(scenario, seed=args.seed)
+    if args.perception is not None:
+        scenario = dataclasses.replace(scenario, perception_mode=args.perception)
+    kb, kb_label = _knowledge(args, scenario)
+    out.mkdir(parents=True, exist_ok=True)
+    with (out / "trace.jsonl").open("w") as stream:
+        episode = build_episode(scenario, kb, stream=stream, knowledge_label=kb_label)
+        if not args.quiet and not args.json:
+            console.print(
+                f"[bold]{scenario.name}[/]: {scenario.task.initial.describe()} → "
+                f"{scenario.task.goal.describe()}; knowledge: {kb_label}; "
+                f"perception: {episode.perceiver_label}"
+            )
+        summary = _drive(episode, console, live=not args.quiet and not args.json)
+        stream.write(json.dumps({"event": "summary", **summary.as_dict()}) + "\n")
+    picture = _storyboard(episode, out / "storyboard.png")
+    (out / "summary.json").write_text(json.dumps(summary.as_dict(), indent=2) + "\n")
+    if args.json:
+        print(json.dumps({**summary.as_dict(), "out": str(out)}))
+    else:
+        _print_summary(summary, console)
+        console.print(f"wrote {out}/trace.jsonl, {picture} and {out}/summary.json")
+    return 0 if summary.reached else 1
+
+
+def _drive(episode: Episode, console: Console, live: bool) -> EpisodeSummary:
+    if not live:
+        return episode.run()
+    status = Table.grid(padding=(0, 1))
+
+    def view(d: Decision) -> Table:
+        g = Table.grid(padding=(0, 1))
+        g.add_row("[dim]t[/]", f"{d.time:7.1f} s")
+        g.add_row(
+            "[dim]decision[/]", d.kind.value + (f" a{d.step + 1}" if d.step is not None else "")
+        )
+        g.add_row("[dim]state[/]", d.state.describe() if d.state else "uncertain")
+        g.add_row("[dim]goal[/]", episode.scenario.task.goal.describe())
+        return g
+
+    with Live(status, console=console, transient=True, refresh_per_second=8) as display:
+
+        def on_step(d: Decision) -> None:
+            if d.kind is not DecisionKind.MONITOR:
+                colour = _COLOURS.get(d.kind, "white")
+                display.console.print(f"[{colour}]{d.describe()}[/]")
+            display.update(view(d))
+
+        return episode.run(on_step)
+
+
+def _storyboard(episode: Episode, path: Path) -> Path:
+    from planhrc.viz.storyboard import draw_storyboard
+
+    frames = episode.frames
+    if len(frames) > 24:
+        frames = frames[:12] + frames[-12:]
+    return draw_storyboard(
+        [f.config for f in frames],
+        [f.step for f in frames],
+        path,
+        title=f"{episode.scenario.name}: goal {episode.scenario.task.goal.describe()}",
+        captions=[f.caption for f in frames],
+    )
+
+
+def _print_summary(s: EpisodeSummary, console: Console) -> None:
+    verdict = "[green]goal reached and held[/]" if s.reached else f"[red]{s.end_reason}[/]"
+    table = Table("", "value", show_header=False)
+    table.add_row("outcome", verdict)
+    table.add_row("simulated time", f"{s.sim_time_s:.1f} s (wall {s.wall_s:.2f} s)")
+    table.add_row("robot motions", f"{s.motions} ({s.steps_executed} steps; optimum {s.optimum})")
+    table.add_row("human interventions", str(s.human_events))
+    table.add_row("decisions", ", ".join(f"{k} {v}" for k, v in s.decisions.items() if v))
+    table.add_row(
+        "time per decision", f"mean {s.decision_ms_mean:.2f} ms, max {s.decision_ms_max:.2f} ms"
+    )
+    table.add_row("knowledge", s.knowledge)
+    table.add_row("perception", s.perceiver)
+    console.print(table)
+
+
+def cmd_soak(args: argparse.Namespace, console: Console) -> int:
+    """``planhrc soak --episodes N --seed S``."""
+    from planhrc.execution.soak import run_soak
+
+    stream = args.out.open("w") if args.out else None
+    try:
+        with Progress(console=console, transient=True, disable=args.json) as progress:
+            bar = progress.add_task("soak", total=args.episodes)
+
+            def tick(i: int, summary: EpisodeSummary | None) -> None:
+                if stream is not None:
+                    stream.write(
+                        json.dumps({"episode": i, **(summary.as_dict() if summary else {})}) + "\n"
+                    )
+                progress.advance(bar)
+
+            report = run_soak(args.episodes, args.seed, not args.no_validate, tick)
+    finally:
+        if stream is not None:
+            stream.close()
+    totals = report.totals()
+    data = {
+        "episodes": report.episodes,
+        "reachable": report.reachable,
+        "reached_of_reachable": report.reached_reachable,
+        "reached_rate": report.reached_reachable / report.reachable if report.reachable else 1.0,
+        "unreachable_reached": report.unreachable_reached,
+        "crashed": report.crashed,
+        "wall_s": round(report.wall_s, 3),
+        **{k: round(v, 4) for k, v in totals.items()},
+        "missed": report.missed[:20],
+        "crashes": report.crashes[:20],
+    }
+    if args.json:
+        print(json.dumps(data))
+    else:
+        table = Table("measure", "value")
+        for k, v in data.items():
+            if k not in ("missed", "crashes"):
+                table.add_row(k, f"{v:.4g}" if isinstance(v, float) else str(v))
+        console.print(table)
+        for line in report.missed[:20] + report.crashes[:20]:
+            console.print(f"[red]{line}[/]")
+    ok = report.crashed == 0 and report.reached_reachable == report.reachable
+    return 0 if ok else 1

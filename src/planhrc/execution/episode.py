@@ -1,0 +1,269 @@
+"""One cooperation episode: a scenario's world, robot, human, perceiver, knowledge and monitor."""
+
+from __future__ import annotations
+
+import importlib
+import random
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import IO, Any
+
+from planhrc.errors import UnsupportedError
+from planhrc.execution.human import RandomOperator, ScriptedHuman
+from planhrc.execution.monitor import Monitor, MonitorSettings
+from planhrc.execution.perceiver import SimulatedPerceiver
+from planhrc.execution.scenario import Scenario
+from planhrc.execution.simrobot import SimulatedRobot
+from planhrc.execution.trace import Decision, DecisionKind, Trace, world_json
+from planhrc.execution.world import Human, World
+from planhrc.knowledge.base import KnowledgeBase, MemoryKnowledgeBase
+from planhrc.model.configuration import Configuration
+from planhrc.model.pose import ObjectPose
+from planhrc.model.rotation import Rotation
+from planhrc.perception.types import Perceiver
+from planhrc.planning.backend import get_planner
+from planhrc.planning.exact import plan_exact
+
+
+def ontology_knowledge_base(scenario: Scenario) -> KnowledgeBase:
+    """The OWL knowledge base of ``planhrc.ontology`` (owlready2); ImportError when missing."""
+    module = importlib.import_module("planhrc.ontology.kb")
+    task = scenario.task
+    kb: KnowledgeBase = module.OntologyKnowledgeBase(
+        task.object, formulation=task.formulation, motion=task.moves
+    )
+    return kb
+
+
+def default_knowledge_base(scenario: Scenario) -> tuple[KnowledgeBase, str]:
+    """The ontology when ``planhrc.ontology`` imports and builds, else the in-memory one (why)."""
+    try:
+        return ontology_knowledge_base(scenario), "ontology (owlready2)"
+    except ImportError as exc:
+        return MemoryKnowledgeBase(scenario.task.formulation), f"memory (no ontology: {exc})"
+    except Exception as exc:  # an optional integration's failure is reported, not hidden
+        return MemoryKnowledgeBase(scenario.task.formulation), f"memory (ontology failed: {exc})"
+
+
+def camera_perceiver(scenario: Scenario, world: World) -> Perceiver:
+    """``planhrc.perception.camera.CameraPerceiver`` on rendered images of the world's true pose."""
+    module = importlib.import_module("planhrc.perception.camera")  # needs OpenCV
+    perceiver: Perceiver = module.CameraPerceiver.simulated(
+        scenario.task.object,
+        lambda: world.pose,
+        seed=scenario.seed,
+        tolerance_deg=scenario.noise.tolerance_deg,
+    )
+    return perceiver
+
+
+def make_perceiver(scenario: Scenario, world: World) -> tuple[Perceiver, str]:
+    """The scenario's perceiver: ``simulated``, ``camera``, or ``auto`` (camera when it can)."""
+    rng = random.Random(f"{scenario.seed}-perception")
+    simulated = SimulatedPerceiver(world, scenario.noise, rng)
+    if scenario.perception_mode == "simulated":
+        return simulated, "simulated (true pose + noise through quantize)"
+    try:
+        return camera_perceiver(scenario, world), "camera (rendered images + ArUco, OpenCV)"
+    except ImportError as exc:
+        if scenario.perception_mode == "camera":
+            raise UnsupportedError(
+                f"perception mode 'camera' needs planhrc.perception.camera and OpenCV "
+                f"(pip install planhrc[camera]): {exc}"
+            ) from None
+        return simulated, f"simulated (camera perception unavailable: {exc})"
+
+
+@dataclass(frozen=True)
+class StoryFrame:
+    """A configuration the episode passed through, what produced it, and when."""
+
+    config: Configuration
+    step: Rotation | None
+    caption: str
+
+
+@dataclass(frozen=True)
+class EpisodeSummary:
+    """How an episode went."""
+
+    name: str
+    reached: bool
+    end_reason: str
+    sim_time_s: float
+    wall_s: float
+    decisions: dict[str, int]
+    motions: int
+    steps_executed: int
+    optimum: int | None
+    human_events: int
+    decision_ms_mean: float
+    decision_ms_max: float
+    knowledge: str
+    perceiver: str
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-able."""
+        return dict(self.__dict__)
+
+
+@dataclass
+class Episode:
+    """The wired components of one episode; ``run`` drives it to its end."""
+
+    scenario: Scenario
+    world: World
+    monitor: Monitor
+    trace: Trace
+    knowledge_label: str
+    perceiver_label: str
+    frames: list[StoryFrame] = field(default_factory=list)
+    _causes: list[tuple[float, str, Rotation | None]] = field(default_factory=list)
+
+    def run(self, on_step: Callable[[Decision], None] | None = None) -> EpisodeSummary:
+        """Step the monitor until the goal holds and the human is done, or a limit is hit."""
+        t0 = time.perf_counter()
+        timing = self.scenario.timing
+        seen = [0, 0, 0]  # world events, motions, perceptions already looked at
+        held_since: float | None = None
+        end = "time limit"
+        self._frame(self.scenario.task.initial, None, "t=0s initial")
+        while True:
+            if len(self.trace.decisions) >= timing.max_decisions:
+                end = "decision limit"
+                break
+            if self.world.now() >= timing.time_limit_s:
+                break
+            quiet = self.world.quiet()
+            events_before = len(self.world.events)
+            decisions = self.monitor.step()
+            quiet = quiet and len(self.world.events) == events_before
+            for e in self.world.events[seen[0] :]:
+                self.trace.add(world_json(e))
+            for d in decisions:
+                if on_step is not None:
+                    on_step(d)
+            self._story(seen)
+            last = decisions[-1]
+            if last.kind in (DecisionKind.GOAL_REACHED, DecisionKind.MONITOR):
+                held_since = last.time if held_since is None else held_since
+                if quiet and self.world.now() - held_since >= timing.settle_s:
+                    end = "goal reached and held"
+                    break
+            else:
+                held_since = None
+        return self._summary(end, time.perf_counter() - t0)
+
+    def _frame(self, config: Configuration, step: Rotation | None, caption: str) -> None:
+        rel = config.relative_indices()
+        if not self.frames or self.frames[-1].config.relative_indices() != rel:
+            self.frames.append(StoryFrame(config, step, caption))
+
+    def _story(self, seen: list[int]) -> None:
+        """Storyboard frames: each newly seen configuration, captioned with what caused it."""
+        for e in self.world.events[seen[0] :]:
+            if e.actor.startswith("human"):
+                self._causes.append((e.time, "human", None))
+        for m in self.trace.motions[seen[1] :]:
+            r = m.command.rotation
+            arms = "/".join(b.arm.letter for b in m.behaviours[:2] if b.arm is not None)
+            times = f" x{m.command.steps}" if m.command.steps > 1 else ""
+            done = "" if m.status.value == "succeeded" else f" {m.status.value}"
+            sign = "+" if r.direction.sign > 0 else "-"
+            self._causes.append((m.end, f"robot j{r.joint}{sign}{times} {arms}{done}", r))
+        for p in self.trace.perceptions[seen[2] :]:
+            if p.configuration is None or not p.certain:
+                continue
+            causes = [c for c in self._causes if c[0] <= p.time + 1e-9]
+            if causes:
+                self._causes = [c for c in self._causes if c[0] > p.time + 1e-9]
+            labels = list(dict.fromkeys(c[1] for c in causes))
+            step = next((c[2] for c in reversed(causes) if c[2] is not None), None)
+            self._frame(p.configuration, step, f"t={p.time:.0f}s " + (" + ".join(labels) or "seen"))
+        seen[:] = [len(self.world.events), len(self.trace.motions), len(self.trace.perceptions)]
+
+    def _summary(self, end: str, wall: float) -> EpisodeSummary:
+        decisions = self.trace.decisions
+        kinds = Counter(d.kind.value for d in decisions)
+        optimum = plan_exact(self.scenario.task).plan
+        ms = [d.wall_s * 1000 for d in decisions]
+        return EpisodeSummary(
+            name=self.scenario.name,
+            reached=end == "goal reached and held",
+            end_reason=end,
+            sim_time_s=round(self.world.now(), 3),
+            wall_s=round(wall, 4),
+            decisions={k.value: kinds.get(k.value, 0) for k in DecisionKind},
+            motions=len(self.trace.motions),
+            steps_executed=sum(m.steps_done for m in self.trace.motions),
+            optimum=None if optimum is None else len(optimum),
+            human_events=sum(1 for e in self.world.events if e.actor.startswith("human")),
+            decision_ms_mean=round(sum(ms) / len(ms), 3) if ms else 0.0,
+            decision_ms_max=round(max(ms), 3) if ms else 0.0,
+            knowledge=self.knowledge_label,
+            perceiver=self.perceiver_label,
+        )
+
+
+def build_episode(
+    scenario: Scenario,
+    knowledge: KnowledgeBase | None = None,
+    perceiver: Perceiver | None = None,
+    stream: IO[str] | None = None,
+    extra_humans: tuple[Human, ...] = (),
+    knowledge_label: str | None = None,
+) -> Episode:
+    """Wire a scenario's components; knowledge base and perceiver are injectable."""
+    task = scenario.task
+    obj = task.object
+    base = scenario.base or (-sum(link.length for link in obj.links) / 2, 0.0)
+    world = World(ObjectPose.of(task.initial, base), task.goal, scenario.timing.tick_s)
+    world.humans.append(ScriptedHuman(scenario.script))
+    if scenario.operator is not None:
+        world.humans.append(
+            RandomOperator(scenario.operator, random.Random(f"{scenario.seed}-human"))
+        )
+    world.humans.extend(extra_humans)
+    robot = SimulatedRobot(
+        world,
+        scenario.durations,
+        scenario.faults,
+        scenario.fault_rates,
+        random.Random(f"{scenario.seed}-robot"),
+    )
+    if knowledge is None:
+        knowledge, kb_label = MemoryKnowledgeBase(task.formulation), "memory"
+    else:
+        kb_label = knowledge_label or type(knowledge).__name__
+    if perceiver is None:
+        perceiver, p_label = make_perceiver(scenario, world)
+    else:
+        p_label = type(perceiver).__name__
+    trace = Trace(stream)
+    settings = MonitorSettings(
+        get_planner(scenario.planner),
+        task.formulation,
+        task.moves,
+        scenario.timeout_s,
+        scenario.validate,
+        scenario.timing.wait_s,
+        scenario.timing.idle_s,
+    )
+    monitor = Monitor(task.goal, knowledge, perceiver, robot, world, settings, trace, world)
+    trace.add(
+        {
+            "event": "episode",
+            "name": scenario.name,
+            "seed": scenario.seed,
+            "initial": task.initial.describe(),
+            "goal": task.goal.describe(),
+            "formulation": task.formulation.value,
+            "planner": scenario.planner,
+            "knowledge": kb_label,
+            "perceiver": p_label,
+            "script": [iv.describe() for iv in scenario.script],
+        }
+    )
+    return Episode(scenario, world, monitor, trace, kb_label, p_label)

@@ -1,0 +1,201 @@
+"""The human operator: scripted interventions and a seeded random operator who also helps."""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass
+from enum import StrEnum
+
+from planhrc.errors import InvalidValueError
+from planhrc.execution.world import World, heading_fix, wrap180
+
+
+class Trigger(StrEnum):
+    """When an intervention happens."""
+
+    AT = "at"
+    DURING_STEP = "during_step"
+    AFTER_GOAL = "after_goal"
+    ON_REQUEST = "on_request"
+
+
+class Act(StrEnum):
+    """What the human does to the object."""
+
+    ROTATE = "rotate"
+    COMPLETE_PARTIAL = "complete_partial"
+    TURN = "turn"
+    MOVE = "move"
+
+
+@dataclass(frozen=True)
+class Intervention:
+    """One scripted human action and its trigger (``value``: time, motion ordinal or delay)."""
+
+    # ``value`` is a time for ``at``, the robot motion's ordinal (1-based) for ``during_step``
+    # (``fraction`` says how far into that motion), a delay in seconds for ``after_goal`` and
+    # ``on_request``.
+
+    trigger: Trigger
+    value: float
+    act: Act
+    fraction: float = 0.5
+    joint: int = 0
+    degrees: float = 0.0
+    upstream: bool = False
+    dx: float = 0.0
+    dy: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.fraction <= 1.0:
+            raise InvalidValueError(f"fraction must be in [0, 1], got {self.fraction}")
+        if self.value < 0:
+            raise InvalidValueError(f"{self.trigger.value} must be >= 0, got {self.value}")
+
+    def due(self, world: World) -> bool:
+        """True when the trigger holds now."""
+        now = world.now()
+        if self.trigger is Trigger.AT:
+            return now >= self.value - 1e-9
+        if self.trigger is Trigger.DURING_STEP:
+            a = world.activity
+            return (
+                a is not None
+                and a.ordinal == int(self.value)
+                and now >= a.start + self.fraction * a.duration - 1e-9
+            )
+        if self.trigger is Trigger.AFTER_GOAL:
+            return world.goal_since is not None and now >= world.goal_since + self.value - 1e-9
+        return world.help_since is not None and now >= world.help_since + self.value - 1e-9
+
+    def apply(self, world: World) -> None:
+        """Change the object."""
+        if self.act is Act.ROTATE:
+            world.rotate_joint(self.joint, self.degrees, upstream=self.upstream)
+        elif self.act is Act.TURN:
+            world.turn_object(self.degrees)
+        elif self.act is Act.MOVE:
+            world.move_object(self.dx, self.dy)
+        else:
+            world.complete_partial()
+
+    def describe(self) -> str:
+        """``during_step 2 (50%): rotate j3 by 90``."""
+        when = {
+            Trigger.AT: f"at t={self.value:g}s",
+            Trigger.DURING_STEP: f"during robot step {int(self.value)} ({self.fraction:.0%})",
+            Trigger.AFTER_GOAL: f"{self.value:g}s after the goal is reached",
+            Trigger.ON_REQUEST: f"{self.value:g}s after the robot asks",
+        }[self.trigger]
+        what = {
+            Act.ROTATE: f"rotate j{self.joint} by {self.degrees:+g} deg",
+            Act.TURN: f"turn the object by {self.degrees:+g} deg",
+            Act.MOVE: f"move the object by ({self.dx:+g}, {self.dy:+g}) m",
+            Act.COMPLETE_PARTIAL: "complete the robot's partial rotation",
+        }[self.act]
+        return f"{when}: {what}"
+
+
+class ScriptedHuman:
+    """Carries out a script; each intervention happens once, on-request ones once per request."""
+
+    def __init__(self, script: tuple[Intervention, ...]):
+        self.script = script
+        self._done: set[int] = set()
+        self._answered: float | None = None
+
+    def act(self, world: World) -> None:
+        """Apply every intervention whose trigger holds."""
+        due = [
+            i
+            for i, iv in enumerate(self.script)
+            if i not in self._done
+            and iv.due(world)
+            and not (iv.trigger is Trigger.ON_REQUEST and world.help_since == self._answered)
+        ]
+        for i in due:
+            self.script[i].apply(world)
+            self._done.add(i)
+            if self.script[i].trigger is Trigger.ON_REQUEST:
+                self._answered = world.help_since
+
+    def pending(self, world: World) -> bool:
+        """True while a timed or after-goal intervention is still to come."""
+        return any(
+            i not in self._done and iv.trigger in (Trigger.AT, Trigger.AFTER_GOAL)
+            for i, iv in enumerate(self.script)
+        )
+
+
+@dataclass(frozen=True)
+class OperatorSettings:
+    """How a random operator behaves: how often and for how long they meddle, and help."""
+
+    rate_per_s: float = 0.02
+    budget: int = 3
+    active_s: float = 120.0
+    helps: bool = True
+    help_delay_s: float = 2.0
+
+
+class RandomOperator:
+    """A seeded random operator: grid rotations, turns and slides; helps when asked."""
+
+    def __init__(self, settings: OperatorSettings, rng: random.Random):
+        self.settings = settings
+        self.rng = rng
+        self.left = settings.budget
+        self._answered: float | None = None
+
+    def act(self, world: World) -> None:
+        """Help if asked and due; otherwise maybe meddle."""
+        s = self.settings
+        now = world.now()
+        since = world.help_since
+        if (
+            s.helps
+            and since is not None
+            and since != self._answered
+            and now >= since + s.help_delay_s
+        ):
+            self._answered = since
+            self.help(world)
+            return
+        if self.left > 0 and now < s.active_s and self.rng.random() < s.rate_per_s * world.tick_s:
+            self.left -= int(self.meddle(world))
+
+    def help(self, world: World) -> None:
+        """Finish a partial rotation, square the links up, give l1 the goal's heading."""
+        if not world.complete_partial("human (helping)"):
+            world.snap("human (helping)")
+        turn = heading_fix(world)
+        if turn is not None:
+            world.turn_object(turn, "human (helping)")
+
+    def meddle(self, world: World) -> bool:
+        """One random change that keeps every joint on the grid of O; False if none is possible."""
+        # While the robot works about jk it holds l(k−1) and lk: the human then turns only
+        # joints beyond jk, and neither turns nor slides the object.
+        obj = world.pose.object
+        o = obj.orientations
+        busy = world.activity.command.rotation.joint if world.activity is not None else None
+        roll = self.rng.random()
+        if busy is None and roll < 0.15:
+            world.move_object(self.rng.uniform(-0.05, 0.05), self.rng.uniform(-0.05, 0.05))
+            return True
+        first = 1 if (roll < 0.3 or obj.n == 1) else 2
+        if busy is not None:
+            first = busy + 1
+        if first > obj.n:
+            return False
+        k = self.rng.randint(first, obj.n)
+        current = world.pose.relative_angles()[k - 1]
+        here, _ = o.nearest(current)
+        choices = [p for p in obj.range(k).positions if p != here]
+        target = float(o.angle(self.rng.choice(choices)))
+        world.rotate_joint(k, wrap180(target - current))
+        return True
+
+    def pending(self, world: World) -> bool:
+        """True while the operator may still meddle."""
+        return self.left > 0 and world.now() < self.settings.active_s

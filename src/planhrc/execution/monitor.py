@@ -1,0 +1,274 @@
+"""The monitor: the planning-and-execution loop of Figure 5 (Sections 4.1–4.2, SPEC §5)."""
+
+# Each ``step`` perceives, decides and acts once: execute a_j when the state is compatible with
+# se_j or at least with pre(a_j); resume from a_i when it matches an expected state se_i; replan
+# otherwise; wait for the human when no plan exists or the reading is uncertain; notice the goal;
+# restore it when the human undoes it. Human actions are never recognised, only their effects.
+
+from __future__ import annotations
+
+import time as _time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+from planhrc.execution.robot import MotionCommand, MotionStatus, Robot, command_for
+from planhrc.execution.trace import Decision, DecisionKind, Observer
+from planhrc.knowledge.base import KnowledgeBase, first_compatible
+from planhrc.knowledge.state import State, compatible
+from planhrc.model.configuration import Configuration, Goal
+from planhrc.model.rotation import MotionModel, Rotation, apply_rotation, can_apply, replay
+from planhrc.pddl.encoding import Encoding
+from planhrc.perception.types import Perceiver
+from planhrc.planning.backend import PlannerBackend
+from planhrc.planning.service import plan_and_validate
+from planhrc.planning.task import Formulation, PlanningTask
+
+
+class Clock(Protocol):
+    """The monitor's time: a simulator's clock, or a wall clock at the edge."""
+
+    def now(self) -> float:
+        """Seconds."""
+        ...
+
+    def wait(self, seconds: float) -> None:
+        """Let time pass."""
+        ...
+
+
+class HelpChannel(Protocol):
+    """How the monitor asks the human to intervene (a screen, a voice, the simulator)."""
+
+    def request(self, reason: str, time: float) -> None:
+        """Ask for help."""
+        ...
+
+    def withdraw(self, time: float) -> None:
+        """Help is no longer needed."""
+        ...
+
+
+@dataclass(frozen=True)
+class MonitorSettings:
+    """The planning problem's fixed parts and the loop's waiting times."""
+
+    planner: PlannerBackend
+    formulation: Formulation = Formulation.RELATIVE
+    motion: MotionModel | None = None
+    timeout_s: float = 60.0
+    validate: bool = True
+    wait_s: float = 1.0
+    idle_s: float = 1.0
+
+
+class Monitor:
+    """Drives one goal to completion and keeps it there; deterministic under clock and seed."""
+
+    def __init__(
+        self,
+        goal: Goal,
+        knowledge: KnowledgeBase,
+        perceiver: Perceiver,
+        robot: Robot,
+        clock: Clock,
+        settings: MonitorSettings,
+        observer: Observer,
+        help_channel: HelpChannel | None = None,
+        timer: Callable[[], float] = _time.perf_counter,
+    ):
+        self.goal = goal
+        self.kb = knowledge
+        self.perceiver = perceiver
+        self.robot = robot
+        self.clock = clock
+        self.settings = settings
+        self.observer = observer
+        self.help = help_channel
+        self.timer = timer
+        self.motion = settings.motion or MotionModel.for_object(goal.object)
+        self.at_goal = False
+        self.plan: tuple[Rotation, ...] | None = None
+        self.configs: list[Configuration] = []
+        self.next = 0
+        self.stuck: State | None = None
+        self.planned_once = False
+        knowledge.set_goal(goal, settings.formulation)
+
+    def step(self) -> tuple[Decision, ...]:
+        """Perceive, decide and act once (one pass round Figure 5)."""
+        t0 = self.timer()
+        now = self.clock.now()
+        p = self.perceiver.perceive(now)
+        self.observer.on_perception(p)
+        if p.configuration is None or not p.certain:
+            reason = f"perception uncertain ({p.describe()}); re-perceiving, asking the human"
+            return (self._wait(reason, None, t0),)
+        config = p.configuration
+        s = self.kb.perceive(config, now)
+        if compatible(s, self.kb.goal_state()):
+            kind = DecisionKind.MONITOR if self.at_goal else DecisionKind.GOAL_REACHED
+            self.at_goal = True
+            self.plan = None
+            d = self._decide(kind, "the state is compatible with the goal; monitoring", config, t0)
+            self.clock.wait(self.settings.idle_s)
+            return (d,)
+        if self.at_goal:
+            self.at_goal = False
+            return (
+                self._plan(
+                    config, DecisionKind.RESTORE, "the goal was lost after being reached", t0
+                ),
+            )
+        if self.plan is None:
+            if self.stuck is not None and s == self.stuck:
+                return (
+                    self._wait("no plan exists from this state; waiting for the human", config, t0),
+                )
+            kind = DecisionKind.REPLAN if self.planned_once else DecisionKind.PLAN
+            return (
+                self._plan(
+                    config,
+                    kind,
+                    "a new goal" if kind is DecisionKind.PLAN else "no current plan",
+                    t0,
+                ),
+            )
+        return self._follow(s, config, t0)
+
+    def _follow(self, s: State, config: Configuration, t0: float) -> tuple[Decision, ...]:
+        """Step 4 of SPEC §5: execute a_j, resume from a_i, or replan."""
+        assert self.plan is not None
+        j, n = self.next, len(self.plan)
+        expected = self.kb.expected()
+        if j < n and compatible(s, expected[j]):
+            return self._execute(j, f"the state is compatible with se{j + 1}", config, s, t0)
+        if j < n and compatible(s, self.kb.preconditions(j)):
+            reason = (
+                f"the state differs from se{j + 1} but meets pre(a{j + 1}), the normative check"
+            )
+            return self._execute(j, reason, config, s, t0)
+        i = first_compatible(s, expected)
+        if i is not None and i < n:
+            self.next = i
+            d = self._decide(
+                DecisionKind.RESUME,
+                f"the state is compatible with se{i + 1} (expected se{j + 1}); resuming from a{i + 1}",
+                config,
+                t0,
+                step=i,
+                expected=self.configs[i],
+            )
+            return (d, *self._execute(i, f"resumed at se{i + 1}", config, s, self.timer()))
+        why = (
+            "the plan is done but the goal is not met"
+            if j >= n
+            else (f"the state is compatible with no expected state (expected se{j + 1})")
+        )
+        return (self._plan(config, DecisionKind.REPLAN, why, t0),)
+
+    def _execute(
+        self, j: int, reason: str, config: Configuration, s: State, t0: float
+    ) -> tuple[Decision, ...]:
+        """Run a_j, merged with the equal steps that follow it, on the robot."""
+        assert self.plan is not None
+        rotation = self.plan[j]
+        m = 1
+        while j + m < len(self.plan) and self.plan[j + m] == rotation:
+            m += 1
+        normative = compatible(s, self.kb.preconditions(j))
+        if not normative:  # never start a motion from a state failing its normative check
+            return (self._plan(config, DecisionKind.REPLAN, f"pre(a{j + 1}) does not hold", t0),)
+        if not _applicable(config, rotation, m):
+            why = f"a{j + 1} would take j{rotation.joint} past its limit from this state"
+            return (self._plan(config, DecisionKind.REPLAN, why, t0),)
+        command: MotionCommand = command_for(config, rotation, m, j)  # from the perceived state
+        merged = f" (a{j + 1}..a{j + m} merged)" if m > 1 else ""
+        d = self._decide(
+            DecisionKind.EXECUTE,
+            f"{reason}; executing {command.describe()}{merged}",
+            config,
+            t0,
+            step=j,
+            expected=self.configs[j],
+            normative=normative,
+        )
+        outcome = self.robot.execute(command)
+        self.observer.on_motion(outcome)
+        self.next = j + m if outcome.status is MotionStatus.SUCCEEDED else j
+        return (d,)
+
+    def _plan(self, config: Configuration, kind: DecisionKind, why: str, t0: float) -> Decision:
+        """Plan from the perceived state to the same goal and store plan and expected states."""
+        s = self.settings
+        self.planned_once = True
+        task = PlanningTask(
+            self.goal.object, config, self.goal, s.formulation, self.motion, "monitor"
+        )
+        result = plan_and_validate(Encoding.native(task), s.planner, s.timeout_s, s.validate)
+        if not result.status.solved or result.valid is False:
+            self.plan, self.stuck = None, self.kb.perceive(config, self.clock.now())
+            verdict = (
+                "VAL rejected the plan"
+                if result.status.solved
+                else (f"{result.status.value}: {result.reason or 'no plan'}")
+            )
+            return self._wait(
+                f"{why}; no plan exists ({verdict}); asking the human to intervene", config, t0
+            )
+        self.stuck = None
+        self.plan = result.plan
+        self.configs = replay(config, result.plan)
+        self.next = 0
+        self.kb.store_plan(config, result.plan)
+        val = {True: "VAL: valid", False: "VAL: invalid", None: "VAL: no verdict"}[result.valid]
+        reason = f"{why}; {len(result.plan)} steps by {result.planner} ({val})"
+        return self._decide(kind, reason, config, t0, plan=result.plan, expected=self.configs[-1])
+
+    def _wait(self, reason: str, config: Configuration | None, t0: float) -> Decision:
+        """Ask the human, then let time pass before perceiving again."""
+        d = self._decide(DecisionKind.WAIT, reason, config, t0)
+        if self.help is not None:
+            self.help.request(reason, d.time)
+        self.clock.wait(self.settings.wait_s)
+        return d
+
+    def _withdraw(self) -> None:
+        if self.help is not None:
+            self.help.withdraw(self.clock.now())
+
+    def _decide(
+        self,
+        kind: DecisionKind,
+        reason: str,
+        config: Configuration | None,
+        t0: float,
+        step: int | None = None,
+        expected: Configuration | None = None,
+        plan: tuple[Rotation, ...] = (),
+        normative: bool | None = None,
+    ) -> Decision:
+        d = Decision(
+            self.clock.now(),
+            kind,
+            reason,
+            config,
+            step,
+            expected,
+            plan,
+            self.timer() - t0,
+            normative,
+        )
+        self.observer.on_decision(d)
+        if kind is not DecisionKind.WAIT:
+            self._withdraw()
+        return d
+
+
+def _applicable(config: Configuration, rotation: Rotation, steps: int) -> bool:
+    """True when ``steps`` repetitions of the rotation keep every joint within its range."""
+    for _ in range(steps):
+        if not can_apply(config, rotation):
+            return False
+        config = apply_rotation(config, rotation)
+    return True

@@ -1,0 +1,56 @@
+"""A fast perceiver that reads the simulated world's true pose through ``quantize`` (SPEC §6)."""
+
+from __future__ import annotations
+
+import itertools
+import random
+from dataclasses import dataclass, field
+
+from planhrc.errors import InvalidValueError
+from planhrc.execution.world import World
+from planhrc.model.orientations import OrientationSet
+from planhrc.perception.types import Perception, quantize
+
+
+@dataclass(frozen=True)
+class PerceptionNoise:
+    """Gaussian angle noise (degrees, σ), the chance a marker is hidden, and the tolerance."""
+
+    sigma_deg: float = 0.0
+    occlusion: float = 0.0
+    tolerance_deg: float = 10.0
+
+    def __post_init__(self) -> None:
+        if self.sigma_deg < 0 or not 0 <= self.occlusion <= 1 or not self.tolerance_deg > 0:
+            raise InvalidValueError(
+                "perception noise needs sigma_deg >= 0, occlusion in [0, 1], tolerance_deg > 0"
+            )
+
+
+@dataclass
+class SimulatedPerceiver:
+    """Marker angles = true θa + seeded noise; a hidden marker or a far reading is uncertain."""
+
+    world: World
+    noise: PerceptionNoise = field(default_factory=PerceptionNoise)
+    rng: random.Random = field(default_factory=lambda: random.Random(0))
+
+    def perceive(self, time: float) -> Perception:
+        """A reading of the world as it is at ``time`` (the world's present)."""
+        pose = self.world.pose
+        measured: list[float | None] = []
+        for a in pose.angles:
+            if self.noise.occlusion and self.rng.random() < self.noise.occlusion:
+                measured.append(None)
+            elif self.noise.sigma_deg:
+                measured.append((a + self.rng.gauss(0.0, self.noise.sigma_deg)) % 360.0)
+            else:
+                measured.append(a)
+        return quantize(pose.object, time, measured, self.tolerance(pose.object.orientations))
+
+    def tolerance(self, orientations: OrientationSet) -> float:
+        """The tolerance, kept under half the smallest gap of O so no reading snaps wrongly."""
+        angles = [float(a) for a in orientations.angles]
+        gaps = [b - a for a, b in itertools.pairwise(angles)]
+        gaps.append(angles[0] + 360.0 - angles[-1])
+        return min(self.noise.tolerance_deg, 0.45 * min(gaps))

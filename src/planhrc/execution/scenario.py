@@ -1,0 +1,367 @@
+"""Scenario files: YAML, checked against a JSON schema, with one-line errors naming the key."""
+
+from __future__ import annotations
+
+import importlib.resources
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import jsonschema
+import yaml
+
+from planhrc.errors import InvalidValueError, PlanhrcError
+from planhrc.execution.human import Act, Intervention, OperatorSettings, Trigger
+from planhrc.execution.perceiver import PerceptionNoise
+from planhrc.execution.simrobot import Durations, Fault, FaultKind, FaultRates
+from planhrc.model.articulated import ArticulatedObject
+from planhrc.model.configuration import Configuration, Frame, Goal
+from planhrc.model.orientations import JointLimits, OrientationSet
+from planhrc.model.rotation import MotionModel
+from planhrc.planning.task import Formulation, PlanningTask
+
+
+class ScenarioError(InvalidValueError):
+    """A scenario file that cannot be read or does not describe a valid episode."""
+
+
+_NUM = {"type": "number"}
+_POS = {"type": "number", "exclusiveMinimum": 0}
+_NONNEG = {"type": "number", "minimum": 0}
+_PROB = {"type": "number", "minimum": 0, "maximum": 1}
+_ANGLES = {"type": "array", "items": {"type": ["number", "string"]}, "minItems": 1}
+
+
+def _obj(props: dict[str, Any], required: tuple[str, ...] = ()) -> dict[str, Any]:
+    return {
+        "type": "object",
+        "additionalProperties": False,
+        "properties": props,
+        "required": list(required),
+    }
+
+
+_INTERVENTION = _obj(
+    {
+        "at": _NONNEG,
+        "during_step": {"type": "integer", "minimum": 1},
+        "fraction": _PROB,
+        "after_goal": _NONNEG,
+        "on_request": _NONNEG,
+        "rotate": _obj(
+            {
+                "joint": {"type": "integer", "minimum": 1},
+                "degrees": _NUM,
+                "upstream": {"type": "boolean"},
+            },
+            ("joint", "degrees"),
+        ),
+        "turn": _obj({"degrees": _NUM}, ("degrees",)),
+        "move": _obj({"dx": _NUM, "dy": _NUM}),
+        "complete_partial": {"const": True},
+    }
+)
+
+SCHEMA: dict[str, Any] = _obj(
+    {
+        "name": {"type": "string"},
+        "description": {"type": "string"},
+        "seed": {"type": "integer"},
+        "object": _obj(
+            {
+                "links": {"type": "integer", "minimum": 1, "maximum": 64},
+                "length": _POS,
+                "width": _POS,
+                "anchored": {"type": "boolean"},
+                "orientations": {"type": "integer", "minimum": 3, "maximum": 360},
+                "angles": _ANGLES,
+                "limits": {
+                    "type": "object",
+                    "patternProperties": {"^j[0-9]+$": {"type": "string"}},
+                    "additionalProperties": False,
+                },
+                "base": {"type": "array", "items": _NUM, "minItems": 2, "maxItems": 2},
+            },
+            ("links",),
+        ),
+        "frame": {"enum": ["relative", "absolute"]},
+        "formulation": {"enum": ["relative", "absolute"]},
+        "upstream": {"type": "boolean"},
+        "initial": _ANGLES,
+        "goal": _ANGLES,
+        "planner": {"type": "string"},
+        "timeout_s": _POS,
+        "validate": {"type": "boolean"},
+        "robot": _obj(
+            {
+                "durations": _obj(
+                    {
+                        k: _NONNEG
+                        for k in ("grasp_hold_s", "grasp_move_s", "rotate_per_90_s", "release_s")
+                    }
+                ),
+                "faults": {
+                    "type": "array",
+                    "items": _obj(
+                        {
+                            "kind": {"enum": [k.value for k in FaultKind]},
+                            "motion": {"type": "integer", "minimum": 1},
+                            "fraction": {
+                                "type": "number",
+                                "exclusiveMinimum": 0,
+                                "exclusiveMaximum": 1,
+                            },
+                        },
+                        ("kind", "motion"),
+                    ),
+                },
+                "random_faults": _obj({k.value: _PROB for k in FaultKind}),
+            }
+        ),
+        "perception": _obj(
+            {
+                "mode": {"enum": ["auto", "simulated", "camera"]},
+                "sigma_deg": _NONNEG,
+                "occlusion": _PROB,
+                "tolerance_deg": _POS,
+            }
+        ),
+        "human": _obj(
+            {
+                "script": {"type": "array", "items": _INTERVENTION},
+                "random": _obj(
+                    {
+                        "rate_per_s": _NONNEG,
+                        "budget": {"type": "integer", "minimum": 0},
+                        "active_s": _NONNEG,
+                        "helps": {"type": "boolean"},
+                        "help_delay_s": _NONNEG,
+                    }
+                ),
+            }
+        ),
+        "timing": _obj(
+            {
+                "tick_s": _POS,
+                "wait_s": _POS,
+                "idle_s": _POS,
+                "settle_s": _NONNEG,
+                "time_limit_s": _POS,
+                "max_decisions": {"type": "integer", "minimum": 1},
+            }
+        ),
+    },
+    ("object", "initial", "goal"),
+)
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Simulation tick, the monitor's waits, and when an episode ends."""
+
+    tick_s: float = 0.1
+    wait_s: float = 1.0
+    idle_s: float = 1.0
+    settle_s: float = 3.0
+    time_limit_s: float = 600.0
+    max_decisions: int = 2000
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything one cooperation episode needs, validated."""
+
+    name: str
+    description: str
+    task: PlanningTask
+    planner: str = "builtin"
+    timeout_s: float = 60.0
+    validate: bool = True
+    base: tuple[float, float] | None = None
+    durations: Durations = field(default_factory=Durations)
+    faults: tuple[Fault, ...] = ()
+    fault_rates: FaultRates = field(default_factory=FaultRates)
+    perception_mode: str = "auto"
+    noise: PerceptionNoise = field(default_factory=PerceptionNoise)
+    script: tuple[Intervention, ...] = ()
+    operator: OperatorSettings | None = None
+    timing: Timing = field(default_factory=Timing)
+    seed: int = 0
+
+
+def _key(path: Any) -> str:
+    out = ""
+    for p in path:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+    return out or "(top level)"
+
+
+def schema_error(data: Any) -> str | None:
+    """The first schema violation as ``key: what is wrong; what is valid``, or None."""
+    validator = jsonschema.Draft202012Validator(SCHEMA)
+    error = jsonschema.exceptions.best_match(validator.iter_errors(data))
+    if error is None:
+        return None
+    where = _key(error.absolute_path)
+    if error.validator == "additionalProperties" and isinstance(error.instance, dict):
+        allowed = sorted(error.schema.get("properties", {}))
+        extra = sorted(k for k in error.instance if k not in allowed)
+        valid = ", ".join(allowed) if allowed else "keys of the form jK"
+        return f"{where}: unknown key {extra[0]!r}; valid keys: {valid}"
+    if error.validator == "required":
+        return f"{where}: {error.message}"
+    return f"{where}: {error.message}"
+
+
+def _build(d: dict[str, Any], src: str) -> Scenario:
+    o = d["object"]
+    if ("orientations" in o) == ("angles" in o):
+        raise ScenarioError(
+            f"{src}: object: give exactly one of 'orientations' (a count) or 'angles'"
+        )
+    where = "object"
+    try:
+        orient = (
+            OrientationSet.uniform(o["orientations"])
+            if "orientations" in o
+            else OrientationSet.from_angles(o["angles"])
+        )
+        n = o["links"]
+        limits: list[JointLimits | None] | None = None
+        if "limits" in o:
+            limits = [None] * n
+            for name, text in o["limits"].items():
+                k = int(name[1:])
+                if not 1 <= k <= n:
+                    raise ScenarioError(f"joint {name} is not in j1..j{n}")
+                limits[k - 1] = JointLimits.parse(text)
+        obj = ArticulatedObject.chain(
+            n,
+            orient,
+            anchored=o.get("anchored", False),
+            limits=limits,
+            length=o.get("length", 0.155),
+            width=o.get("width", 0.03),
+        )
+        frame = Frame(d.get("frame", "relative"))
+        where = "initial"
+        init = Configuration.from_angles(obj, frame, d["initial"])
+        where = "goal"
+        goal = Goal.from_angles(obj, frame, d["goal"])
+        where = "formulation"
+        task = PlanningTask(
+            obj,
+            init,
+            goal,
+            Formulation(d.get("formulation", "relative")),
+            MotionModel.for_object(obj, upstream=d.get("upstream", False)),
+            d.get("name", "scenario"),
+        )
+        where = "human.script"
+        script = tuple(
+            _intervention(iv, i, obj.n) for i, iv in enumerate(d.get("human", {}).get("script", []))
+        )
+        where = "robot"
+        r = d.get("robot", {})
+        faults = tuple(
+            Fault(FaultKind(f["kind"]), f["motion"], f.get("fraction", 0.5))
+            for f in r.get("faults", [])
+        )
+        p = d.get("perception", {})
+        where = "perception"
+        noise = PerceptionNoise(
+            p.get("sigma_deg", 0.0), p.get("occlusion", 0.0), p.get("tolerance_deg", 10.0)
+        )
+    except PlanhrcError as exc:
+        raise ScenarioError(f"{src}: {where}: {exc}") from None
+    h = d.get("human", {})
+    base = o.get("base")
+    return Scenario(
+        name=d.get("name", Path(src).stem),
+        description=d.get("description", ""),
+        task=task,
+        planner=d.get("planner", "builtin"),
+        timeout_s=d.get("timeout_s", 60.0),
+        validate=d.get("validate", True),
+        base=(float(base[0]), float(base[1])) if base else None,
+        durations=Durations(**r.get("durations", {})),
+        faults=faults,
+        fault_rates=FaultRates(**r.get("random_faults", {})),
+        perception_mode=p.get("mode", "auto"),
+        noise=noise,
+        script=script,
+        operator=OperatorSettings(**h["random"]) if "random" in h else None,
+        timing=Timing(**d.get("timing", {})),
+        seed=d.get("seed", 0),
+    )
+
+
+def _intervention(iv: dict[str, Any], i: int, n: int) -> Intervention:
+    triggers = [t for t in Trigger if t.value in iv]
+    acts = [a for a in Act if a.value in iv]
+    if len(triggers) != 1:
+        raise ScenarioError(
+            f"[{i}]: give exactly one trigger of at, during_step, after_goal, on_request"
+        )
+    if len(acts) != 1:
+        raise ScenarioError(
+            f"[{i}]: give exactly one action of rotate, complete_partial, turn, move"
+        )
+    trig, act = triggers[0], acts[0]
+    spec = iv[act.value] if isinstance(iv[act.value], dict) else {}
+    joint = int(spec.get("joint", 0))
+    if act is Act.ROTATE and not 1 <= joint <= n:
+        raise ScenarioError(f"[{i}].rotate.joint: j{joint} is not in j1..j{n}")
+    return Intervention(
+        trig,
+        float(iv[trig.value]),
+        act,
+        float(iv.get("fraction", 0.5)),
+        joint,
+        float(spec.get("degrees", 0.0)),
+        bool(spec.get("upstream", False)),
+        float(spec.get("dx", 0.0)),
+        float(spec.get("dy", 0.0)),
+    )
+
+
+def parse_scenario(text: str, src: str = "scenario") -> Scenario:
+    """A scenario from YAML text; every error is one line naming the key."""
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        line = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ScenarioError(
+            f"{src}: not valid YAML{line}: {getattr(exc, 'problem', exc)}"
+        ) from None
+    problem = schema_error(data)
+    if problem is not None:
+        raise ScenarioError(f"{src}: {problem}")
+    return _build(data, src)
+
+
+def shipped_scenarios() -> dict[str, str]:
+    """Names and descriptions of the scenarios shipped with planhrc."""
+    root = importlib.resources.files("planhrc") / "data" / "scenarios"
+    out = {}
+    for entry in sorted(root.iterdir(), key=lambda e: e.name):
+        if entry.name.endswith(".yaml"):
+            data = yaml.safe_load(entry.read_text())
+            out[entry.name[:-5]] = str(data.get("description", "")).strip().splitlines()[0]
+    return out
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """A scenario from a file, or a shipped one by name."""
+    path = Path(name_or_path)
+    if path.is_file():
+        return parse_scenario(path.read_text(), str(path))
+    root = importlib.resources.files("planhrc") / "data" / "scenarios"
+    entry = root / f"{name_or_path}.yaml"
+    if entry.is_file():
+        return parse_scenario(entry.read_text(), f"{name_or_path}.yaml")
+    names = ", ".join(shipped_scenarios())
+    raise ScenarioError(
+        f"no scenario file or shipped scenario {str(name_or_path)!r}; shipped: {names}"
+    )

@@ -1,0 +1,145 @@
+"""Soak testing: many seeded random episodes with random goals, faults and interventions."""
+
+from __future__ import annotations
+
+import random
+import statistics
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from planhrc.execution.episode import EpisodeSummary, build_episode
+from planhrc.execution.human import OperatorSettings
+from planhrc.execution.perceiver import PerceptionNoise
+from planhrc.execution.scenario import Scenario, Timing
+from planhrc.execution.simrobot import FaultRates
+from planhrc.model.articulated import ArticulatedObject
+from planhrc.model.configuration import Configuration, Frame, Goal
+from planhrc.model.orientations import JointLimits, OrientationSet
+from planhrc.model.rotation import MotionModel
+from planhrc.planning.exact import plan_exact
+from planhrc.planning.task import Formulation, PlanningTask
+
+
+def random_scenario(seed: int, index: int, validate: bool = True) -> tuple[Scenario, bool]:
+    """A random episode and whether its goal is reachable (by the robot, or with the human's help)."""
+    rng = random.Random(f"soak-{seed}-{index}")
+    m = rng.choice([3, 4, 6, 8, 12])
+    n = rng.randint(2, 6)
+    anchored = rng.random() < 0.15
+    limits: list[JointLimits | None] | None = None
+    if m % 4 == 0 and rng.random() < 0.1:
+        limits = [None] + [JointLimits.parse("-90:90")] * (n - 1)
+    obj = ArticulatedObject.chain(n, OrientationSet.uniform(m), anchored=anchored, limits=limits)
+    formulation = (
+        Formulation.ABSOLUTE if limits is None and rng.random() < 0.2 else Formulation.RELATIVE
+    )
+    upstream = rng.random() < 0.15
+    init = Configuration(obj, Frame.RELATIVE, tuple(rng.choice(r.positions) for r in obj.ranges))
+    goal_rel = [rng.choice(r.positions) for r in obj.ranges]
+    helps = rng.random() < 0.95
+    roll = rng.random()
+    if not anchored and roll < 0.7:
+        goal_rel[0] = init.indices[0]
+    goal = Goal.of(Configuration(obj, Frame.RELATIVE, tuple(goal_rel))).to(formulation.frame)
+    if rng.random() < 0.2:
+        targets = list(goal.targets)
+        for k in rng.sample(range(n), rng.randint(1, max(1, n - 1))):
+            targets[k] = None
+        if any(t is not None for t in targets):
+            goal = Goal(obj, goal.frame, tuple(targets))
+    task = PlanningTask(
+        obj, init, goal, formulation, MotionModel.for_object(obj, upstream), f"soak-{index}"
+    )
+    reachable = helps or plan_exact(task).solved
+    scenario = Scenario(
+        name=f"soak-{seed}-{index}",
+        description="random soak episode",
+        task=task,
+        validate=validate,
+        fault_rates=FaultRates(rng.uniform(0, 0.15), rng.uniform(0, 0.15), rng.uniform(0, 0.1))
+        if helps
+        else FaultRates(),
+        perception_mode="simulated",
+        noise=PerceptionNoise(rng.uniform(0, 2.0), rng.uniform(0, 0.05)),
+        operator=OperatorSettings(
+            rng.uniform(0.005, 0.05), rng.randint(0, 3) if helps else 0, 90.0, helps, 2.0
+        ),
+        timing=Timing(time_limit_s=900.0, max_decisions=3000),
+        seed=rng.randrange(2**31),
+    )
+    return scenario, reachable
+
+
+@dataclass
+class SoakReport:
+    """What many episodes did."""
+
+    episodes: int = 0
+    reachable: int = 0
+    reached_reachable: int = 0
+    unreachable_reached: int = 0
+    crashed: int = 0
+    crashes: list[str] = field(default_factory=list)
+    missed: list[str] = field(default_factory=list)
+    summaries: list[EpisodeSummary] = field(default_factory=list)
+    wall_s: float = 0.0
+
+    def totals(self) -> dict[str, float]:
+        """Aggregates for the report."""
+        s = self.summaries
+        if not s:
+            return {}
+        with_opt = [x for x in s if x.optimum]
+        ratio = [x.steps_executed / x.optimum for x in with_opt if x.reached and x.optimum]
+        ms = [x.decision_ms_mean for x in s]
+        return {
+            "motions_per_episode": statistics.fmean(x.motions for x in s),
+            "steps_per_episode": statistics.fmean(x.steps_executed for x in s),
+            "optimum_per_episode": statistics.fmean(x.optimum or 0 for x in s),
+            "steps_over_optimum": statistics.fmean(ratio) if ratio else 0.0,
+            "replans_per_episode": statistics.fmean(x.decisions["replan"] for x in s),
+            "resumes_per_episode": statistics.fmean(x.decisions["resume"] for x in s),
+            "waits_per_episode": statistics.fmean(x.decisions["wait"] for x in s),
+            "restores_per_episode": statistics.fmean(x.decisions["restore"] for x in s),
+            "human_events_per_episode": statistics.fmean(x.human_events for x in s),
+            "decision_ms_mean": statistics.fmean(ms),
+            "decision_ms_max": max(x.decision_ms_max for x in s),
+            "sim_s_per_episode": statistics.fmean(x.sim_time_s for x in s),
+        }
+
+
+def run_soak(
+    episodes: int,
+    seed: int,
+    validate: bool = True,
+    progress: Callable[[int, EpisodeSummary | None], None] | None = None,
+) -> SoakReport:
+    """Run the episodes; an episode that raises is counted and reported, never fatal."""
+    report = SoakReport()
+    t0 = time.perf_counter()
+    for i in range(episodes):
+        report.episodes += 1
+        summary: EpisodeSummary | None = None
+        try:
+            scenario, reachable = random_scenario(seed, i, validate)
+            summary = build_episode(scenario).run()
+        except Exception as exc:  # a soak counts and reports every failure, never dies
+            report.crashed += 1
+            tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
+            report.crashes.append(f"episode {i}: {tb}")
+        else:
+            report.summaries.append(summary)
+            if reachable:
+                report.reachable += 1
+                if summary.reached:
+                    report.reached_reachable += 1
+                else:
+                    report.missed.append(f"episode {i}: {summary.end_reason}")
+            elif summary.reached:
+                report.unreachable_reached += 1
+        if progress is not None:
+            progress(i, summary)
+    report.wall_s = time.perf_counter() - t0
+    return report

@@ -1,0 +1,179 @@
+"""Decisions as values, and the trace that records every perception, decision and motion."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from enum import StrEnum
+from pathlib import Path
+from typing import IO, Any, Protocol
+
+from planhrc.execution.robot import MotionOutcome
+from planhrc.execution.world import WorldEvent
+from planhrc.model.configuration import Configuration
+from planhrc.model.rotation import Rotation
+from planhrc.perception.types import Perception
+
+
+class DecisionKind(StrEnum):
+    """What the monitor decided (Figure 5, SPEC §5)."""
+
+    PLAN = "plan"
+    EXECUTE = "execute"
+    RESUME = "resume"
+    REPLAN = "replan"
+    WAIT = "wait"
+    GOAL_REACHED = "goal_reached"
+    MONITOR = "monitor"
+    RESTORE = "restore"
+
+
+@dataclass(frozen=True)
+class Decision:
+    """One decision with its time, the perceived and expected states, and the reason."""
+
+    time: float
+    kind: DecisionKind
+    reason: str
+    state: Configuration | None
+    step: int | None = None
+    expected: Configuration | None = None
+    plan: tuple[Rotation, ...] = ()
+    wall_s: float = 0.0
+    normative: bool | None = None
+
+    def describe(self) -> str:
+        """``t=12.0 execute a3: ...``."""
+        step = f" a{self.step + 1}" if self.step is not None else ""
+        return f"t={self.time:.1f} {self.kind.value}{step}: {self.reason}"
+
+
+class Observer(Protocol):
+    """Receives everything the loop sees and does."""
+
+    def on_perception(self, perception: Perception) -> None:
+        """A reading was taken."""
+        ...
+
+    def on_decision(self, decision: Decision) -> None:
+        """A decision was taken."""
+        ...
+
+    def on_motion(self, outcome: MotionOutcome) -> None:
+        """A robot motion ended."""
+        ...
+
+
+def _config(c: Configuration | None) -> dict[str, Any] | None:
+    if c is None:
+        return None
+    return {"frame": c.frame.value, "angles": [float(a) for a in c.angles], "text": c.describe()}
+
+
+def _rotation(r: Rotation) -> dict[str, Any]:
+    return {"joint": r.joint, "direction": r.direction.value, "moving": r.moving.value}
+
+
+def perception_json(p: Perception) -> dict[str, Any]:
+    """A perception as a JSON object."""
+    return {
+        "event": "perception",
+        "t": round(p.time, 6),
+        "certain": p.certain,
+        "state": _config(p.configuration),
+        "measured": [None if a is None else round(a, 3) for a in p.measured],
+        "issues": [i.describe() for i in p.issues],
+    }
+
+
+def decision_json(d: Decision) -> dict[str, Any]:
+    """A decision as a JSON object."""
+    return {
+        "event": "decision",
+        "t": round(d.time, 6),
+        "kind": d.kind.value,
+        "reason": d.reason,
+        "step": None if d.step is None else d.step + 1,
+        "state": _config(d.state),
+        "expected": _config(d.expected),
+        "plan": [_rotation(r) for r in d.plan],
+        "normative_ok": d.normative,
+        "wall_ms": round(d.wall_s * 1000, 3),
+    }
+
+
+def motion_json(o: MotionOutcome) -> dict[str, Any]:
+    """A motion outcome as a JSON object."""
+    return {
+        "event": "motion",
+        "t": round(o.start, 6),
+        "end": round(o.end, 6),
+        "status": o.status.value,
+        "rotation": _rotation(o.command.rotation),
+        "steps": o.command.steps,
+        "first_step": o.command.first_step + 1,
+        "steps_done": o.steps_done,
+        "degrees_done": round(o.degrees_done, 3),
+        "reason": o.reason,
+        "behaviours": [
+            {
+                "behaviour": b.behaviour.value,
+                "arm": None if b.arm is None else b.arm.value,
+                "link": b.link,
+                "start": round(b.start, 6),
+                "end": round(b.end, 6),
+                "ok": b.ok,
+                "note": b.note,
+            }
+            for b in o.behaviours
+        ],
+    }
+
+
+def world_json(e: WorldEvent) -> dict[str, Any]:
+    """A ground-truth world event (not seen by the monitor) as a JSON object."""
+    return {
+        "event": "world",
+        "t": round(e.time, 6),
+        "actor": e.actor,
+        "what": e.what,
+        "angles": [round(a, 3) for a in e.pose.angles],
+        "base": [round(v, 4) for v in e.pose.base],
+    }
+
+
+class Trace:
+    """Collects events in order and optionally streams them as JSON lines to a file."""
+
+    def __init__(self, stream: IO[str] | None = None):
+        self.events: list[dict[str, Any]] = []
+        self.decisions: list[Decision] = []
+        self.perceptions: list[Perception] = []
+        self.motions: list[MotionOutcome] = []
+        self._stream = stream
+
+    def add(self, event: dict[str, Any]) -> None:
+        """Append a JSON-able event."""
+        self.events.append(event)
+        if self._stream is not None:
+            self._stream.write(json.dumps(event) + "\n")
+
+    def on_perception(self, perception: Perception) -> None:
+        """Record a reading."""
+        self.perceptions.append(perception)
+        self.add(perception_json(perception))
+
+    def on_decision(self, decision: Decision) -> None:
+        """Record a decision."""
+        self.decisions.append(decision)
+        self.add(decision_json(decision))
+
+    def on_motion(self, outcome: MotionOutcome) -> None:
+        """Record a motion."""
+        self.motions.append(outcome)
+        self.add(motion_json(outcome))
+
+
+def read_trace(path: Path) -> list[dict[str, Any]]:
+    """The events of a JSONL trace, for replay and inspection."""
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]

@@ -1,0 +1,202 @@
+"""The simulated table: the object's true continuous pose, the clock, the human, ground truth."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+from planhrc.errors import InvalidValueError
+from planhrc.execution.robot import MotionCommand
+from planhrc.model.configuration import Configuration, Goal
+from planhrc.model.pose import ObjectPose
+from planhrc.perception.types import quantize
+
+
+def wrap180(degrees: float) -> float:
+    """An angle difference taken into [−180, 180)."""
+    return (degrees + 180.0) % 360.0 - 180.0
+
+
+@dataclass(frozen=True)
+class WorldEvent:
+    """Ground truth the monitor never sees: who changed the object, how, and when."""
+
+    time: float
+    actor: str
+    what: str
+    pose: ObjectPose
+
+
+@dataclass(frozen=True)
+class Activity:
+    """The robot motion in progress: its ordinal in the episode, command, start and duration."""
+
+    ordinal: int
+    command: MotionCommand
+    start: float
+    duration: float
+
+
+class Human(Protocol):
+    """A simulated operator: looks at the world at each tick and may change the object."""
+
+    def act(self, world: World) -> None:
+        """Do whatever is due at ``world.now()``."""
+        ...
+
+    def pending(self, world: World) -> bool:
+        """True while something is still to come that should keep the episode open."""
+        ...
+
+
+class World:
+    """The simulation's single mutable thing; its clock is the monitor's injected clock."""
+
+    def __init__(self, pose: ObjectPose, goal: Goal, tick_s: float = 0.1, start: float = 0.0):
+        if not tick_s > 0:
+            raise InvalidValueError(f"tick must be positive, got {tick_s}")
+        self.tick_s = tick_s
+        self.goal = goal
+        self.humans: list[Human] = []
+        self.events: list[WorldEvent] = []
+        self.activity: Activity | None = None
+        self.partial: MotionCommand | None = None
+        self.motions = 0
+        self.help_reason: str | None = None
+        self.help_since: float | None = None
+        self.goal_since: float | None = None
+        self._pose = pose
+        self._now = start
+        self._note_goal()
+
+    @property
+    def pose(self) -> ObjectPose:
+        """The true pose now."""
+        return self._pose
+
+    def now(self) -> float:
+        """Simulated seconds since the episode began."""
+        return self._now
+
+    def wait(self, seconds: float) -> None:
+        """Let simulated time pass in ticks; the humans act at every tick."""
+        end = self._now + max(0.0, seconds)
+        while self._now < end - 1e-9:
+            self._now = min(end, self._now + self.tick_s)
+            for h in self.humans:
+                h.act(self)
+
+    def true_configuration(self) -> Configuration | None:
+        """The configuration the pose is at, or None when some link is off the grid of O."""
+        p = quantize(self._pose.object, self._now, self._pose.angles, tolerance_deg=0.5)
+        return p.configuration
+
+    def set_pose(self, pose: ObjectPose, actor: str, what: str) -> None:
+        """Change the object (robot or human), keeping ground truth."""
+        self._pose = pose
+        self.events.append(WorldEvent(self._now, actor, what, pose))
+        self._note_goal()
+
+    def move_robot_link(self, pose: ObjectPose) -> None:
+        """A robot increment (not logged as an event; the motion outcome is)."""
+        self._pose = pose
+        self._note_goal()
+
+    def _note_goal(self) -> None:
+        c = self.true_configuration()
+        holds = c is not None and self.goal.satisfied_by(c)
+        if holds and self.goal_since is None:
+            self.goal_since = self._now
+        elif not holds:
+            self.goal_since = None
+
+    # The robot's side of the world.
+    def begin_motion(self, command: MotionCommand, duration: float) -> int:
+        """The robot starts a motion; returns its ordinal (1-based)."""
+        self.motions += 1
+        self.partial = None
+        self.activity = Activity(self.motions, command, self._now, duration)
+        return self.motions
+
+    def end_motion(self, completed: bool) -> None:
+        """The robot's motion is over; a short one is remembered for the human to complete."""
+        if self.activity is not None and not completed:
+            self.partial = self.activity.command
+        self.activity = None
+
+    # The monitor's channel to the human (Section 4.2: ask for help).
+    def request(self, reason: str, time: float) -> None:
+        """The monitor asks the human to intervene."""
+        if self.help_reason is None:
+            self.help_since = time
+        self.help_reason = reason
+
+    def withdraw(self, time: float) -> None:
+        """The monitor no longer needs help."""
+        self.help_reason = None
+        self.help_since = None
+
+    # What a human can do.
+    def rotate_joint(
+        self, joint: int, degrees: float, actor: str = "human", upstream: bool = False
+    ) -> None:
+        """Turn the links after jk (or before it, upstream) by an angle."""
+        side = " upstream" if upstream else ""
+        self.set_pose(
+            self._pose.rotated(joint, degrees, upstream=upstream),
+            actor,
+            f"rotate j{joint}{side} by {degrees:+.1f} deg",
+        )
+
+    def turn_object(self, degrees: float, actor: str = "human") -> None:
+        """Turn the whole object about j1."""
+        self.set_pose(
+            self._pose.rotated(1, degrees), actor, f"turn the object by {degrees:+.1f} deg"
+        )
+
+    def move_object(self, dx: float, dy: float, actor: str = "human") -> None:
+        """Slide the object on the table."""
+        b = self._pose.base
+        pose = ObjectPose(self._pose.object, (b[0] + dx, b[1] + dy), self._pose.angles)
+        self.set_pose(pose, actor, f"move the object by ({dx:+.3f}, {dy:+.3f}) m")
+
+    def complete_partial(self, actor: str = "human") -> bool:
+        """Finish the robot's last short rotation (Figure 17); False if there is none."""
+        cmd = self.partial
+        if cmd is None:
+            return False
+        k = cmd.rotation.joint
+        rest = wrap180(cmd.target_relative - self._pose.relative_angles()[k - 1])
+        upstream = cmd.moving_link < cmd.held_link
+        pose = self._pose.rotated(k, -rest if upstream else rest, upstream=upstream)
+        self.partial = None
+        self.set_pose(pose, actor, f"complete the robot's rotation of j{k} ({rest:+.1f} deg)")
+        return True
+
+    def snap(self, actor: str = "human") -> None:
+        """Put every joint on the nearest value of O within its range (a helpful tidy-up)."""
+        obj = self._pose.object
+        o = obj.orientations
+        pose = self._pose
+        for k in range(1, obj.n + 1):
+            r = pose.relative_angles()[k - 1]
+            best = min(obj.range(k).positions, key=lambda i: abs(wrap180(float(o.angle(i)) - r)))
+            d = wrap180(float(o.angle(best)) - r)
+            if abs(d) > 1e-6:
+                pose = pose.rotated(k, d)
+        if pose != self._pose:
+            self.set_pose(pose, actor, "square every link up with the grid of O")
+
+    def quiet(self) -> bool:
+        """True when no human has anything still to come."""
+        return not any(h.pending(self) for h in self.humans)
+
+
+def heading_fix(world: World) -> float | None:
+    """The turn giving l1 the goal's heading when the goal fixes j1 (θr_1 = θa_1) and l1 is off it."""
+    t = world.goal.targets[0]
+    if t is None:
+        return None
+    d = wrap180(float(world.goal.object.orientations.angle(t)) - world.pose.angles[0])
+    return None if math.isclose(d, 0.0, abs_tol=1e-6) else d
