@@ -1,0 +1,99 @@
+"""The object-description file (YAML or JSON) that ``planhrc perceive --object`` reads.
+
+links: 5                  # a count, or a list of {length, width, marker}
+length: 0.155             # metres, default for every link (the paper's wooden object)
+width: 0.03
+markers: [0, 1, 2, 3, 4]  # optional: marker id of l1..ln (default k−1)
+orientations: 8           # |O| (uniform, resolution 360/|O|), or a list of angles
+circular: true            # only for an explicit list (default: a full ring or not)
+anchored: false
+limits: {j2: "-90:90"}    # optional joint limits, LO:HI in degrees
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from planhrc.errors import InvalidValueError
+from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH, ArticulatedObject, Link
+from planhrc.model.orientations import JointLimits, OrientationSet
+
+KEYS = {"links", "length", "width", "markers", "orientations", "circular", "anchored", "limits"}
+
+
+def load_object(path: Path) -> ArticulatedObject:
+    """Read an object description from a ``.yaml``/``.yml`` or ``.json`` file."""
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InvalidValueError(f"{path}: cannot read the object file ({exc.strerror})") from None
+    try:
+        data = json.loads(text) if path.suffix == ".json" else yaml.safe_load(text)
+    except (json.JSONDecodeError, yaml.YAMLError) as exc:
+        raise InvalidValueError(f"{path}: not valid YAML/JSON: {exc}") from None
+    if not isinstance(data, dict):
+        raise InvalidValueError(f"{path}: the object file must be a mapping of {sorted(KEYS)}")
+    try:
+        return object_from_dict(data)
+    except InvalidValueError as exc:
+        raise InvalidValueError(f"{path}: {exc}") from None
+
+
+def object_from_dict(data: dict[str, Any]) -> ArticulatedObject:
+    """Build the object a description mapping describes (see the module docstring)."""
+    unknown = set(data) - KEYS
+    if unknown:
+        raise InvalidValueError(f"unknown keys {sorted(unknown)}; known: {sorted(KEYS)}")
+    if "links" not in data or "orientations" not in data:
+        raise InvalidValueError("an object needs 'links' and 'orientations'")
+    length = float(data.get("length", DEFAULT_LENGTH))
+    width = float(data.get("width", DEFAULT_WIDTH))
+    spec = data["links"]
+    if isinstance(spec, int) and not isinstance(spec, bool):
+        markers = data.get("markers", list(range(spec)))
+        if not isinstance(markers, list) or len(markers) != spec:
+            raise InvalidValueError(f"'markers' must list {spec} marker ids, one per link")
+        links = tuple(Link(length, width, int(m)) for m in markers)
+    elif isinstance(spec, list) and spec:
+        links = tuple(_link(item, k, length, width) for k, item in enumerate(spec))
+    else:
+        raise InvalidValueError("'links' must be a positive count or a list of links")
+    orient = data["orientations"]
+    if isinstance(orient, int) and not isinstance(orient, bool):
+        o = OrientationSet.uniform(orient)
+    elif isinstance(orient, list):
+        circular = data.get("circular")
+        o = OrientationSet.from_angles(orient, None if circular is None else bool(circular))
+    else:
+        raise InvalidValueError("'orientations' must be |O| or a list of angles")
+    anchored = bool(data.get("anchored", False))
+    return ArticulatedObject(links, o, anchored, _limits(data.get("limits") or {}, len(links)))
+
+
+def _link(item: Any, k: int, length: float, width: float) -> Link:
+    if not isinstance(item, dict) or set(item) - {"length", "width", "marker"}:
+        raise InvalidValueError(f"link l{k + 1} must be a mapping of length, width, marker")
+    return Link(
+        float(item.get("length", length)),
+        float(item.get("width", width)),
+        int(item.get("marker", k)),
+    )
+
+
+def _limits(spec: Any, n: int) -> tuple[JointLimits | None, ...]:
+    if not isinstance(spec, dict):
+        raise InvalidValueError("'limits' must map joints to LO:HI, e.g. {j2: '-90:90'}")
+    out: list[JointLimits | None] = [None] * n
+    for joint, text in spec.items():
+        try:
+            k = int(str(joint).lstrip("jJ"))
+        except ValueError:
+            raise InvalidValueError(f"limits: {joint!r} is not a joint jK") from None
+        if not 1 <= k <= n:
+            raise InvalidValueError(f"limits: joint j{k} is not in j1..j{n}")
+        out[k - 1] = JointLimits.parse(str(text))
+    return tuple(out) if any(out) else ()

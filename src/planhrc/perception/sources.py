@@ -1,0 +1,122 @@
+"""Where frames come from: the simulated camera, image files, a video device."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import cv2
+import numpy as np
+
+from planhrc.errors import ExternalToolError, InvalidValueError
+from planhrc.model.pose import ObjectPose
+from planhrc.perception.convention import DEFAULT_CONVENTION, Homography, MarkerConvention
+from planhrc.perception.render import (
+    NO_DEGRADATION,
+    Camera,
+    Image,
+    Imaging,
+    RenderedFrame,
+    Scene,
+    render,
+)
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One image and, when the source knows it (the simulator), its table-to-image homography."""
+
+    image: Image
+    homography: Homography | None = None
+
+
+class FrameSource(Protocol):
+    """Anything that yields the camera's next frame."""
+
+    def grab(self) -> Frame:
+        """The next frame."""
+        ...
+
+
+SceneFn = Callable[[], ObjectPose | Scene]
+
+
+class SimulatedFrames:
+    """Renders whatever the scene callable returns now (the simulator's ground truth pose)."""
+
+    def __init__(
+        self,
+        scene: SceneFn,
+        camera: Camera | None = None,
+        convention: MarkerConvention = DEFAULT_CONVENTION,
+        imaging: Imaging = NO_DEGRADATION,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        self.scene = scene
+        self.camera = camera
+        self.convention = convention
+        self.imaging = imaging
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self.last: RenderedFrame | None = None
+
+    def grab(self) -> Frame:
+        """Render the current scene; ``camera=None`` frames the object wherever it lies."""
+        s = self.scene()
+        scene = s if isinstance(s, Scene) else Scene(s)
+        camera = self.camera or Camera.framing(scene.pose, margin=max(0.1, _longest(scene)))
+        self.last = render(scene, camera, self.convention, self.imaging, self.rng)
+        return Frame(self.last.image, self.last.homography)
+
+
+def _longest(scene: Scene) -> float:
+    return max(link.length for link in scene.pose.object.links) * 0.5
+
+
+class ImageFiles:
+    """Still images read from files, one per grab, cycling (a single file is a still camera)."""
+
+    def __init__(self, paths: Sequence[Path], homography: Homography | None = None) -> None:
+        if not paths:
+            raise InvalidValueError("no image files given")
+        self.paths = list(paths)
+        self.homography = homography
+        self._next = 0
+
+    def grab(self) -> Frame:
+        """Read the next file."""
+        path = self.paths[self._next % len(self.paths)]
+        self._next += 1
+        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        if image is None:
+            raise InvalidValueError(f"{path}: not a readable image file")
+        return Frame(np.asarray(image, dtype=np.uint8), self.homography)
+
+
+class VideoDevice:
+    """A camera through OpenCV's VideoCapture (``/dev/videoN`` or any index OpenCV accepts)."""
+
+    def __init__(self, index: int, homography: Homography | None = None) -> None:
+        self.index = index
+        self.homography = homography
+        logging = cv2.utils.logging
+        previous = logging.getLogLevel()
+        logging.setLogLevel(logging.LOG_LEVEL_SILENT)  # the error below says it in one line
+        try:
+            self._capture = cv2.VideoCapture(index)
+        finally:
+            logging.setLogLevel(previous)
+        if not self._capture.isOpened():
+            raise ExternalToolError(f"cannot open video device {index}")
+
+    def grab(self) -> Frame:
+        """The device's next frame."""
+        ok, image = self._capture.read()
+        if not ok or image is None:
+            raise ExternalToolError(f"video device {self.index} returned no frame")
+        return Frame(np.asarray(image, dtype=np.uint8), self.homography)
+
+    def close(self) -> None:
+        """Release the device."""
+        self._capture.release()
