@@ -16,6 +16,7 @@ from planhrc.execution.simrobot import Fault, FaultKind, SimulatedRobot
 from planhrc.execution.soak import random_scenario, run_soak
 from planhrc.execution.trace import DecisionKind as K
 from planhrc.execution.world import World
+from planhrc.knowledge.base import MemoryKnowledgeBase
 from planhrc.knowledge.state import compatible, state_of
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
@@ -218,6 +219,18 @@ def test_no_plan_and_no_help_waits_without_acting() -> None:
     assert not summary.reached and summary.end_reason == "time limit"
     assert set(kinds(ep)) == {K.WAIT} and not ep.trace.motions
     assert ep.world.help_reason is not None and "no plan" in ep.world.help_reason
+
+
+def test_a_failed_plan_does_not_record_a_stale_perception() -> None:
+    # the knowledge base holds one entry per certain perception, at the time it was taken
+    sc = scenario(
+        "timing: {time_limit_s: 5}\n", THREE.replace("goal: [0, 270, 0]", "goal: [90, 0, 0]")
+    )
+    ep = build_episode(sc)
+    ep.run()
+    kb = ep.monitor.kb
+    assert isinstance(kb, MemoryKnowledgeBase)
+    assert [t for t, _ in kb.history] == [p.time for p in ep.trace.perceptions if p.certain]
 
 
 def test_uncertain_perception_never_acts() -> None:

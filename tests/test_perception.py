@@ -190,3 +190,14 @@ def test_camera_perceiver_follows_the_simulated_scene() -> None:
     flicker = CameraPerceiver.simulated(PAPER, lambda: next(poses), seed=2)
     p = flicker.perceive(4.0)
     assert not p.certain and {i.link for i in p.issues} == {3, 4, 5}
+
+
+def test_a_link_between_two_values_of_a_fine_o_is_uncertain_not_snapped() -> None:
+    # O of 24 values is 15 deg apart: a tolerance of 10 deg would accept a link stopped at 7.4 deg
+    # as 0 with certainty. The reader keeps the tolerance under half a gap (safe_tolerance).
+    obj = ArticulatedObject.chain(3, OrientationSet.uniform(24))
+    pose = ObjectPose(obj, (0.0, 0.0), (0.0, 7.4, 0.0))
+    frame = render(Scene(pose), Camera.framing(pose, 0.1))
+    p = SceneReader(obj, tolerance_deg=10.0).read(frame.image, 0.0, frame.homography).perception
+    assert p.configuration is None and not p.certain
+    assert [i.link for i in p.issues] == [2] and "tolerance" in p.issues[0].reason

@@ -191,7 +191,7 @@ def cmd_check(args: argparse.Namespace, console: Console) -> int:
 
 
 def _check(kb: Any, args: argparse.Namespace, console: Console) -> int:
-    from planhrc.model.orientations import to_angle
+    from planhrc.model.orientations import normalize, to_angle
     from planhrc.pddl.names import orientation_name
 
     if args.perceived:
@@ -200,7 +200,7 @@ def _check(kb: Any, args: argparse.Namespace, console: Console) -> int:
             joint, sep, deg = item.partition("=")
             if not sep:
                 raise InvalidValueError(f"--perceived {item!r}: write jK=DEGREES")
-            angle = to_angle(deg) % 360
+            angle = normalize(to_angle(deg))
             facts.append(("hasorientation", orientation_name(angle), joint.strip().lower()))
         kb.perceive_facts(facts, 0.0)
     verdict = kb.check()

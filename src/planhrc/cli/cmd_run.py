@@ -13,7 +13,7 @@ from rich.live import Live
 from rich.progress import Progress
 from rich.table import Table
 
-from planhrc.errors import PlannerError
+from planhrc.errors import UnsupportedError
 from planhrc.execution.episode import (
     Episode,
     EpisodeSummary,
@@ -76,7 +76,9 @@ def _knowledge(args: argparse.Namespace, scenario: Scenario) -> tuple[KnowledgeB
         try:
             return ontology_knowledge_base(scenario), "ontology (owlready2)"
         except ImportError as exc:
-            raise PlannerError(f"--kb ontology: the ontology is not available: {exc}") from None
+            raise UnsupportedError(
+                f"--kb ontology: the ontology is not available (pip install planhrc[ontology]): {exc}"
+            ) from None
     return default_knowledge_base(scenario)
 
 

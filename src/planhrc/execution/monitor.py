@@ -17,7 +17,14 @@ from planhrc.execution.trace import Decision, DecisionKind, Observer
 from planhrc.knowledge.base import KnowledgeBase, first_compatible
 from planhrc.knowledge.state import State, compatible
 from planhrc.model.configuration import Configuration, Goal
-from planhrc.model.rotation import MotionModel, Rotation, apply_rotation, can_apply, replay
+from planhrc.model.rotation import (
+    MotionModel,
+    Rotation,
+    apply_rotation,
+    can_apply,
+    merge_rotations,
+    replay,
+)
 from planhrc.pddl.encoding import Encoding
 from planhrc.perception.types import Perceiver
 from planhrc.planning.backend import PlannerBackend
@@ -91,6 +98,7 @@ class Monitor:
         self.plan: tuple[Rotation, ...] | None = None
         self.configs: list[Configuration] = []
         self.next = 0
+        self.perceived: State | None = None  # the state of the last certain perception
         self.stuck: State | None = None
         self.planned_once = False
         knowledge.set_goal(goal, settings.formulation)
@@ -105,7 +113,7 @@ class Monitor:
             reason = f"perception uncertain ({p.describe()}); re-perceiving, asking the human"
             return (self._wait(reason, None, t0),)
         config = p.configuration
-        s = self.kb.perceive(config, now)
+        s = self.perceived = self.kb.perceive(config, now)
         if compatible(s, self.kb.goal_state()):
             kind = DecisionKind.MONITOR if self.at_goal else DecisionKind.GOAL_REACHED
             self.at_goal = True
@@ -172,10 +180,7 @@ class Monitor:
     ) -> tuple[Decision, ...]:
         """Run a_j, merged with the equal steps that follow it, on the robot."""
         assert self.plan is not None
-        rotation = self.plan[j]
-        m = 1
-        while j + m < len(self.plan) and self.plan[j + m] == rotation:
-            m += 1
+        rotation, m = merge_rotations(self.plan[j:])[0]
         normative = compatible(s, self.kb.preconditions(j))
         if not normative:  # never start a motion from a state failing its normative check
             return (self._plan(config, DecisionKind.REPLAN, f"pre(a{j + 1}) does not hold", t0),)
@@ -207,7 +212,8 @@ class Monitor:
         )
         result = plan_and_validate(Encoding.native(task), s.planner, s.timeout_s, s.validate)
         if not result.status.solved or result.valid is False:
-            self.plan, self.stuck = None, self.kb.perceive(config, self.clock.now())
+            # the state planned from, as perceived: not written to the knowledge base again
+            self.plan, self.stuck = None, self.perceived
             verdict = (
                 "VAL rejected the plan"
                 if result.status.solved

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import itertools
 import random
 from dataclasses import dataclass, field
 
 from planhrc.errors import InvalidValueError
 from planhrc.execution.world import World
 from planhrc.model.orientations import OrientationSet
-from planhrc.perception.types import Perception, quantize
+from planhrc.perception.types import Perception, quantize, safe_tolerance
 
 
 @dataclass(frozen=True)
@@ -50,7 +49,4 @@ class SimulatedPerceiver:
 
     def tolerance(self, orientations: OrientationSet) -> float:
         """The tolerance, kept under half the smallest gap of O so no reading snaps wrongly."""
-        angles = [float(a) for a in orientations.angles]
-        gaps = [b - a for a, b in itertools.pairwise(angles)]
-        gaps.append(angles[0] + 360.0 - angles[-1])
-        return min(self.noise.tolerance_deg, 0.45 * min(gaps))
+        return safe_tolerance(orientations, self.noise.tolerance_deg)

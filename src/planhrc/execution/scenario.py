@@ -14,7 +14,7 @@ from planhrc.errors import InvalidValueError, PlanhrcError
 from planhrc.execution.human import Act, Intervention, OperatorSettings, Trigger
 from planhrc.execution.perceiver import PerceptionNoise
 from planhrc.execution.simrobot import Durations, Fault, FaultKind, FaultRates
-from planhrc.model.articulated import ArticulatedObject
+from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH, ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel
@@ -221,28 +221,7 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
         )
     where = "object"
     try:
-        orient = (
-            OrientationSet.uniform(o["orientations"])
-            if "orientations" in o
-            else OrientationSet.from_angles(o["angles"])
-        )
-        n = o["links"]
-        limits: list[JointLimits | None] | None = None
-        if "limits" in o:
-            limits = [None] * n
-            for name, text in o["limits"].items():
-                k = int(name[1:])
-                if not 1 <= k <= n:
-                    raise ScenarioError(f"joint {name} is not in j1..j{n}")
-                limits[k - 1] = JointLimits.parse(text)
-        obj = ArticulatedObject.chain(
-            n,
-            orient,
-            anchored=o.get("anchored", False),
-            limits=limits,
-            length=o.get("length", 0.155),
-            width=o.get("width", 0.03),
-        )
+        obj = _object(o)
         frame = Frame(d.get("frame", "relative"))
         where = "initial"
         init = Configuration.from_angles(obj, frame, d["initial"])
@@ -293,6 +272,32 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
         operator=OperatorSettings(**h["random"]) if "random" in h else None,
         timing=Timing(**d.get("timing", {})),
         seed=d.get("seed", 0),
+    )
+
+
+def _object(o: dict[str, Any]) -> ArticulatedObject:
+    """The scenario's ``object`` section (already schema-checked) as an articulated object."""
+    orient = (
+        OrientationSet.uniform(o["orientations"])
+        if "orientations" in o
+        else OrientationSet.from_angles(o["angles"])
+    )
+    n = o["links"]
+    limits: list[JointLimits | None] | None = None
+    if "limits" in o:
+        limits = [None] * n
+        for name, text in o["limits"].items():
+            k = int(name[1:])
+            if not 1 <= k <= n:
+                raise ScenarioError(f"joint {name} is not in j1..j{n}")
+            limits[k - 1] = JointLimits.parse(text)
+    return ArticulatedObject.chain(
+        n,
+        orient,
+        anchored=o.get("anchored", False),
+        limits=limits,
+        length=o.get("length", DEFAULT_LENGTH),
+        width=o.get("width", DEFAULT_WIDTH),
     )
 
 

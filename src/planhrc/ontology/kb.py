@@ -13,8 +13,8 @@ from pathlib import Path
 from typing import Any
 
 from planhrc.errors import InvalidValueError
-from planhrc.knowledge.base import KnowledgeBase
-from planhrc.knowledge.state import Fact, State, goal_facts, state_of
+from planhrc.knowledge.base import KnowledgeBase, first_compatible
+from planhrc.knowledge.state import Fact, State, compatible, goal_facts, state_of
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Goal
 from planhrc.model.rotation import MotionModel, Rotation, replay
@@ -162,15 +162,11 @@ class OntologyKnowledgeBase:
 
     def compatible(self, required: State) -> bool:
         """D(s_c) ⊑ D(required): every predicate of ``required`` holds in the perceived state."""
-        return required <= self._current
+        return compatible(self._current, required)
 
     def first_compatible(self, start: int = 0) -> int | None:
         """The first expected state (from ``start``) the perceived state is compatible with."""
-        current = self._current
-        for i in range(start, len(self._expected)):
-            if self._expected[i] <= current:
-                return i
-        return None
+        return first_compatible(self._current, self._expected, start)
 
     def compatible_in_abox(self, required: str, state: str = PERCEIVED) -> bool:
         """The same question answered by reading both State individuals from the ABox."""

@@ -10,21 +10,23 @@ they are the cause. The reasoner runs on a serialised copy: the knowledge base i
 from __future__ import annotations
 
 import os
-import subprocess
 import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import owlready2 as ow
 
 from planhrc.errors import ExternalToolError
 from planhrc.model.orientations import format_angle, to_angle
+from planhrc.planning.process import Exit, run_process
 
 _Triple = tuple[int, int, Any]
 #: A short-lived JVM: client compiler and serial GC start HermiT about twice as fast.
 _JVM_FLAGS = ("-Xmx1000M", "-XX:TieredStopAtLevel=1", "-XX:+UseSerialGC", "-Xshare:auto")
+HERMIT_TIMEOUT_S = 120.0
 
 
 @dataclass(frozen=True)
@@ -78,22 +80,28 @@ def run_hermit(world: Any, keep: Callable[[int, int, Any], bool] | None = None) 
         os.unlink(name)
 
 
-def hermit_file(path: str | os.PathLike[str]) -> tuple[bool, str]:
+def hermit_file(
+    path: str | os.PathLike[str], timeout_s: float = HERMIT_TIMEOUT_S
+) -> tuple[bool, str]:
     """HermiT (and its OWL API parser, the one Protégé uses) on an ontology file."""
     hermit = os.path.join(os.path.dirname(ow.__file__), "hermit")
     cmd = [ow.JAVA_EXE, *_JVM_FLAGS, "-cp", f"{hermit}:{hermit}/HermiT.jar"]
     cmd += ["org.semanticweb.HermiT.cli.CommandLine", "-k", "-I", f"file://{os.path.abspath(path)}"]
     try:
-        proc = subprocess.run(cmd, capture_output=True, timeout=120, check=False)
-    except FileNotFoundError as exc:
+        proc = run_process(cmd, cwd=Path(tempfile.gettempdir()), timeout_s=timeout_s)
+    except ExternalToolError as exc:
         raise ExternalToolError(f"java is needed to run HermiT: {exc}") from None
-    text = (proc.stdout + proc.stderr).decode(errors="replace").strip()
+    if proc.exit is Exit.TIMEOUT:
+        raise ExternalToolError(f"HermiT did not finish within {timeout_s:g} s")
+    text = (proc.stdout + proc.stderr).strip()
     first = text.splitlines()[0] if text else ""
-    if proc.returncode == 0:
+    if proc.exit is Exit.EXITED and proc.returncode == 0:
         return True, first
     if "Inconsistent" in text:
         return False, first
-    raise ExternalToolError(f"HermiT failed (exit {proc.returncode}): {text[-500:]}")
+    raise ExternalToolError(
+        f"HermiT failed ({proc.exit.value}, code {proc.returncode}): {text[-500:]}"
+    )
 
 
 def _angle(ind: Any) -> str:

@@ -17,7 +17,7 @@ from planhrc.perception.convention import (
     marker_size,
 )
 from planhrc.perception.detect import MarkerDetector, MarkerObservation, calibrate_homography
-from planhrc.perception.types import LinkIssue, Perception, quantize
+from planhrc.perception.types import LinkIssue, Perception, quantize, safe_tolerance
 
 
 @dataclass(frozen=True)
@@ -55,7 +55,7 @@ class SceneReader:
         self.object = obj
         self.convention = convention
         self.homography = homography
-        self.tolerance_deg = tolerance_deg
+        self.tolerance_deg = safe_tolerance(obj.orientations, tolerance_deg)
         self.max_spread_deg = max_spread_deg
         self.detector = detector or MarkerDetector(convention.dictionary)
 

@@ -18,7 +18,7 @@ from planhrc.model.orientations import OrientationSet
 from planhrc.model.pose import ObjectPose
 from planhrc.perception.analysis import SceneReader
 from planhrc.perception.convention import FloatArray, MarkerConvention, marker_corners, marker_size
-from planhrc.perception.render import Camera, Hand, Imaging, Scene, render
+from planhrc.perception.render import Camera, Hand, Imaging, Scene, link_rect, render
 from planhrc.perception.types import Perception
 
 
@@ -52,11 +52,7 @@ def self_overlapping(pose: ObjectPose) -> bool:
     pts = pose.joints()
     rects, labels = [], []
     for k, (link, a) in enumerate(zip(pose.object.links, pose.angles, strict=True)):
-        t = math.radians(a)
-        u = np.array([math.cos(t), math.sin(t)])
-        v = np.array([-u[1], u[0]]) * link.width / 2
-        s, e = np.array(pts[k]), np.array(pts[k + 1])
-        rects.append(np.array([s + v, e + v, e - v, s - v]))
+        rects.append(link_rect(pts[k], a, link.length, link.width))
         labels.append(marker_corners(pose.link_centres()[k], a, link.width * 1.1))
     for i in range(len(rects)):
         for j in range(len(rects)):

@@ -149,8 +149,11 @@ def marker_image(dictionary: str, marker_id: int) -> Image:
     """The printed marker (black border and bits), 16 px per cell."""
     d = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, dictionary))
     cells = d.markerSize + 2
-    img = cv2.aruco.generateImageMarker(d, marker_id, cells * 16, borderBits=1)
-    return np.asarray(img, dtype=np.uint8)
+    img = np.asarray(
+        cv2.aruco.generateImageMarker(d, marker_id, cells * 16, borderBits=1), np.uint8
+    )
+    img.setflags(write=False)  # shared by the cache: nobody may draw on it
+    return img
 
 
 def render(
@@ -173,7 +176,7 @@ def render(
     pose = scene.pose
     joints = pose.joints()
     for k, (link, angle) in enumerate(zip(pose.object.links, pose.angles, strict=True)):
-        rect = _link_rect(joints[k], angle, link.length, link.width)
+        rect = link_rect(joints[k], angle, link.length, link.width)
         px = hom.to_image(rect)
         _fill(img, px, WOOD)
         cv2.polylines(img, [_fixed(px)], True, WOOD_EDGE, 1, cv2.LINE_AA, _SHIFT)
@@ -271,7 +274,8 @@ def _draw_marker(
     img[y0:y1, x0:x1] = (roi * (1 - a) + tile[:, :, None].astype(np.float32) * a).astype(np.uint8)
 
 
-def _link_rect(start: Sequence[float], angle: float, length: float, width: float) -> FloatArray:
+def link_rect(start: Sequence[float], angle: float, length: float, width: float) -> FloatArray:
+    """A link's four corners on the table, from its joint end, angle (degrees) and size."""
     t = math.radians(angle)
     u = np.array([math.cos(t), math.sin(t)])
     v = np.array([-u[1], u[0]]) * width / 2

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame
-from planhrc.model.orientations import format_angle
+from planhrc.model.orientations import OrientationSet, format_angle
 
 
 @dataclass(frozen=True)
@@ -50,6 +51,18 @@ class Perceiver(Protocol):
     def perceive(self, time: float) -> Perception:
         """A fresh reading at the given time."""
         ...
+
+
+def safe_tolerance(orientations: OrientationSet, tolerance_deg: float) -> float:
+    """The tolerance, kept under half the smallest gap of O so that no reading snaps wrongly.
+
+    With a tolerance of half a gap or more, a link stopped between two values of O would be
+    read as one of them, with certainty: a silently wrong configuration (SPEC §6).
+    """
+    angles = [float(a) for a in orientations.angles]
+    gaps = [b - a for a, b in itertools.pairwise(angles)]
+    gaps.append(angles[0] + 360.0 - angles[-1])
+    return min(tolerance_deg, 0.45 * min(gaps))
 
 
 def quantize(
