@@ -238,8 +238,7 @@ def test_expected_states_by_eq_6_7_match_replay(walk) -> None:
         assert kb.compatible(kb.preconditions(j))
         first = kb.first_compatible()
         assert first is not None and first <= j and kb.expected()[first] == kb.current()
-        if not obj.bounded:  # bounded absolute steps also require the neighbour's orientation
-            assert kb.preconditions(j) == core
+        assert kb.preconditions(j) == core
 
 
 def test_plan_step_individuals_carry_params_pre_and_effects() -> None:

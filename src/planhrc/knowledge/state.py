@@ -74,19 +74,31 @@ def expected_states(
     return tuple(state_of(c, formulation) for c in replay(initial, plan))
 
 
-def precondition_facts(
-    rotation: Rotation, before: Configuration, formulation: Formulation
-) -> State:
-    """The fluent (normative) preconditions of a step's ground action from a state (Section 4.2)."""
+def precondition_facts(rotation: Rotation, before: Configuration, formulation: Formulation) -> State:
+    """The fluent (normative) preconditions of a step's ground action from a state (Section 4.2).
+
+    These are the HasOrientation atoms of the generated domain's precondition on j1..jn (the
+    reference joint j0 of bounded absolute problems is static and never perceived).
+    """
     o = before.object.orientations
     k = rotation.joint
+
+    def has(joint: int, index: int) -> Fact:
+        return ("hasorientation", _orientation(o, index), joint_name(joint))
+
     if formulation is Formulation.RELATIVE:
         r = before.relative_indices()
-        facts = {("hasorientation", _orientation(o, r[k - 1]), joint_name(k))}
+        facts = {has(k, r[k - 1])}
         if rotation.moving is MovingSide.UPSTREAM:
-            facts.add(("hasorientation", _orientation(o, r[0]), "j1"))
+            facts.add(has(1, r[0]))
         return frozenset(facts)
     a = before.to(Frame.ABSOLUTE).indices
-    if rotation.moving is MovingSide.UPSTREAM:
+    bounded = before.object.bounded
+    if rotation.moving is MovingSide.DOWNSTREAM:
+        facts = {has(k, a[k - 1])}
+        if bounded and k >= 2:
+            facts.add(has(k - 1, a[k - 2]))
+        return frozenset(facts)
+    if not bounded:
         return frozenset()
-    return frozenset({("hasorientation", _orientation(o, a[k - 1]), joint_name(k))})
+    return frozenset({has(k - 1, a[k - 2]), has(k, a[k - 1]), has(1, a[0])})
