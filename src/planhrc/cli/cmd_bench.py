@@ -3,20 +3,18 @@
 from __future__ import annotations
 
 import argparse
-import csv
-import statistics
-import time
+import math
 from pathlib import Path
 from typing import Any
 
 from rich.console import Console
-from rich.progress import Progress
+from rich.markup import escape
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from planhrc.cli.parsing import csv_values, int_range
-from planhrc.pddl.encoding import Encoding
-from planhrc.planning.backend import available_planners, get_planner
-from planhrc.planning.service import plan_and_validate
+from planhrc.errors import InvalidValueError
+from planhrc.planning.backend import PlannerBackend, get_planner
 from planhrc.planning.task import Formulation
 
 
@@ -25,82 +23,161 @@ def register(sub: Any) -> None:
     p = sub.add_parser("bench", help="time planners over the paper's instance grid (SPEC §7)")
     p.add_argument("--links", type=int_range, default=list(range(4, 21)), help="e.g. 4..20")
     p.add_argument("--orientations", type=int_range, default=list(range(3, 13)), help="e.g. 3..12")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="seed of the random configurations")
     p.add_argument("--formulations", type=csv_values, default=["relative", "absolute"])
-    p.add_argument("--planners", type=csv_values, default=["builtin"])
-    p.add_argument("--runs", type=int, default=10, help="repetitions per instance")
-    p.add_argument("--timeout", type=float, default=300.0, help="seconds per run")
-    p.add_argument("--validate", action="store_true", help="also run VAL on every plan")
-    p.add_argument("--csv", type=Path, help="write one row per run")
+    p.add_argument(
+        "--planners",
+        type=csv_values,
+        default=["builtin"],
+        help="comma-separated names (see `planhrc planners`); a portfolio as a+b",
+    )
+    p.add_argument("--runs", type=int, default=10, help="repetitions per instance (default 10)")
+    p.add_argument("--timeout", type=float, default=300.0, help="seconds per run (default 300)")
+    p.add_argument("--no-validate", action="store_true", help="skip VAL on the plans")
+    p.add_argument(
+        "--csv",
+        type=Path,
+        default=Path("planhrc-bench/bench.csv"),
+        help="one row per run; finished runs already in it are skipped (resume)",
+    )
+    p.add_argument("--plots", type=Path, help="chart directory (default: next to the CSV)")
+    p.add_argument("--no-plots", action="store_true", help="do not draw charts")
+    p.add_argument("--markdown", type=Path, help="also write the summary as a Markdown table")
     p.set_defaults(run=cmd_bench)
     q = sub.add_parser("planners", help="list planner backends and whether they are available")
     q.set_defaults(run=cmd_planners)
 
 
 def cmd_planners(args: argparse.Namespace, console: Console) -> int:
-    """``planhrc planners``."""
-    table = Table("planner", "description")
-    for name, desc in sorted(available_planners().items()):
-        table.add_row(name, desc)
+    """``planhrc planners``: every registered backend, available or with the reason it is not."""
+    from planhrc.planners.registry import list_planners
+
+    table = Table("planner", "available", "description")
+    for a in list_planners():
+        state = "[green]yes[/]" if a.available else f"[yellow]no[/]: {escape(a.reason or '')}"
+        table.add_row(a.name, state, escape(a.description))
     console.print(table)
+    console.print(
+        "also: fast-downward:ALIAS|SEARCH, lapkt:PLANNER, command:'TEMPLATE {domain} {problem} "
+        "{plan}', a,b (first valid), shortest:a,b"
+    )
     return 0
+
+
+def _backends(names: list[str], console: Console) -> dict[str, PlannerBackend]:
+    from planhrc.planners.registry import ENTRIES, PRESETS, availability
+
+    out: dict[str, PlannerBackend] = {}
+    for name in names:
+        spec = name.replace("+", ",")
+        if spec in ENTRIES or spec in PRESETS:
+            a = availability(spec)
+            if not a.available:
+                console.print(f"[yellow]skipping {name}[/]: {escape(a.reason or '')}")
+                continue
+        out[name] = get_planner(spec)
+    if not out:
+        raise InvalidValueError("none of the requested planners is available here")
+    return out
 
 
 def cmd_bench(args: argparse.Namespace, console: Console) -> int:
-    """``planhrc bench``: times per instance, formulation and planner."""
-    from planhrc.bench.grid import grid
+    """``planhrc bench``: run (or resume) the protocol, then summarise and chart it."""
+    from planhrc.bench.runner import BenchConfig, Job, Row, run_bench
+    from planhrc.bench.summary import markdown_table, summaries
 
-    formulations = [Formulation(f) for f in args.formulations]
-    backends = [get_planner(p) for p in args.planners]
-    instances = list(grid(args.links, args.orientations, args.seed))
-    rows: list[dict[str, object]] = []
-    total = len(instances) * len(formulations) * len(backends) * args.runs
-    with Progress(console=console, transient=True) as progress:
-        bar = progress.add_task("benchmark", total=total)
-        for inst in instances:
-            for f in formulations:
-                enc = Encoding.native(inst.task(f))
-                for b in backends:
-                    for run in range(args.runs):
-                        t0 = time.perf_counter()
-                        res = plan_and_validate(enc, b, args.timeout, validate=args.validate)
-                        wall = time.perf_counter() - t0
-                        rows.append(
-                            {
-                                "instance": inst.label,
-                                "links": inst.links,
-                                "orientations": inst.orientations,
-                                "formulation": f.value,
-                                "planner": b.name,
-                                "run": run,
-                                "status": res.status.value,
-                                "time_s": res.time_s,
-                                "wall_s": wall,
-                                "length": res.length,
-                                "valid": res.valid,
-                            }
-                        )
-                        progress.advance(bar)
-    if args.csv is not None:
-        args.csv.parent.mkdir(parents=True, exist_ok=True)
-        with args.csv.open("w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-            w.writeheader()
-            w.writerows(rows)
-    table = Table("formulation", "planner", "solved", "mean ms", "median ms", "max ms", "var ms²")
-    for f in formulations:
-        for b in backends:
-            sel = [r for r in rows if r["formulation"] == f.value and r["planner"] == b.name]
-            times = [float(str(r["time_s"])) * 1000 for r in sel]
-            solved = {r["instance"] for r in sel if str(r["status"]).startswith("solved")}
-            table.add_row(
-                f.value,
-                b.name,
-                f"{len(solved)}/{len(instances)}",
-                f"{statistics.fmean(times):.3f}",
-                f"{statistics.median(times):.3f}",
-                f"{max(times):.3f}",
-                f"{statistics.pvariance(times):.5f}",
-            )
-    console.print(table)
+    try:
+        formulations = [Formulation(f) for f in args.formulations]
+    except ValueError:
+        raise InvalidValueError(
+            f"--formulations {','.join(args.formulations)}: use relative and/or absolute"
+        ) from None
+    backends = _backends(args.planners, console)
+    config = BenchConfig(
+        args.links,
+        args.orientations,
+        args.seed,
+        formulations,
+        list(backends),
+        args.runs,
+        args.timeout,
+        not args.no_validate,
+    )
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+    )
+    with Progress(*columns, console=console, transient=True) as progress:
+        bar = progress.add_task("benchmark", total=config.total)
+
+        def advance(job: Job, row: Row) -> None:
+            desc = f"{job.instance.label} {job.formulation.value} {job.planner} → {row['status']}"
+            progress.update(bar, advance=1, description=desc)
+
+        from planhrc.bench.runner import key_of, read_rows
+
+        wanted = {
+            (i.label, f.value, p, r)
+            for i in config.instances
+            for f in formulations
+            for p in backends
+            for r in range(config.runs)
+        }
+        progress.update(bar, completed=len(wanted & {key_of(r) for r in read_rows(args.csv)}))
+        rows = run_bench(config, args.csv, backends, advance)
+    labels = {i.label for i in config.instances}
+    rows = [r for r in rows if r["instance"] in labels]
+    items = summaries(rows, [f.value for f in formulations], list(backends))
+    _print_summary(items, console)
+    console.print(f"rows: {args.csv}")
+    if args.markdown is not None:
+        args.markdown.parent.mkdir(parents=True, exist_ok=True)
+        args.markdown.write_text(markdown_table(items))
+    if not args.no_plots:
+        from planhrc.bench.plots import draw_all
+
+        out = args.plots if args.plots is not None else args.csv.parent
+        paths = draw_all(rows, items, out)
+        console.print(f"charts: {out} ({len(paths)} PNG)")
     return 0
+
+
+def _fmt(x: float, digits: int) -> str:
+    return "–" if math.isnan(x) else f"{x:.{digits}f}"
+
+
+def _print_summary(items: list[Any], console: Console) -> None:
+    table = Table(
+        "formulation",
+        "planner",
+        "solved",
+        "mean s",
+        "CPU s",
+        "var s²",
+        "< 1 s",
+        "< 0.2 s",
+        "len/opt",
+        "runs/joint",
+        "reversals",
+        "statuses",
+        title="planhrc bench",
+    )
+    for s in items:
+        table.add_row(
+            s.formulation,
+            s.planner,
+            f"{s.solved}/{s.instances}",
+            _fmt(s.mean_s, 3),
+            _fmt(s.mean_cpu_s, 3),
+            _fmt(s.variance_s2, 4),
+            str(s.under_1s),
+            str(s.under_02s),
+            _fmt(s.length_ratio, 3),
+            _fmt(s.runs_per_joint, 2),
+            _fmt(s.reversals, 2),
+            ", ".join(f"{k} {v}" for k, v in sorted(s.statuses.items())),
+        )
+    wide = Console(file=console.file, width=max(console.width, 150), no_color=console.no_color)
+    wide.print(table)

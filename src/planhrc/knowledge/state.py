@@ -74,7 +74,9 @@ def expected_states(
     return tuple(state_of(c, formulation) for c in replay(initial, plan))
 
 
-def precondition_facts(rotation: Rotation, before: Configuration, formulation: Formulation) -> State:
+def precondition_facts(
+    rotation: Rotation, before: Configuration, formulation: Formulation
+) -> State:
     """The fluent (normative) preconditions of a step's ground action from a state (Section 4.2).
 
     These are the HasOrientation atoms of the generated domain's precondition on j1..jn (the

@@ -1,27 +1,62 @@
-"""The planner backend contract and the built-in exact backend."""
+"""The planner backend contract, the built-in exact backend, and the entry to the registry."""
 
 from __future__ import annotations
 
+import re
 import time
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from planhrc.errors import PlannerError
 from planhrc.pddl.actions import render_plan
 from planhrc.pddl.encoding import Encoding
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.result import PlanResult, Status
 from planhrc.planning.task import Formulation
 
+ADL_REQUIREMENTS = frozenset(
+    {
+        ":strips",
+        ":typing",
+        ":equality",
+        ":negative-preconditions",
+        ":disjunctive-preconditions",
+        ":existential-preconditions",
+        ":universal-preconditions",
+        ":quantified-preconditions",
+        ":conditional-effects",
+        ":adl",
+    }
+)
+
+_REQUIREMENTS = re.compile(r"\(:requirements([^)]*)\)", re.IGNORECASE)
+_WHEN = re.compile(r"\(\s*when\b", re.IGNORECASE)
+
 
 @dataclass(frozen=True)
 class Capabilities:
-    """What a backend supports."""
+    """What a backend supports: formulations, PDDL requirements, conditional effects, optimality."""
 
     formulations: frozenset[Formulation] = frozenset(Formulation)
     conditional_effects: bool = True
     optimal: bool = False
     published: bool = True
+    requirements: frozenset[str] = ADL_REQUIREMENTS
+
+    def unsupported(self, encoding: Encoding) -> str | None:
+        """Why the backend cannot take this encoding, or None when it can."""
+        formulation = encoding.task.formulation
+        if formulation not in self.formulations:
+            return f"the {formulation.value} formulation is not supported"
+        if not self.published and encoding.kind.startswith("published"):
+            return "published PDDL vocabularies are not supported"
+        match = _REQUIREMENTS.search(encoding.domain)
+        declared = set(match.group(1).lower().split()) if match else set()
+        missing = sorted(declared - self.requirements)
+        if missing:
+            return "PDDL requirements not supported: " + " ".join(missing)
+        if not self.conditional_effects and _WHEN.search(encoding.domain):
+            return "the domain has conditional effects, which this configuration does not support"
+        return None
 
 
 class PlannerBackend(Protocol):
@@ -75,15 +110,21 @@ class BuiltinPlanner:
         )
 
 
+BUILTIN_DESCRIPTION = "exact dynamic programme over the joints (optimal, any option)"
+
+
 def available_planners() -> dict[str, str]:
-    """Planner names and a one-line description each."""
-    return {"builtin": "exact dynamic programme over the joints (optimal, any option)"}
+    """Registered planner names and a one-line description each (unavailable ones say why)."""
+    from planhrc.planners.registry import list_planners
+
+    return {
+        a.name: a.description if a.available else f"{a.description} [unavailable: {a.reason}]"
+        for a in list_planners()
+    }
 
 
 def get_planner(name: str) -> PlannerBackend:
-    """The backend of a name; raises naming the valid names."""
-    if name == "builtin":
-        return BuiltinPlanner()
-    raise PlannerError(
-        f"unknown planner {name!r}; available: " + ", ".join(sorted(available_planners()))
-    )
+    """The backend of a name, a portfolio ``a,b`` or a ``command:`` template (see the registry)."""
+    from planhrc.planners.registry import get_planner as lookup
+
+    return lookup(name)

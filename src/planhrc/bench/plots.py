@@ -1,0 +1,116 @@
+"""Charts of a benchmark: Figures 8–11 style time charts, solved counts and plan quality (PNG)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from planhrc.bench.runner import Row
+from planhrc.bench.summary import Summary, is_solved, per_instance
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _slug(text: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_" else "_" for c in text)
+
+
+def time_chart(rows: Sequence[Row], formulation: str, planner: str, out: Path) -> Path:
+    """Means and variances of solution times per instance x−y (as in the paper's Figures 8–11)."""
+    plt = _pyplot()
+    sel = [r for r in rows if r["formulation"] == formulation and r["planner"] == planner]
+    inst = per_instance(sel)
+    labels = [t.instance for t in inst]
+    means = [t.mean if t.solved else 0.0 for t in inst]
+    variances = [t.variance for t in inst]
+    fig, ax = plt.subplots(figsize=(max(8.0, len(labels) * 0.09), 3.6))
+    xs = range(len(labels))
+    ax.bar(xs, means, width=0.8, color="#4C72B0", label="mean (s)")
+    ax.plot(xs, variances, "o", markersize=2.5, color="#DD8452", label="variance (s²)")
+    unsolved = [i for i, t in enumerate(inst) if not t.solved]
+    if unsolved:
+        ax.plot(unsolved, [0.0] * len(unsolved), "x", color="#C44E52", label="not solved")
+    step = max(1, math.ceil(len(labels) / 60))
+    ax.set_xticks(list(xs)[::step], labels[::step], rotation=90, fontsize=6)
+    ax.set_xlabel("instance (links − orientations)")
+    ax.set_ylabel("seconds")
+    solved = sum(1 for t in inst if t.solved)
+    ax.set_title(f"{formulation} formulation, {planner}: {solved}/{len(inst)} solved")
+    ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    path = out / f"time-{_slug(formulation)}-{_slug(planner)}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def solved_chart(items: Sequence[Summary], out: Path) -> Path:
+    """Solved instances per planner, one group of bars per formulation."""
+    plt = _pyplot()
+    formulations = list(dict.fromkeys(s.formulation for s in items))
+    planners = list(dict.fromkeys(s.planner for s in items))
+    fig, ax = plt.subplots(figsize=(6.5, 3.4))
+    width = 0.8 / max(1, len(planners))
+    for j, p in enumerate(planners):
+        counts = [
+            next((s.solved for s in items if s.formulation == f and s.planner == p), 0)
+            for f in formulations
+        ]
+        xs = [i + j * width for i in range(len(formulations))]
+        bars = ax.bar(xs, counts, width=width, label=p)
+        ax.bar_label(bars, fontsize=7)
+    ax.set_xticks([i + width * (len(planners) - 1) / 2 for i in range(len(formulations))])
+    ax.set_xticklabels(formulations)
+    total = max((s.instances for s in items), default=0)
+    ax.set_ylabel(f"instances solved (of {total})")
+    ax.set_title("Solved instances")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    path = out / "solved.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def quality_chart(rows: Sequence[Row], items: Sequence[Summary], out: Path) -> Path:
+    """Plan length over the optimum and runs per joint, per formulation × planner (H2, H4)."""
+    plt = _pyplot()
+    pairs = [(s.formulation, s.planner) for s in items]
+    ratios, rpj = [], []
+    for f, p in pairs:
+        good = [r for r in rows if r["formulation"] == f and r["planner"] == p and is_solved(r)]
+        ratios.append(
+            [int(r["length"]) / int(r["optimal_length"]) for r in good if r["optimal_length"] not in ("", "0")]
+            or [float("nan")]
+        )  # fmt: skip
+        rpj.append([float(r["runs_per_joint"]) for r in good if r["runs_per_joint"]] or [0.0])
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    labels = [f"{f}\n{p}" for f, p in pairs]
+    axes[0].boxplot(ratios, showfliers=True)
+    axes[0].set_title("plan length / optimum (H2)")
+    axes[1].boxplot(rpj, showfliers=True)
+    axes[1].set_title("runs per joint touched (H4: 1 = link by link)")
+    for ax in axes:
+        ax.set_xticks(range(1, len(labels) + 1), labels, fontsize=7)
+        ax.axhline(1.0, color="grey", linewidth=0.8, linestyle="--")
+    fig.tight_layout()
+    path = out / "quality.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def draw_all(rows: Sequence[Row], items: Sequence[Summary], out: Path) -> list[Path]:
+    """Every chart of a benchmark into a directory."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [time_chart(rows, s.formulation, s.planner, out) for s in items]
+    return [*paths, solved_chart(items, out), quality_chart(rows, items, out)]

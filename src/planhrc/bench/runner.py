@@ -1,0 +1,183 @@
+"""The benchmark protocol of SPEC §7: grid × formulations × planners × repetitions, one CSV row each.
+
+The CSV is the state: a run whose key (instance, formulation, planner, run) is already in it is
+skipped, so an interrupted benchmark resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import csv
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from planhrc.bench.grid import Instance, grid
+from planhrc.errors import InvalidValueError
+from planhrc.pddl.encoding import Encoding
+from planhrc.planning.backend import PlannerBackend
+from planhrc.planning.exact import plan_exact
+from planhrc.planning.quality import plan_quality
+from planhrc.planning.result import PlanResult
+from planhrc.planning.service import plan_and_validate
+from planhrc.planning.task import Formulation
+
+COLUMNS = (
+    "instance",
+    "links",
+    "orientations",
+    "formulation",
+    "planner",
+    "run",
+    "status",
+    "time_s",
+    "length",
+    "optimal_length",
+    "valid",
+    "cpu_s",
+    "runs",
+    "reversals",
+    "runs_per_joint",
+    "timeout_s",
+    "reason",
+)
+
+Row = dict[str, str]
+RunKey = tuple[str, str, str, int]
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """What to run: the grid, formulations, planner names, repetitions and time cap."""
+
+    links: Sequence[int] = tuple(range(4, 21))
+    orientations: Sequence[int] = tuple(range(3, 13))
+    seed: int = 0
+    formulations: Sequence[Formulation] = tuple(Formulation)
+    planners: Sequence[str] = ("builtin",)
+    runs: int = 10
+    timeout_s: float = 300.0
+    validate: bool = True
+    instances: tuple[Instance, ...] = field(init=False)
+
+    def __post_init__(self) -> None:
+        if self.runs < 1:
+            raise InvalidValueError(f"--runs {self.runs}: need at least one repetition")
+        if self.timeout_s <= 0:
+            raise InvalidValueError(f"--timeout {self.timeout_s}: must be positive")
+        if not self.planners:
+            raise InvalidValueError("no planners to benchmark")
+        bad = [x for x in self.links if x < 2] + [y for y in self.orientations if y < 2]
+        if bad:
+            raise InvalidValueError(f"grid values {bad} too small: links and orientations ≥ 2")
+        object.__setattr__(self, "instances", tuple(grid(self.links, self.orientations, self.seed)))
+
+    @property
+    def total(self) -> int:
+        """Number of runs in the whole protocol."""
+        return len(self.instances) * len(self.formulations) * len(self.planners) * self.runs
+
+
+def key_of(row: Row) -> RunKey:
+    """The identity of one run in the CSV."""
+    return (row["instance"], row["formulation"], row["planner"], int(row["run"]))
+
+
+def read_rows(path: Path) -> list[Row]:
+    """The rows of a benchmark CSV (none when it does not exist yet)."""
+    if not path.exists():
+        return []
+    with path.open(newline="") as fh:
+        reader = csv.DictReader(fh)
+        missing = set(COLUMNS[:11]) - set(reader.fieldnames or ())
+        if missing:
+            raise InvalidValueError(
+                f"{path} is not a planhrc bench CSV (missing {', '.join(sorted(missing))}); "
+                "choose another --csv"
+            )
+        return list(reader)
+
+
+def result_row(
+    inst: Instance, formulation: Formulation, planner: str, run: int, res: PlanResult,
+    optimal_length: int | None, timeout_s: float,
+) -> Row:  # fmt: skip
+    """One CSV row for one run."""
+    q = plan_quality(res.plan) if res.status.solved else None
+    return {
+        "instance": inst.label,
+        "links": str(inst.links),
+        "orientations": str(inst.orientations),
+        "formulation": formulation.value,
+        "planner": planner,
+        "run": str(run),
+        "status": res.status.value,
+        "time_s": f"{res.time_s:.6f}",
+        "length": "" if res.length is None else str(res.length),
+        "optimal_length": "" if optimal_length is None else str(optimal_length),
+        "valid": "" if res.valid is None else str(res.valid).lower(),
+        "cpu_s": f"{res.cpu_s:.6f}",
+        "runs": "" if q is None else str(q.runs),
+        "reversals": "" if q is None else str(q.reversals),
+        "runs_per_joint": "" if q is None else f"{q.runs_per_joint:.3f}",
+        "timeout_s": f"{timeout_s:g}",
+        "reason": res.reason.replace("\n", " ")[:300],
+    }
+
+
+@dataclass(frozen=True)
+class Job:
+    """One pending run."""
+
+    instance: Instance
+    formulation: Formulation
+    planner: str
+    run: int
+
+
+def pending(config: BenchConfig, done: set[RunKey]) -> Iterator[Job]:
+    """The runs of the protocol not yet in the CSV, instance by instance."""
+    for inst in config.instances:
+        for f in config.formulations:
+            for p in config.planners:
+                for run in range(config.runs):
+                    if (inst.label, f.value, p, run) not in done:
+                        yield Job(inst, f, p, run)
+
+
+def run_bench(
+    config: BenchConfig,
+    csv_path: Path,
+    backends: Mapping[str, PlannerBackend],
+    on_row: Callable[[Job, Row], None] | None = None,
+) -> list[Row]:
+    """Run every pending job, appending each row to the CSV as it finishes; all rows returned."""
+    rows = read_rows(csv_path)
+    done = {key_of(r) for r in rows}
+    csv_path.parent.mkdir(parents=True, exist_ok=True)
+    fresh = not csv_path.exists() or csv_path.stat().st_size == 0
+    encodings: dict[tuple[str, Formulation], tuple[Encoding, int | None]] = {}
+    with csv_path.open("a", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(COLUMNS), extrasaction="ignore")
+        if fresh:
+            writer.writeheader()
+        for job in pending(config, done):
+            cache_key = (job.instance.label, job.formulation)
+            if cache_key not in encodings:
+                task = job.instance.task(job.formulation)
+                optimum = plan_exact(task).plan
+                encodings[cache_key] = (
+                    Encoding.native(task),
+                    None if optimum is None else len(optimum),
+                )
+            enc, optimal_length = encodings[cache_key]
+            res = plan_and_validate(enc, backends[job.planner], config.timeout_s, config.validate)
+            row = result_row(
+                job.instance, job.formulation, job.planner, job.run, res, optimal_length,
+                config.timeout_s,
+            )  # fmt: skip
+            writer.writerow(row)
+            fh.flush()
+            rows.append(row)
+            if on_row is not None:
+                on_row(job, row)
+    return rows

@@ -1,0 +1,143 @@
+"""Any external PDDL planner as an argv template with {domain} {problem} {plan}; Probe, Madagascar.
+
+The paper's planners are presets: Probe (``probe -d {domain} -i {problem} -o {plan}``, an anytime
+planner writing plan.1, plan.2, …, the last the best) and Madagascar (``MpC``, ``Mp``, ``M`` or
+``nplan`` with ``{domain} {problem} -o {plan}``). Their binaries are looked up on PATH, or given by
+path in ``PLANHRC_PROBE`` / ``PLANHRC_MADAGASCAR``.
+"""
+
+from __future__ import annotations
+
+import os
+import shlex
+import shutil
+from dataclasses import dataclass, field
+from enum import StrEnum
+from pathlib import Path
+
+from planhrc.errors import PlannerError
+from planhrc.pddl.encoding import Encoding
+from planhrc.planners.external import (
+    DEFAULT_MEMORY_MB,
+    RunFiles,
+    read_numbered_plans,
+    read_plan_file,
+    run_external,
+)
+from planhrc.planning.backend import Capabilities
+from planhrc.planning.result import PlanResult, Status
+
+PLACEHOLDERS = ("{domain}", "{problem}", "{plan}")
+
+
+class PlanRule(StrEnum):
+    """Where the planner leaves its plan."""
+
+    FILE = "file"  # exactly the {plan} path
+    NUMBERED = "numbered"  # {plan}.1, {plan}.2, …: the last is the best (Probe)
+
+
+def resolve_executable(candidates: tuple[str, ...]) -> Path | None:
+    """The first candidate that is an executable path or a name found on PATH."""
+    for c in candidates:
+        if os.sep in c:
+            p = Path(c).expanduser()
+            if p.is_file() and os.access(p, os.X_OK):
+                return p
+            continue
+        found = shutil.which(c)
+        if found is not None:
+            return Path(found)
+    return None
+
+
+@dataclass(frozen=True)
+class CommandPlanner:
+    """An external planner: argv template, executables to try for argv[0], and its plan rule."""
+
+    name: str
+    template: tuple[str, ...]
+    executables: tuple[str, ...] = ()
+    plan_rule: PlanRule = PlanRule.FILE
+    memory_mb: int | None = DEFAULT_MEMORY_MB
+    capabilities: Capabilities = field(default_factory=Capabilities)
+
+    def __post_init__(self) -> None:
+        if not self.template:
+            raise PlannerError(f"{self.name}: empty command template")
+        joined = " ".join(self.template)
+        missing = [p for p in PLACEHOLDERS if p not in joined]
+        if missing:
+            raise PlannerError(
+                f"{self.name}: command template {joined!r} lacks {', '.join(missing)}; "
+                "write e.g. 'probe -d {domain} -i {problem} -o {plan}'"
+            )
+        if not self.executables:
+            object.__setattr__(self, "executables", (self.template[0],))
+
+    @classmethod
+    def from_template(cls, text: str, plan_rule: PlanRule = PlanRule.FILE) -> CommandPlanner:
+        """A planner from a shell-like template string: ``/opt/probe -d {domain} …``."""
+        try:
+            argv = tuple(shlex.split(text))
+        except ValueError as exc:
+            raise PlannerError(f"command template {text!r}: {exc}") from None
+        name = f"command:{Path(argv[0]).name}" if argv else "command"
+        return cls(name, argv, plan_rule=plan_rule)
+
+    def missing(self) -> str | None:
+        """Why the planner cannot run here, or None."""
+        if resolve_executable(self.executables) is not None:
+            return None
+        names = ", ".join(self.executables)
+        where = "at the given path" if any(os.sep in e for e in self.executables) else "on PATH"
+        return f"not installed (binary not found {where}: {names})"
+
+    def argv(self, files: RunFiles) -> list[str]:
+        """The filled template, argv[0] resolved."""
+        exe = resolve_executable(self.executables)
+        if exe is None:
+            raise PlannerError(f"{self.name}: {self.missing()}")
+        return [str(exe), *files.fill(self.template[1:])]
+
+    def solve(self, encoding: Encoding, timeout_s: float) -> PlanResult:
+        """Run the command once in its own directory."""
+        missing = self.missing()
+        if missing is not None:
+            return PlanResult(Status.ERROR, self.name, reason=missing)
+        why = self.capabilities.unsupported(encoding)
+        if why is not None:
+            return PlanResult(Status.UNSUPPORTED, self.name, reason=why)
+        reader = read_numbered_plans if self.plan_rule is PlanRule.NUMBERED else read_plan_file
+        return run_external(
+            self.name,
+            encoding,
+            self.argv,
+            timeout_s=timeout_s,
+            memory_mb=self.memory_mb,
+            read_plan=reader,
+        )
+
+
+def _with_env(var: str, names: tuple[str, ...]) -> tuple[str, ...]:
+    given = os.environ.get(var)
+    return (given, *names) if given else names
+
+
+def probe() -> CommandPlanner:
+    """Probe (Lipovetzky & Geffner), the paper's first planner."""
+    return CommandPlanner(
+        "probe",
+        ("probe", "-d", "{domain}", "-i", "{problem}", "-o", "{plan}"),
+        _with_env("PLANHRC_PROBE", ("probe",)),
+        PlanRule.NUMBERED,
+    )
+
+
+def madagascar() -> CommandPlanner:
+    """Madagascar (Rintanen), the paper's second planner: MpC, Mp, M or nplan."""
+    return CommandPlanner(
+        "madagascar",
+        ("M", "{domain}", "{problem}", "-o", "{plan}"),
+        _with_env("PLANHRC_MADAGASCAR", ("MpC", "Mp", "M", "nplan")),
+    )

@@ -1,0 +1,166 @@
+"""The lazy registry of planner backends by name; an unavailable backend is listed with its reason.
+
+Names: ``builtin``, ``fast-downward`` (lama-first), ``fast-downward-opt`` (astar(blind())),
+``fast-downward:ALIAS`` or ``fast-downward:SEARCH``, ``lapkt`` (BFWS), ``lapkt-siw``, ``lapkt-bfsf``,
+``lapkt:PLANNER``, ``probe``, ``madagascar``, ``command:TEMPLATE`` (``{domain} {problem} {plan}``;
+``command+numbered:`` for planners writing plan.1, plan.2, …), portfolios ``a,b`` (first valid) or
+``shortest:a,b``, and the portfolio presets ``external`` and ``paper``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from planhrc.errors import PlannerError
+from planhrc.planners.command import CommandPlanner, PlanRule, madagascar, probe
+from planhrc.planners.fast_downward import FastDownwardPlanner, fast_downward_missing
+from planhrc.planners.lapkt import PLANNERS as LAPKT_PLANNERS
+from planhrc.planners.lapkt import LapktPlanner, lapkt_missing
+from planhrc.planners.portfolio import Mode, Portfolio
+from planhrc.planning.backend import BUILTIN_DESCRIPTION, BuiltinPlanner, PlannerBackend
+
+
+@dataclass(frozen=True)
+class Entry:
+    """A registered name: how to build the backend and how to tell whether it can run here."""
+
+    name: str
+    description: str
+    build: Callable[[], PlannerBackend]
+    missing: Callable[[], str | None]
+
+
+@dataclass(frozen=True)
+class Availability:
+    """Whether a registered backend can run on this machine, and if not, why."""
+
+    name: str
+    description: str
+    reason: str | None
+
+    @property
+    def available(self) -> bool:
+        """True when nothing is missing."""
+        return self.reason is None
+
+
+def _nothing_missing() -> str | None:
+    return None
+
+
+def _probe_missing() -> str | None:
+    return probe().missing()
+
+
+def _madagascar_missing() -> str | None:
+    return madagascar().missing()
+
+
+def _all_missing(*names: str) -> Callable[[], str | None]:
+    def missing() -> str | None:
+        reasons = [f"{n}: {r}" for n in names if (r := ENTRIES[n].missing()) is not None]
+        return "; ".join(reasons) if len(reasons) == len(names) else None
+
+    return missing
+
+
+ENTRIES: dict[str, Entry] = {
+    e.name: e
+    for e in (
+        Entry("builtin", BUILTIN_DESCRIPTION, BuiltinPlanner, _nothing_missing),
+        Entry(
+            "fast-downward",
+            "Fast Downward, alias lama-first (conditional effects; satisficing)",
+            FastDownwardPlanner,
+            fast_downward_missing,
+        ),
+        Entry(
+            "fast-downward-opt",
+            "Fast Downward, astar(blind()) (optimal, conditional effects)",
+            lambda: FastDownwardPlanner("fast-downward-opt", alias=None, search="astar(blind())"),
+            fast_downward_missing,
+        ),
+        Entry("lapkt", "LAPKT BFWS (DUAL-BFWS)", LapktPlanner, lapkt_missing),
+        Entry(
+            "lapkt-siw",
+            "LAPKT SIW (incomplete)",
+            lambda: LapktPlanner("lapkt-siw", "SIW_Planner"),
+            lapkt_missing,
+        ),
+        Entry(
+            "lapkt-bfsf",
+            "LAPKT BFS(f)",
+            lambda: LapktPlanner("lapkt-bfsf", "BFS_f_Planner"),
+            lapkt_missing,
+        ),
+        Entry("probe", "Probe (the paper's; anytime, plan.N)", probe, _probe_missing),
+        Entry("madagascar", "Madagascar MpC/Mp/M (the paper's)", madagascar, _madagascar_missing),
+    )
+}
+
+PRESETS: dict[str, tuple[Mode, tuple[str, ...]]] = {
+    "external": (Mode.FIRST, ("fast-downward", "lapkt")),
+    "paper": (Mode.FIRST, ("probe", "madagascar")),
+}
+
+
+def list_planners() -> list[Availability]:
+    """Every registered name and preset with its availability (nothing hidden)."""
+    out = [Availability(e.name, e.description, e.missing()) for e in ENTRIES.values()]
+    for name, (mode, members) in PRESETS.items():
+        desc = f"portfolio ({mode.value} valid plan) of " + ", ".join(members)
+        out.append(Availability(name, desc, _all_missing(*members)()))
+    return out
+
+
+def availability(name: str) -> Availability:
+    """The availability of one registered name."""
+    for a in list_planners():
+        if a.name == name:
+            return a
+    raise PlannerError(_unknown(name))
+
+
+def _unknown(name: str) -> str:
+    names = [*ENTRIES, *PRESETS]
+    return (
+        f"unknown planner {name!r}; available: {', '.join(names)}, fast-downward:ALIAS|SEARCH, "
+        "lapkt:PLANNER, command:'TEMPLATE', a,b or shortest:a,b"
+    )
+
+
+def _portfolio(name: str, mode: Mode, specs: list[str]) -> Portfolio:
+    members = tuple(get_planner(s.strip()) for s in specs if s.strip())
+    if len(members) < 1:
+        raise PlannerError(f"portfolio {name!r} names no planners")
+    return Portfolio(name, members, mode)
+
+
+def get_planner(name: str) -> PlannerBackend:
+    """The backend a name denotes; raises PlannerError naming the valid forms."""
+    spec = name.strip()
+    if spec.startswith("command:") or spec.startswith("command+numbered:"):
+        head, _, template = spec.partition(":")
+        rule = PlanRule.NUMBERED if head == "command+numbered" else PlanRule.FILE
+        return CommandPlanner.from_template(template, rule)
+    if spec.startswith("shortest:"):
+        return _portfolio(spec, Mode.SHORTEST, spec.removeprefix("shortest:").split(","))
+    if "," in spec:
+        return _portfolio(spec, Mode.FIRST, spec.split(","))
+    if spec in PRESETS:
+        mode, members = PRESETS[spec]
+        return _portfolio(spec, mode, list(members))
+    if spec.startswith("fast-downward:"):
+        return FastDownwardPlanner.from_spec(spec.partition(":")[2])
+    if spec.startswith("lapkt:"):
+        planner = spec.partition(":")[2]
+        if planner not in LAPKT_PLANNERS:
+            raise PlannerError(
+                f"unknown LAPKT planner {planner!r}; choose one of " + ", ".join(LAPKT_PLANNERS)
+            )
+        return LapktPlanner(spec, planner)
+    entry = ENTRIES.get(spec)
+    if entry is None:
+        raise PlannerError(_unknown(name))
+    return entry.build()

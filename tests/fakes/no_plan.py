@@ -1,0 +1,3 @@
+"""A planner that claims success but writes no plan."""
+
+print("Solution found!")

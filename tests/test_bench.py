@@ -1,0 +1,139 @@
+"""``planhrc bench``: the protocol, the resumable CSV, the summary, the charts and the CLI."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import pytest
+
+from planhrc.bench.plots import draw_all
+from planhrc.bench.runner import COLUMNS, BenchConfig, read_rows, run_bench
+from planhrc.bench.summary import markdown_table, summaries, summarise
+from planhrc.cli.main import main
+from planhrc.errors import InvalidValueError
+from planhrc.planners.fast_downward import fast_downward_missing
+from planhrc.planning.backend import BuiltinPlanner
+from planhrc.planning.task import Formulation
+
+SMALL = BenchConfig(links=(4, 5), orientations=(3, 4), runs=2, timeout_s=10)
+
+
+def test_config_rejects_bad_values() -> None:
+    with pytest.raises(InvalidValueError, match="--runs 0"):
+        BenchConfig(runs=0)
+    with pytest.raises(InvalidValueError, match="--timeout"):
+        BenchConfig(timeout_s=0)
+    assert len(BenchConfig().instances) == 170
+    assert BenchConfig().total == 170 * 2 * 1 * 10
+
+
+def test_rows_have_the_paper_columns_and_resume(tmp_path: Path) -> None:
+    path = tmp_path / "b.csv"
+    backends = {"builtin": BuiltinPlanner()}
+    rows = run_bench(SMALL, path, backends)
+    assert len(rows) == SMALL.total == 4 * 2 * 2
+    with path.open() as fh:
+        header = next(csv.reader(fh))
+    assert tuple(header) == COLUMNS
+    assert header[:11] == [
+        "instance", "links", "orientations", "formulation", "planner", "run",
+        "status", "time_s", "length", "optimal_length", "valid",
+    ]  # fmt: skip
+    assert all(r["valid"] == "true" and r["length"] == r["optimal_length"] for r in rows)
+    seen: list[str] = []
+    assert len(run_bench(SMALL, path, backends, lambda job, row: seen.append(job.planner))) == 16
+    assert seen == []  # everything was done already
+    kept = [r for r in read_rows(path) if not (r["instance"] == "5-4" and r["run"] == "1")]
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(COLUMNS))
+        w.writeheader()
+        w.writerows(kept)
+    run_bench(SMALL, path, backends, lambda job, row: seen.append(job.instance.label))
+    assert seen == ["5-4", "5-4"]  # one run per formulation redone
+    assert len(read_rows(path)) == 16
+
+
+def test_foreign_csv_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "other.csv"
+    path.write_text("a,b\n1,2\n")
+    with pytest.raises(InvalidValueError, match="not a planhrc bench CSV"):
+        read_rows(path)
+
+
+def test_summary_and_charts(tmp_path: Path) -> None:
+    rows = run_bench(SMALL, tmp_path / "b.csv", {"builtin": BuiltinPlanner()})
+    s = summarise(rows, "absolute", "builtin")
+    assert (s.solved, s.instances, s.solved_runs, s.runs) == (4, 4, 8, 8)
+    assert s.under_02s == 4 and s.length_ratio == 1.0 and s.optimal_share == 1.0
+    assert s.statuses == {"solved_optimally": 8}
+    assert math.isnan(summarise(rows, "absolute", "nobody").mean_s)
+    items = summaries(rows, [f.value for f in Formulation], ["builtin"])
+    assert "| relative | builtin | 4/4 | 8/8 |" in markdown_table(items)
+    paths = draw_all(rows, items, tmp_path / "img")
+    assert {p.name for p in paths} == {
+        "time-relative-builtin.png",
+        "time-absolute-builtin.png",
+        "solved.png",
+        "quality.png",
+    }
+    assert all(p.stat().st_size > 1000 for p in paths)
+
+
+def test_cli_bench_runs_summarises_and_plots(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "bench"
+    argv = ["bench", "--links", "4", "--orientations", "3..4", "--runs", "1"]
+    argv += ["--csv", str(out / "b.csv"), "--markdown", str(out / "s.md")]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "relative" in text and "2/2" in text
+    assert (out / "time-relative-builtin.png").exists()
+    assert "| absolute | builtin | 2/2 |" in (out / "s.md").read_text()
+
+
+def test_cli_bench_skips_absent_planners(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("PATH", str(tmp_path))
+    monkeypatch.delenv("PLANHRC_PROBE", raising=False)
+    argv = ["bench", "--links", "4", "--orientations", "3", "--runs", "1", "--no-plots"]
+    argv += ["--csv", str(tmp_path / "b.csv")]
+    assert main([*argv, "--planners", "builtin,probe"]) == 0
+    assert "skipping probe: not installed" in capsys.readouterr().out
+    assert main([*argv, "--planners", "probe"]) == 2
+    assert "none of the requested planners" in capsys.readouterr().err
+
+
+def test_cli_planners_lists_reasons(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["planners"]) == 0
+    text = capsys.readouterr().out
+    assert "fast-downward" in text and "madagascar" in text
+
+
+def test_cli_plan_with_unknown_or_absent_planner(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    argv = ["plan", "--links", "3", "--orientations", "4"]
+    argv += ["--init", "0,270,180", "--goal", "0,0,90"]
+    assert main([*argv, "--planner", "nope"]) == 2
+    assert "unknown planner 'nope'" in capsys.readouterr().err
+    monkeypatch.setenv("PATH", str(tmp_path))
+    monkeypatch.delenv("PLANHRC_MADAGASCAR", raising=False)
+    assert main([*argv, "--planner", "madagascar"]) == 1
+    assert "not installed" in capsys.readouterr().out
+
+
+@pytest.mark.integration
+@pytest.mark.skipif(fast_downward_missing() is not None, reason="Fast Downward is not installed")
+def test_cli_bench_with_fast_downward(tmp_path: Path) -> None:
+    argv = ["bench", "--links", "4", "--orientations", "4", "--runs", "1", "--no-plots"]
+    argv += ["--planners", "builtin,fast-downward", "--timeout", "30"]
+    assert main([*argv, "--csv", str(tmp_path / "b.csv")]) == 0
+    rows = read_rows(tmp_path / "b.csv")
+    assert {(r["planner"], r["valid"]) for r in rows} == {
+        ("builtin", "true"),
+        ("fast-downward", "true"),
+    }
