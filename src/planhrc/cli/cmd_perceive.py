@@ -165,7 +165,7 @@ def _print_human(p: Perception, data: dict[str, Any], console: Console) -> None:
     for k, (a, r) in enumerate(
         zip(data["measured_absolute"], data["measured_relative"], strict=True), start=1
     ):
-        table.add_row(f"l{k}", "—" if a is None else f"{a:.2f}", "—" if r is None else f"{r:.2f}")
+        table.add_row(f"l{k}", _deg(a), _deg(r))
     console.print(table)
     if p.certain and p.configuration is not None:
         c = p.configuration
@@ -253,3 +253,10 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
     if args.chart is not None:
         plot_bench(rows, args.chart)
     return 0
+
+
+def _deg(value: float | None) -> str:
+    """Degrees in [0, 360) to two decimals (359.999 shows as 0.00, not 360.00)."""
+    if value is None:
+        return "—"
+    return f"{round(value, 2) % 360.0:.2f}"
