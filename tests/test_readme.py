@@ -12,7 +12,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 QUICK = {"plan", "solve", "planners", "perceive-render", "perceive", "ontology", "run"}
-SLOW = {"bench": "a grid benchmark", "soak": "500 episodes", "ros": "needs the ros extra"}
+SLOW = {"bench": "a grid benchmark", "soak": "500 episodes", "ros": "ROS 2 nodes"}
 
 
 def _snippets() -> list[list[str]]:
@@ -41,7 +41,7 @@ def test_readme_has_commands() -> None:
 @pytest.mark.parametrize("argv", SNIPPETS, ids=lambda a: " ".join(a[:2]))
 def test_readme_snippet_runs(argv: list[str], tmp_path: Path) -> None:
     if argv[0] in SLOW:
-        pytest.skip(f"`planhrc {argv[0]}` is {SLOW[argv[0]]}: covered by its own tests")
+        pytest.skip(f"`planhrc {argv[0]}` runs {SLOW[argv[0]]}; its own tests cover it")
     assert argv[0] in QUICK, f"classify the README command {argv[0]!r} as quick or slow"
     (tmp_path / "tests").symlink_to(ROOT / "tests")
     if argv[0] == "perceive":
