@@ -88,7 +88,7 @@ def _open(args: argparse.Namespace, copy_to: Path | None = None) -> Any:
 
 
 def _object(args: argparse.Namespace) -> Any:
-    from planhrc.cli.commands import _limits
+    from planhrc.cli.commands import parse_limits
     from planhrc.model.articulated import ArticulatedObject
     from planhrc.model.orientations import OrientationSet
 
@@ -101,7 +101,7 @@ def _object(args: argparse.Namespace) -> Any:
         if args.orientations is not None
         else OrientationSet.from_angles(args.angles)
     )
-    limits = _limits(args.limits, args.links)
+    limits = parse_limits(args.limits, args.links)
     return ArticulatedObject.chain(args.links, o, anchored=args.anchored, limits=limits)
 
 

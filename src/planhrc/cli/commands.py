@@ -18,7 +18,8 @@ from planhrc.planning.service import plan_and_validate
 from planhrc.planning.task import Formulation, PlanningTask
 
 
-def _limits(specs: list[str], n: int) -> list[JointLimits | None] | None:
+def parse_limits(specs: list[str], n: int) -> list[JointLimits | None] | None:
+    """Per-joint limits from ``--limits`` values: ``LO:HI`` for j2..jn, or ``jK=LO:HI``."""
     if not specs:
         return None
     limits: list[JointLimits | None] = [None] * n
@@ -46,7 +47,7 @@ def task_from_args(args: argparse.Namespace) -> PlanningTask:
     else:
         o = OrientationSet.from_angles(args.angles)
     obj = ArticulatedObject.chain(
-        args.links, o, anchored=args.anchored, limits=_limits(args.limits, args.links)
+        args.links, o, anchored=args.anchored, limits=parse_limits(args.limits, args.links)
     )
     frame = Frame(args.frame)
     init = Configuration.from_angles(obj, frame, args.init)
