@@ -1,0 +1,274 @@
+"""The simulated cell as ROS 2 nodes: the world (camera, human, help) and the dual-arm driver.
+
+The world's clock is paced against the wall clock (``speed`` simulated seconds per second) and
+advanced by one thread only, which also carries out the driver's motions; ROS callbacks only
+queue work for it, so interventions from the ``human`` topic land between ticks, also while the
+robot moves (Figure 16).
+"""
+
+from __future__ import annotations
+
+import queue
+import random
+import threading
+import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from geometry_msgs.msg import PoseArray
+from rclpy.context import Context
+from rclpy.node import Node
+from sensor_msgs.msg import Image
+from std_msgs.msg import String
+
+from planhrc.errors import InvalidValueError, PlanhrcError
+from planhrc.execution.human import Act, Intervention, Trigger
+from planhrc.execution.perceiver import PerceptionNoise, SimulatedPerceiver
+from planhrc.execution.robot import MotionCommand
+from planhrc.execution.simrobot import SimulatedRobot
+from planhrc.execution.world import World
+from planhrc.model.configuration import Goal
+from planhrc.model.pose import ObjectPose
+from planhrc.ros import graph
+from planhrc.ros.core import EVENTS, LATCHED, READINGS
+from planhrc.ros.dispatch import CANCEL, Dispatch, Feedback, FeedbackStatus
+from planhrc.ros.messages import doc_of, image_msg, markers_of_pose, string_msg
+
+if TYPE_CHECKING:
+    from planhrc.perception.render import Camera
+    from planhrc.perception.sources import SimulatedFrames
+
+
+class PacedWorld(World):
+    """A World whose simulated time keeps pace with the wall clock; stops waiting on shutdown."""
+
+    def __init__(
+        self, pose: ObjectPose, goal: Goal, tick_s: float, speed: float, stop: threading.Event
+    ):
+        super().__init__(pose, goal, tick_s)
+        if not speed > 0:
+            raise InvalidValueError(f"--speed must be positive, got {speed}")
+        self.speed = speed
+        self.stop = stop
+        self._wall0 = time.monotonic()
+
+    def wait(self, seconds: float) -> None:
+        """Advance tick by tick, sleeping until the wall clock catches up with each tick."""
+        end = self.now() + max(0.0, seconds)
+        while self.now() < end - 1e-9:
+            step = min(self.tick_s, end - self.now())
+            due = self._wall0 + (self.now() + step) / self.speed
+            if self.stop.wait(max(0.0, due - time.monotonic())):
+                return
+            super().wait(step)
+
+
+def intervention_of(doc: dict[str, Any], n: int) -> Intervention:
+    """An intervention from the human topic, due at once (``{"act": "rotate", "joint": 2, ...}``)."""
+    try:
+        act = Act(doc.get("act", ""))
+    except ValueError:
+        known = ", ".join(a.value for a in Act)
+        raise InvalidValueError(f"human: unknown act {doc.get('act')!r}; known: {known}") from None
+    joint = int(doc.get("joint", 0))
+    if act is Act.ROTATE and not 1 <= joint <= n:
+        raise InvalidValueError(f"human: rotate needs a joint in 1..{n}, got {joint}")
+    return Intervention(
+        Trigger.AT,
+        0.0,
+        act,
+        joint=joint,
+        degrees=float(doc.get("degrees", 0.0)),
+        upstream=bool(doc.get("upstream", False)),
+        dx=float(doc.get("dx", 0.0)),
+        dy=float(doc.get("dy", 0.0)),
+    )
+
+
+class QueuedHuman:
+    """A Human whose actions arrive from ROS callbacks and are applied at the next tick."""
+
+    def __init__(self) -> None:
+        self._queue: queue.SimpleQueue[Callable[[World], None]] = queue.SimpleQueue()
+
+    def put(self, change: Callable[[World], None]) -> None:
+        """Apply a change to the world at its next tick."""
+        self._queue.put(change)
+
+    def act(self, world: World) -> None:
+        """Apply everything queued."""
+        while True:
+            try:
+                change = self._queue.get_nowait()
+            except queue.Empty:
+                return
+            change(world)
+
+    def pending(self, world: World) -> bool:
+        """Topic interventions never keep an episode open."""
+        return False
+
+
+class WorldNode:
+    """Publishes what a perfect (or noisy) overhead camera sees; takes the human's interventions."""
+
+    def __init__(
+        self,
+        context: Context,
+        namespace: str,
+        world: World,
+        human: QueuedHuman,
+        noise: PerceptionNoise,
+        seed: int,
+        camera_hz: float,
+        camera: Camera | None = None,
+    ):
+        self.node = Node(graph.Node.WORLD.value, context=context, namespace=namespace)
+        self.world, self.human = world, human
+        self.camera = SimulatedPerceiver(world, noise, random.Random(f"{seed}-perception"))
+        self.interventions = 0
+        self.markers = self.node.create_publisher(PoseArray, graph.MARKERS.name, READINGS)
+        self.node.create_subscription(String, graph.HUMAN.name, self.on_human, EVENTS)
+        self.node.create_subscription(String, graph.HELP.name, self.on_help, LATCHED)
+        self.frames: SimulatedFrames | None = None
+        if camera is None:
+            self.node.create_timer(1.0 / camera_hz, self.publish_markers)
+            return
+        from planhrc.perception.camera import CAMERA_LIKE
+        from planhrc.perception.sources import SimulatedFrames
+
+        rng = np.random.default_rng(seed)
+        self.frames = SimulatedFrames(lambda: world.pose, camera, imaging=CAMERA_LIKE, rng=rng)
+        self.images = self.node.create_publisher(Image, graph.IMAGE.name, READINGS)
+        self.node.create_timer(1.0 / camera_hz, self.publish_image)
+
+    def publish_markers(self) -> None:
+        """One camera frame: the true pose with the scenario's noise and occlusions."""
+        w = self.world
+        reading = self.camera.perceive(w.now())
+        seen = [m is not None for m in reading.measured]
+        angles = tuple(
+            a if m is None else m for a, m in zip(w.pose.angles, reading.measured, strict=True)
+        )
+        msg: Any = markers_of_pose(ObjectPose(w.pose.object, w.pose.base, angles), seen)
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        self.markers.publish(msg)
+
+    def publish_image(self) -> None:
+        """One rendered camera frame of the true pose (grey, as the detector reads it)."""
+        assert self.frames is not None
+        stamp = self.node.get_clock().now().to_msg()
+        frame = self.frames.grab()
+        grey = frame.image.mean(axis=2).astype(np.uint8) if frame.image.ndim == 3 else frame.image
+        msg: Any = image_msg(grey, "mono8")
+        msg.header.stamp, msg.header.frame_id = stamp, "camera"
+        self.images.publish(msg)
+
+    def on_human(self, msg: Any) -> None:
+        """An intervention on the object, applied at the world's next tick."""
+        try:
+            iv = intervention_of(doc_of(msg, "human"), self.world.pose.object.n)
+        except PlanhrcError as exc:
+            self.node.get_logger().error(f"intervention ignored: {exc}")
+            return
+        self.interventions += 1
+        self.node.get_logger().info(f"human: {iv.describe()}")
+        self.human.put(iv.apply)
+
+    def on_help(self, msg: Any) -> None:
+        """The monitor asks for help (or withdraws the request)."""
+        try:
+            doc = doc_of(msg, "help")
+        except PlanhrcError as exc:
+            self.node.get_logger().error(f"help message ignored: {exc}")
+            return
+        reason = doc.get("reason")
+        if reason is None:
+            self.human.put(lambda w: w.withdraw(w.now()))
+        else:
+            self.human.put(lambda w: w.request(str(reason), w.now()))
+
+
+class RobotNode:
+    """The simulated dual-arm robot as an action_dispatch driver with ROSPlan feedback."""
+
+    def __init__(self, context: Context, namespace: str, robot: SimulatedRobot, speed: float):
+        self.node = Node(graph.Node.ROBOT.value, context=context, namespace=namespace)
+        self.robot, self.speed = robot, speed
+        self.feedback = self.node.create_publisher(String, graph.FEEDBACK.name, EVENTS)
+        self.node.create_subscription(String, graph.DISPATCH.name, self.on_dispatch, EVENTS)
+        self.work: queue.SimpleQueue[tuple[Dispatch, MotionCommand]] = queue.SimpleQueue()
+        self.busy: Dispatch | None = None
+        self._lock = threading.Lock()
+
+    def _send(self, fb: Feedback) -> None:
+        self.feedback.publish(string_msg(fb.doc()))
+
+    def expected_s(self, command: MotionCommand) -> float:
+        """Wall seconds the motion should take at this speed."""
+        d = self.robot.durations
+        sim = d.grasp_hold_s + d.grasp_move_s + d.rotation(command.relative_delta) + d.release_s
+        return sim / self.speed
+
+    def on_dispatch(self, msg: Any) -> None:
+        """Accept a motion (action enabled), refuse it (precondition false), or cancel one."""
+        try:
+            d = Dispatch.of(doc_of(msg, "action_dispatch"))
+        except PlanhrcError as exc:
+            self.node.get_logger().error(f"dispatch ignored: {exc}")
+            return
+        with self._lock:
+            if d.name == CANCEL:
+                if self.busy is not None and self.busy.action_id == d.action_id:
+                    self.robot.cancel(str(d.parameters.get("reason", "cancelled")))
+                return
+            refuse = self._refusal(d)
+            if refuse is not None:
+                info = {"reason": refuse}
+                self._send(
+                    Feedback(d.action_id, d.plan_id, FeedbackStatus.PRECONDITION_FALSE, info)
+                )
+                return
+            command = d.command()
+            self.busy = d
+        self._send(
+            Feedback(
+                d.action_id,
+                d.plan_id,
+                FeedbackStatus.ENABLED,
+                {"expected_duration_s": self.expected_s(command)},
+            )
+        )
+        self.work.put((d, command))
+
+    def _refusal(self, d: Dispatch) -> str | None:
+        if self.busy is not None:
+            return f"busy with action {self.busy.action_id}"
+        try:
+            command = d.command()
+            self.robot.world.pose.object.check_joint(command.rotation.joint)
+        except PlanhrcError as exc:
+            return str(exc)
+        return None
+
+    def carry_out(self, d: Dispatch, command: MotionCommand) -> None:
+        """Run the motion on the simulated robot (in the world's thread) and report it."""
+        outcome = self.robot.execute(command)
+        with self._lock:
+            self.busy = None
+        self._send(Feedback.of_outcome(d, outcome))
+
+
+def run_world(world: PacedWorld, robot: RobotNode | None, stop: threading.Event) -> None:
+    """The world's only thread: carry out queued motions, otherwise let time pass in ticks."""
+    while not stop.is_set():
+        if robot is not None:
+            try:
+                d, command = robot.work.get_nowait()
+            except queue.Empty:
+                pass
+            else:
+                robot.carry_out(d, command)
+                continue
+        world.wait(world.tick_s)
