@@ -22,10 +22,11 @@ from planhrc.planners.external import (
     RunFiles,
     read_numbered_plans,
     read_plan_file,
+    refuse,
     run_external,
 )
 from planhrc.planning.backend import Capabilities
-from planhrc.planning.result import PlanResult, Status
+from planhrc.planning.result import PlanResult
 
 PLACEHOLDERS = ("{domain}", "{problem}", "{plan}")
 
@@ -102,12 +103,9 @@ class CommandPlanner:
 
     def solve(self, encoding: Encoding, timeout_s: float) -> PlanResult:
         """Run the command once in its own directory."""
-        missing = self.missing()
-        if missing is not None:
-            return PlanResult(Status.ERROR, self.name, reason=missing)
-        why = self.capabilities.unsupported(encoding)
-        if why is not None:
-            return PlanResult(Status.UNSUPPORTED, self.name, reason=why)
+        refused = refuse(self.name, self.missing(), self.capabilities, encoding)
+        if refused is not None:
+            return refused
         reader = read_numbered_plans if self.plan_rule is PlanRule.NUMBERED else read_plan_file
         return run_external(
             self.name,

@@ -16,6 +16,7 @@ from planhrc.errors import ExternalToolError, PlanhrcError
 from planhrc.pddl.actions import GroundAction
 from planhrc.pddl.encoding import Encoding
 from planhrc.pddl.plans import parse_plan
+from planhrc.planning.backend import Capabilities
 from planhrc.planning.process import Exit, ProcessResult, run_process
 from planhrc.planning.result import PlanResult, Status
 
@@ -91,6 +92,18 @@ def read_numbered_plans(files: RunFiles, proc: ProcessResult) -> str | None:
     if not numbered:
         return read_plan_file(files, proc)
     return max(numbered)[1].read_text(errors="replace")
+
+
+def refuse(
+    name: str, missing: str | None, capabilities: Capabilities, encoding: Encoding
+) -> PlanResult | None:
+    """The result for a backend that cannot run (not installed, or the encoding unsupported)."""
+    if missing is not None:
+        return PlanResult(Status.ERROR, name, reason=missing)
+    why = capabilities.unsupported(encoding)
+    if why is not None:
+        return PlanResult(Status.UNSUPPORTED, name, reason=why)
+    return None
 
 
 def run_external(

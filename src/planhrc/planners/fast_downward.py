@@ -21,6 +21,7 @@ from planhrc.planners.external import (
     Verdict,
     default_verdict,
     read_numbered_plans,
+    refuse,
     run_external,
 )
 from planhrc.planning.backend import Capabilities
@@ -112,12 +113,9 @@ class FastDownwardPlanner:
 
     def solve(self, encoding: Encoding, timeout_s: float) -> PlanResult:
         """Run Fast Downward once in its own directory."""
-        missing = fast_downward_missing()
-        if missing is not None:
-            return PlanResult(Status.ERROR, self.name, reason=missing)
-        why = self.capabilities.unsupported(encoding)
-        if why is not None:
-            return PlanResult(Status.UNSUPPORTED, self.name, reason=why)
+        refused = refuse(self.name, fast_downward_missing(), self.capabilities, encoding)
+        if refused is not None:
+            return refused
         solved = Status.SOLVED_OPTIMALLY if self.capabilities.optimal else Status.SOLVED
         return run_external(
             self.name,

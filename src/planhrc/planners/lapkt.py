@@ -19,6 +19,7 @@ from planhrc.planners.external import (
     RunFiles,
     Verdict,
     default_verdict,
+    refuse,
     run_external,
 )
 from planhrc.planning.backend import Capabilities
@@ -105,12 +106,9 @@ class LapktPlanner:
 
     def solve(self, encoding: Encoding, timeout_s: float) -> PlanResult:
         """Run LAPKT once in its own directory."""
-        missing = lapkt_missing()
-        if missing is not None:
-            return PlanResult(Status.ERROR, self.name, reason=missing)
-        why = self.capabilities.unsupported(encoding)
-        if why is not None:
-            return PlanResult(Status.UNSUPPORTED, self.name, reason=why)
+        refused = refuse(self.name, lapkt_missing(), self.capabilities, encoding)
+        if refused is not None:
+            return refused
         domain, renames = disambiguate_overloads(encoding.domain)
         return run_external(
             self.name,
