@@ -103,6 +103,12 @@ class Monitor:
         self.planned_once = False
         knowledge.set_goal(goal, settings.formulation)
 
+    def request_replan(self) -> None:
+        """Drop the current plan: the next pass plans afresh from the perceived state."""
+        self.plan = None
+        self.at_goal = False
+        self.stuck = None
+
     def step(self) -> tuple[Decision, ...]:
         """Perceive, decide and act once (one pass round Figure 5)."""
         t0 = self.timer()

@@ -91,8 +91,7 @@ class MonitorLoop:
         if goal is not None:
             self._monitor(goal)
         elif replan:
-            self.monitor.plan = None
-            self.monitor.at_goal = False
+            self.monitor.request_replan()
         return self.monitor.step()
 
     def run(self, stop: threading.Event, done: Callable[[MonitorLoop], bool] | None = None) -> None:
