@@ -55,6 +55,38 @@ def test_rows_have_the_paper_columns_and_resume(tmp_path: Path) -> None:
     assert len(read_rows(path)) == 16
 
 
+def test_resume_tells_seeds_apart_and_survives_a_cut_row(tmp_path: Path) -> None:
+    path = tmp_path / "b.csv"
+    backends = {"builtin": BuiltinPlanner()}
+    one = BenchConfig(links=(4,), orientations=(3,), runs=1, timeout_s=10)
+    assert len(run_bench(one, path, backends)) == 2
+    other = BenchConfig(links=(4,), orientations=(3,), seed=7, runs=1, timeout_s=10)
+    seen: list[str] = []
+    run_bench(other, path, backends, lambda job, row: seen.append(job.formulation.value))
+    assert sorted(seen) == ["absolute", "relative"]  # another seed is another instance
+    rows = read_rows(path)
+    assert sorted(r["seed"] for r in rows) == ["0", "0", "7", "7"]
+    data = path.read_bytes()
+    path.write_bytes(data[: data.rindex(b"\r\n4-3,") + 12])  # the last row cut mid-write
+    seen.clear()
+    run_bench(other, path, backends, lambda job, row: seen.append(job.formulation.value))
+    assert len(seen) == 1  # only the cut run is redone
+    assert len(read_rows(path)) == 4
+
+
+def test_cli_bench_summarises_only_the_requested_runs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    csv_path = tmp_path / "b.csv"
+    argv = ["bench", "--links", "4", "--orientations", "3", "--formulations", "relative"]
+    argv += ["--no-plots", "--csv", str(csv_path), "--markdown", str(tmp_path / "s.md")]
+    assert main([*argv, "--runs", "3"]) == 0
+    assert "| 3/3 |" in (tmp_path / "s.md").read_text()
+    assert main([*argv, "--runs", "1"]) == 0
+    assert "| relative | builtin | 1/1 | 1/1 |" in (tmp_path / "s.md").read_text()
+    capsys.readouterr()
+
+
 def test_foreign_csv_is_refused(tmp_path: Path) -> None:
     path = tmp_path / "other.csv"
     path.write_text("a,b\n1,2\n")

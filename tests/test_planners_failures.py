@@ -169,3 +169,12 @@ def test_plan_of_another_domain_is_an_error(tmp_path: Path) -> None:
     alien.write_text("(fly l1 l2 j9)\n")
     res = fake("copy_plans.py", str(alien), rule=PlanRule.NUMBERED).solve(ENC, 20)
     assert res.status is Status.ERROR and res.reason.startswith("unreadable plan")
+
+
+def test_executable_the_kernel_cannot_run_is_an_error(tmp_path: Path) -> None:
+    binary = tmp_path / "not-a-program"
+    binary.write_bytes(b"\x00\x01garbage, no shebang, no ELF header\n")
+    binary.chmod(0o755)
+    res = get_planner(f"command:{binary} {{domain}} {{problem}} {{plan}}").solve(ENC, 5)
+    assert res.status is Status.ERROR
+    assert res.reason.startswith("could not start:")

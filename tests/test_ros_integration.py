@@ -336,16 +336,21 @@ def test_ros_run_hosts_everything_in_one_process(
         [*cmd, "--trace", str(trace)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
     )
     seen: list[str] = []
-    while proc.poll() is None and not seen:
-        time.sleep(0.3)
-        try:
-            sockets = process_sockets(proc.pid)
-        except OSError:
-            break
-        if any(s.protocol == "udp" for s in sockets):
-            assert not off_loopback(sockets), [s.describe() for s in sockets]
-            seen = [s.describe() for s in sockets]
-    out, _ = proc.communicate(timeout=60)
+    try:
+        while proc.poll() is None and not seen:
+            time.sleep(0.3)
+            try:
+                sockets = process_sockets(proc.pid)
+            except OSError:
+                break
+            if any(s.protocol == "udp" for s in sockets):
+                assert not off_loopback(sockets), [s.describe() for s in sockets]
+                seen = [s.describe() for s in sockets]
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:  # a failed check or a hang: leave no node process behind
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == 0, out
     assert seen, "the node process was never seen holding a socket"
     assert "goal holds" in out

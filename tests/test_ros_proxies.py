@@ -123,3 +123,16 @@ def test_help_is_published_once_per_reason() -> None:
     h.withdraw(3.0)
     h.withdraw(4.0)
     assert docs == [{"reason": "no plan", "time": 1.0}, {"reason": None, "time": 3.0}]
+
+
+def test_malformed_driver_documents_are_a_failure_not_a_crash() -> None:
+    def driver(robot: DispatchingRobot, d: Dispatch) -> None:
+        robot.on_feedback(
+            Feedback(d.action_id, 0, FeedbackStatus.ENABLED, {"expected_duration_s": "soon"})
+        )
+        robot.on_feedback(Feedback(d.action_id, 0, FeedbackStatus.ACHIEVED, {"motion": "garbage"}))
+
+    robot, _, _ = _robot(driver)
+    outcome = robot.execute(COMMAND)
+    assert outcome.status is MotionStatus.FAILED
+    assert outcome.reason.startswith("unreadable feedback for action 1")

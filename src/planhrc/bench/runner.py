@@ -1,7 +1,8 @@
 """The benchmark protocol of SPEC §7: grid × formulations × planners × repetitions, one CSV row each.
 
-The CSV is the state: a run whose key (instance, formulation, planner, run) is already in it is
-skipped, so an interrupted benchmark resumes where it stopped.
+The CSV is the state: a run whose key (instance, seed, formulation, planner, run) is already in it
+is skipped, so an interrupted benchmark resumes where it stopped. (A CSV without a ``seed`` column
+holds seed 0, the default.)
 """
 
 from __future__ import annotations
@@ -39,10 +40,12 @@ COLUMNS = (
     "runs_per_joint",
     "timeout_s",
     "reason",
+    "seed",
 )
+KEY_COLUMNS = ("instance", "formulation", "planner", "run")
 
 Row = dict[str, str]
-RunKey = tuple[str, str, str, int]
+RunKey = tuple[str, str, str, str, int]
 
 
 @dataclass(frozen=True)
@@ -78,8 +81,24 @@ class BenchConfig:
 
 
 def key_of(row: Row) -> RunKey:
-    """The identity of one run in the CSV."""
-    return (row["instance"], row["formulation"], row["planner"], int(row["run"]))
+    """The identity of one run in the CSV: instance, seed, formulation, planner, run."""
+    seed = row.get("seed") or "0"
+    return (row["instance"], seed, row["formulation"], row["planner"], int(row["run"]))
+
+
+def job_key(job: Job) -> RunKey:
+    """The identity of one run of the protocol, as :func:`key_of` reads it from the CSV."""
+    inst = job.instance
+    return (inst.label, str(inst.seed), job.formulation.value, job.planner, job.run)
+
+
+def _complete(row: Row) -> bool:
+    """False for a row cut short (an interrupted write): missing key fields or a bad run index."""
+    if None in row or any(v is None for v in row.values()):
+        return False  # too many fields, or too few
+    if any(not row[c] for c in KEY_COLUMNS):
+        return False
+    return row["run"].isdigit()
 
 
 def read_rows(path: Path) -> list[Row]:
@@ -94,7 +113,7 @@ def read_rows(path: Path) -> list[Row]:
                 f"{path} is not a planhrc bench CSV (missing {', '.join(sorted(missing))}); "
                 "choose another --csv"
             )
-        return list(reader)
+        return [r for r in reader if _complete(r)]
 
 
 def result_row(
@@ -121,7 +140,19 @@ def result_row(
         "runs_per_joint": "" if q is None else f"{q.runs_per_joint:.3f}",
         "timeout_s": f"{timeout_s:g}",
         "reason": res.reason.replace("\n", " ")[:300],
+        "seed": str(inst.seed),
     }
+
+
+def _header(path: Path) -> list[str]:
+    with path.open(newline="") as fh:
+        return next(csv.reader(fh), list(COLUMNS))
+
+
+def _ends_with_newline(path: Path) -> bool:
+    with path.open("rb") as fh:
+        fh.seek(-1, 2)
+        return fh.read(1) in (b"\n", b"\r")
 
 
 @dataclass(frozen=True)
@@ -140,8 +171,9 @@ def pending(config: BenchConfig, done: set[RunKey]) -> Iterator[Job]:
         for f in config.formulations:
             for p in config.planners:
                 for run in range(config.runs):
-                    if (inst.label, f.value, p, run) not in done:
-                        yield Job(inst, f, p, run)
+                    job = Job(inst, f, p, run)
+                    if job_key(job) not in done:
+                        yield job
 
 
 def run_bench(
@@ -155,11 +187,20 @@ def run_bench(
     done = {key_of(r) for r in rows}
     csv_path.parent.mkdir(parents=True, exist_ok=True)
     fresh = not csv_path.exists() or csv_path.stat().st_size == 0
+    fieldnames = list(COLUMNS) if fresh else _header(csv_path)
+    if "seed" not in fieldnames and config.seed != 0:
+        raise InvalidValueError(
+            f"{csv_path} has no seed column (its runs are seed 0); use another --csv for seed "
+            f"{config.seed}"
+        )
     encodings: dict[tuple[str, Formulation], tuple[Encoding, int | None]] = {}
     with csv_path.open("a", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(COLUMNS), extrasaction="ignore")
+        # the existing header decides the column order, so appended rows line up with it
+        writer = csv.DictWriter(fh, fieldnames=fieldnames, extrasaction="ignore")
         if fresh:
             writer.writeheader()
+        elif not _ends_with_newline(csv_path):
+            fh.write("\r\n")  # a row cut short by an interruption: start the next on its own line
         for job in pending(config, done):
             cache_key = (job.instance.label, job.formulation)
             if cache_key not in encodings:

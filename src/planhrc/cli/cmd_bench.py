@@ -116,19 +116,17 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
             desc = f"{job.instance.label} {job.formulation.value} {job.planner} → {row['status']}"
             progress.update(bar, advance=1, description=desc)
 
-        from planhrc.bench.runner import key_of, read_rows
+        from planhrc.bench.runner import RunKey, job_key, key_of, pending, read_rows
 
-        wanted = {
-            (i.label, f.value, p, r)
-            for i in config.instances
-            for f in formulations
-            for p in backends
-            for r in range(config.runs)
-        }
+        wanted = {job_key(j) for j in pending(config, set())}
         progress.update(bar, completed=len(wanted & {key_of(r) for r in read_rows(args.csv)}))
         rows = run_bench(config, args.csv, backends, advance)
-    labels = {i.label for i in config.instances}
-    rows = [r for r in rows if r["instance"] in labels]
+    # only this protocol's runs, each once (the CSV may hold other seeds, more runs, repeats)
+    unique: dict[RunKey, Row] = {}
+    for r in rows:
+        if key_of(r) in wanted:
+            unique.setdefault(key_of(r), r)
+    rows = list(unique.values())
     items = summaries(rows, [f.value for f in formulations], list(backends))
     _print_summary(items, console)
     console.print(f"rows: {args.csv}")

@@ -7,6 +7,7 @@ parsed, mapped back to rotations, and the outcome is a :class:`PlanResult` value
 
 from __future__ import annotations
 
+import subprocess
 import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -132,9 +133,17 @@ def run_external(
             proc = run_process(
                 cmd, cwd=files.workdir, timeout_s=timeout_s, memory_mb=memory_mb, env=env
             )
-        except ExternalToolError as exc:
-            return PlanResult(Status.ERROR, name, reason=str(exc))
-        text = read_plan(files, proc)
+        except (PlanhrcError, OSError, subprocess.SubprocessError) as exc:
+            # not installed (any more), a bad template, or exec refused (e.g. no shebang: ENOEXEC)
+            return PlanResult(Status.ERROR, name, reason=f"could not start: {exc}")
+        try:
+            text = read_plan(files, proc)
+        except OSError as exc:  # a plan path that is a directory, unreadable, …
+            verdict = f"plan file unreadable: {exc}"
+            return PlanResult(
+                Status.ERROR, name, reason=verdict, log=proc.log, time_s=proc.wall_s,
+                cpu_s=proc.cpu_s,
+            )  # fmt: skip
     return interpret_run(name, encoding, proc, text, no_plan, solved_status, rename)
 
 

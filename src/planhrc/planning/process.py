@@ -87,7 +87,18 @@ def run_process(
     except subprocess.TimeoutExpired:
         exit_kind = Exit.TIMEOUT
         _kill_group(proc.pid)
-        out, err = proc.communicate()
+        try:
+            out, err = proc.communicate(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            # A descendant that left our session still holds the pipes: stop reading them.
+            for pipe in (proc.stdout, proc.stderr):
+                if pipe is not None:
+                    pipe.close()
+            proc.wait()
+            out, err = (
+                "",
+                "(output lost: a descendant outside the process group kept the pipes open)",
+            )
     finally:
         if proc.poll() is None:
             _kill_group(proc.pid)

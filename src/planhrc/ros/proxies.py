@@ -10,10 +10,12 @@ from __future__ import annotations
 import collections
 import dataclasses
 import itertools
+import math
 import threading
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from planhrc.errors import PlanhrcError
 from planhrc.execution.robot import MotionCommand, MotionOutcome, MotionStatus
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.perception.types import LinkIssue, Perception
@@ -159,9 +161,7 @@ class DispatchingRobot:
                 return self._timeout(d, command, start, why)
             if self._final is None:
                 assert self._enabled is not None
-                expected = float(
-                    self._enabled.information.get("expected_duration_s", self.default_duration_s)
-                )
+                expected = self._expected_s(self._enabled)
                 budget = expected * self.slack + self.margin_s
                 if not self._await(lambda: self._final is not None, budget):
                     why = f"no result for action {d.action_id} within {budget:.1f} s of its start"
@@ -176,7 +176,22 @@ class DispatchingRobot:
             return MotionOutcome(
                 command, MotionStatus.FAILED, 0, 0.0, (), start, self.stamp(), reason
             )
-        return final.outcome(command, self.stamp())
+        try:
+            return final.outcome(command, self.stamp())
+        except (PlanhrcError, ValueError, TypeError, KeyError) as exc:  # a driver's bad document
+            reason = f"unreadable feedback for action {d.action_id}: {exc}"
+            return MotionOutcome(
+                command, MotionStatus.FAILED, 0, 0.0, (), start, self.stamp(), reason
+            )
+
+    def _expected_s(self, enabled: Feedback) -> float:
+        """The driver's expected duration; the default when absent, unreadable or not finite."""
+        raw = enabled.information.get("expected_duration_s", self.default_duration_s)
+        try:
+            expected = float(raw)
+        except (TypeError, ValueError):
+            return self.default_duration_s
+        return expected if math.isfinite(expected) and expected >= 0 else self.default_duration_s
 
     def _timeout(
         self, d: Dispatch, command: MotionCommand, start: float, why: str
