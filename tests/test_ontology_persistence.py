@@ -66,6 +66,9 @@ def test_a_killed_process_leaves_goal_plan_expected_and_perceived_states_intact(
     os.kill(child.pid, signal.SIGKILL)  # mid-write, most likely
     child.wait(timeout=10)
     assert child.returncode == -signal.SIGKILL
+    # Lines printed before the kill may still sit in the pipe: the last one is what counts.
+    for line in child.stdout.read().split():
+        last = max(last, int(line))
 
     kb = OntologyKnowledgeBase(None, db)  # the object comes back from the store
     plan = plan_exact(TASK).plan
