@@ -32,7 +32,7 @@ from planhrc.ontology.translate import domain_pddl
 from planhrc.pddl.native import DomainOptions, generate_domain, generate_problem
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.task import Formulation, PlanningTask
-from tests.corpus import EXAMPLES
+from tests.corpus import EXAMPLES, make_task
 
 
 def _canon(f: object) -> object:
@@ -131,31 +131,8 @@ def test_domain_from_tbox_equals_native(
     assert mine == _domain(generate_domain(DomainOptions(formulation, upstream, bounded)))
 
 
-def _task(
-    n,
-    m,
-    init,
-    goal,
-    formulation,
-    *,
-    upstream=False,
-    anchored=False,
-    limits=None,
-    frame=Frame.RELATIVE,
-):
-    obj = ArticulatedObject.chain(n, OrientationSet.uniform(m), anchored=anchored, limits=limits)
-    return PlanningTask(
-        obj,
-        Configuration.from_angles(obj, frame, init),
-        Goal.from_angles(obj, frame, goal),
-        formulation,
-        MotionModel.for_object(obj, upstream=upstream),
-        name="grid",
-    )
-
-
 GRID = [
-    _task(4, 4, [0, 90, 0, 270], goal, f, upstream=up, anchored=an, limits=lim, frame=fr)
+    make_task(4, 4, [0, 90, 0, 270], goal, fr, f, upstream=up, anchored=an, limits=lim, name="grid")
     for f in Formulation
     for up in (False, True)
     for an in (False, True)
