@@ -7,7 +7,8 @@ from dataclasses import dataclass
 from enum import StrEnum
 
 from planhrc.errors import InvalidValueError
-from planhrc.execution.world import World, heading_fix, wrap180
+from planhrc.execution.world import World, heading_fix
+from planhrc.model.orientations import wrap180
 
 
 class Trigger(StrEnum):

@@ -16,7 +16,8 @@ from planhrc.execution.robot import (
     MotionOutcome,
     MotionStatus,
 )
-from planhrc.execution.world import World, wrap180
+from planhrc.execution.world import World
+from planhrc.model.orientations import wrap180
 
 
 @dataclass(frozen=True)

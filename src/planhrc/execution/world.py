@@ -9,13 +9,9 @@ from typing import Protocol
 from planhrc.errors import InvalidValueError
 from planhrc.execution.robot import MotionCommand
 from planhrc.model.configuration import Configuration, Goal
+from planhrc.model.orientations import wrap180
 from planhrc.model.pose import ObjectPose
 from planhrc.perception.types import quantize
-
-
-def wrap180(degrees: float) -> float:
-    """An angle difference taken into [−180, 180)."""
-    return (degrees + 180.0) % 360.0 - 180.0
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 from planhrc.model.configuration import Configuration
+from planhrc.model.pose import ObjectPose
 
 
 @dataclass(frozen=True)
@@ -22,17 +23,16 @@ def forward_kinematics(
     config: Configuration, base: tuple[float, float] = (0.0, 0.0)
 ) -> list[LinkPose]:
     """Poses of l1..ln from the position of j1 and the absolute angles θa."""
-    poses = []
-    x, y = base
-    for link, theta in zip(config.object.links, config.absolute_degrees(), strict=True):
+    pose = ObjectPose.of(config, base)
+    pts = pose.joints()
+    out = []
+    for k, (link, theta) in enumerate(zip(config.object.links, pose.angles, strict=True)):
+        (x, y), (ex, ey) = pts[k], pts[k + 1]
         t = math.radians(theta)
-        ux, uy = math.cos(t), math.sin(t)
-        ex, ey = x + link.length * ux, y + link.length * uy
-        hx, hy = -uy * link.width / 2, ux * link.width / 2
+        hx, hy = -math.sin(t) * link.width / 2, math.cos(t) * link.width / 2
         corners = ((x + hx, y + hy), (ex + hx, ey + hy), (ex - hx, ey - hy), (x - hx, y - hy))
-        poses.append(LinkPose((x, y), (ex, ey), theta, corners))
-        x, y = ex, ey
-    return poses
+        out.append(LinkPose((x, y), (ex, ey), theta, corners))
+    return out
 
 
 def joint_positions(

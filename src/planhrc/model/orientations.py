@@ -25,6 +25,11 @@ def normalize(angle: Fraction) -> Fraction:
     return angle % FULL_TURN
 
 
+def wrap180(degrees: float) -> float:
+    """A (continuous) angle difference brought into [-180, 180)."""
+    return (degrees + 180.0) % 360.0 - 180.0
+
+
 def format_angle(angle: Fraction) -> str:
     """Human-readable degrees: ``90``, ``22.5``, ``51.43`` (rounded to 2 decimals)."""
     if angle.denominator == 1:
@@ -118,7 +123,7 @@ class OrientationSet:
         """The index of the value of O nearest to a (continuous) angle and the distance in degrees."""
         best, best_d = 0, 360.0
         for i, a in enumerate(self.angles):
-            d = abs((value - float(a) + 180.0) % 360.0 - 180.0)
+            d = abs(wrap180(value - float(a)))
             if d < best_d:
                 best, best_d = i, d
         return best, best_d

@@ -14,7 +14,7 @@ import numpy as np
 from planhrc.errors import InvalidValueError
 from planhrc.model.articulated import ArticulatedObject, Link
 from planhrc.model.configuration import Configuration, Frame
-from planhrc.model.orientations import OrientationSet
+from planhrc.model.orientations import OrientationSet, wrap180
 from planhrc.model.pose import ObjectPose
 from planhrc.perception.analysis import SceneReader
 from planhrc.perception.convention import FloatArray, MarkerConvention, marker_corners, marker_size
@@ -191,7 +191,7 @@ def _score(
             all_ok = False
             continue
         res.detected += 1
-        err = abs((seen - truth + 180.0) % 360.0 - 180.0)
+        err = abs(wrap180(seen - truth))
         res.errors.append(err)
         res.within_1deg += err <= 1.0
         all_ok = all_ok and err <= 1.0

@@ -16,6 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from planhrc.errors import InvalidValueError
+from planhrc.model.orientations import wrap180
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -189,9 +190,7 @@ def marker_axis(corners: FloatArray) -> tuple[float, float]:
     units = [e / max(float(np.hypot(*e)), 1e-12) for e in edges]
     mean = np.sum(units, axis=0)
     angle = math.degrees(math.atan2(mean[1], mean[0])) % 360.0
-    spread = max(
-        abs((math.degrees(math.atan2(u[1], u[0])) - angle + 180.0) % 360.0 - 180.0) for u in units
-    )
+    spread = max(abs(wrap180(math.degrees(math.atan2(u[1], u[0])) - angle)) for u in units)
     return angle, spread
 
 
