@@ -10,6 +10,7 @@ from planhrc.cli.output import print_human, print_json, result_json, write_outpu
 from planhrc.errors import InvalidValueError
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
+from planhrc.model.geometry import Geometry
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel, replay
 from planhrc.pddl.encoding import Encoding
@@ -47,7 +48,12 @@ def task_from_args(args: argparse.Namespace) -> PlanningTask:
     else:
         o = OrientationSet.from_angles(args.angles)
     obj = ArticulatedObject.chain(
-        args.links, o, anchored=args.anchored, limits=parse_limits(args.limits, args.links)
+        args.links,
+        o,
+        anchored=args.anchored,
+        limits=parse_limits(args.limits, args.links),
+        length=args.link_length,
+        width=args.link_width,
     )
     frame = Frame(args.frame)
     init = Configuration.from_angles(obj, frame, args.init)
@@ -59,7 +65,18 @@ def task_from_args(args: argparse.Namespace) -> PlanningTask:
         Formulation(args.formulation),
         MotionModel.for_object(obj, upstream=args.upstream),
         name="planhrc-task",
+        geometry=geometry_from_args(args, obj.n),
     )
+
+
+def geometry_from_args(args: argparse.Namespace, n: int) -> Geometry | None:
+    """The physical model the options ask for, or None with ``--ignore-collisions``."""
+    if args.ignore_collisions:
+        return None
+    fold = args.max_fold
+    if fold is not None and not 0 <= fold < 180:
+        raise InvalidValueError(f"--max-fold must be in [0, 180) degrees, got {fold}")
+    return Geometry(max_fold=(None, *([fold] * (n - 1))) if fold is not None else ())
 
 
 def _run(encoding: Encoding, args: argparse.Namespace, console: Console) -> int:
@@ -68,17 +85,23 @@ def _run(encoding: Encoding, args: argparse.Namespace, console: Console) -> int:
     if args.out is not None:
         write_outputs(args.out, result, encoding)
     picture = getattr(args, "picture", None)
-    if picture is not None and result.status.solved:
+    if picture is not None and result.has_plan:
         from planhrc.viz.storyboard import draw_storyboard
 
         states = replay(encoding.task.initial, result.plan)
-        draw_storyboard(states, [None, *result.plan], picture, title=encoding.task.goal.describe())
+        draw_storyboard(
+            states,
+            [None, *result.plan],
+            picture,
+            title=encoding.task.goal.describe(),
+            geometry=encoding.task.geometry,
+        )
     if args.json:
         print_json(result_json(result, encoding))
     else:
         print_human(result, encoding, console)
     if result.status.solved:
-        return 0 if result.valid is not False else 1
+        return 0 if result.valid is not False and result.feasible is not False else 1
     return 1
 
 

@@ -12,7 +12,7 @@ from rich.table import Table
 from planhrc.pddl.encoding import Encoding
 from planhrc.pddl.plans import format_plan
 from planhrc.planning.quality import plan_quality
-from planhrc.planning.result import PlanResult
+from planhrc.planning.result import PlanResult, Status
 
 
 def result_json(result: PlanResult, encoding: Encoding) -> dict[str, Any]:
@@ -33,13 +33,29 @@ def result_json(result: PlanResult, encoding: Encoding) -> dict[str, Any]:
         "optimal": result.optimal,
         "valid": result.valid,
         "val_note": result.validation.note,
+        **physical_json(result),
         "time_s": round(result.time_s, 6),
         "cpu_s": round(result.cpu_s, 6),
         "reason": result.reason,
         "encoding": encoding.kind,
-        "quality": plan_quality(result.plan).as_dict() if result.status.solved else None,
+        "quality": plan_quality(result.plan).as_dict() if result.has_plan else None,
         "plan": steps,
     }
+
+
+def physical_json(result: PlanResult) -> dict[str, Any]:
+    """``feasible`` (None for the abstract model) and, when false, where and which links."""
+    ph = result.physical
+    out: dict[str, Any] = {"feasible": ph.feasible if ph is not None else None}
+    if ph is not None and not ph.feasible:
+        out["infeasible"] = {
+            "step": None if ph.step is None or ph.step < 0 else ph.step + 1,
+            "contact": ph.contact.as_dict() if ph.contact is not None else None,
+            "text": ph.describe(),
+        }
+    if ph is not None and ph.relaxed_length is not None:
+        out["collision_ignoring_length"] = ph.relaxed_length
+    return out
 
 
 def print_json(data: dict[str, Any]) -> None:
@@ -54,7 +70,7 @@ def print_human(result: PlanResult, encoding: Encoding, console: Console) -> Non
         f"[bold]{task.name}[/]: {task.object.n} links, |O| = {task.object.orientations.size}, "
         f"{encoding.kind}, initial {task.initial.describe()} → goal {task.goal.describe()}"
     )
-    if result.status.solved:
+    if result.has_plan:
         table = Table(show_header=True, header_style="bold")
         for col in ("#", "joint", "direction", "moving", "PDDL"):
             table.add_column(col)
@@ -68,9 +84,21 @@ def print_human(result: PlanResult, encoding: Encoding, console: Console) -> Non
             f"{result.status.value} by {result.planner}: {q.length} steps, {q.runs} runs, "
             f"{q.reversals} reversals, {result.time_s * 1000:.2f} ms; {val[result.valid]}"
             + (f" ({result.validation.note})" if result.validation.note else "")
+            + _physical_text(result)
         )
+        if result.status is not Status.SOLVED_OPTIMALLY and result.reason:
+            console.print(f"[yellow]{result.status.value}[/]: {result.reason}")
     else:
         console.print(f"[yellow]{result.status.value}[/] ({result.planner}): {result.reason}")
+
+
+def _physical_text(result: PlanResult) -> str:
+    ph = result.physical
+    if ph is None:
+        return "; collisions ignored (abstract model)"
+    if ph.feasible:
+        return "; [green]physically feasible[/]"
+    return f"; [red]physically INFEASIBLE[/] ({ph.describe()})"
 
 
 def write_outputs(out: Path, result: PlanResult, encoding: Encoding) -> None:
@@ -78,6 +106,6 @@ def write_outputs(out: Path, result: PlanResult, encoding: Encoding) -> None:
     out.mkdir(parents=True, exist_ok=True)
     (out / "domain.pddl").write_text(encoding.domain)
     (out / "problem.pddl").write_text(encoding.problem)
-    if result.status.solved:
+    if result.has_plan:
         (out / "plan.txt").write_text(format_plan(result.actions))
     (out / "result.json").write_text(json.dumps(result_json(result, encoding), indent=2) + "\n")

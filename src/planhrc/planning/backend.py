@@ -7,10 +7,12 @@ import time
 from dataclasses import dataclass, field
 from typing import Protocol
 
+from planhrc.model.geometry import Feasibility
 from planhrc.pddl.actions import render_plan
 from planhrc.pddl.encoding import Encoding
 from planhrc.planning.exact import plan_exact
-from planhrc.planning.result import PlanResult, Status
+from planhrc.planning.feasible import SearchStatus, plan_feasible
+from planhrc.planning.result import Physical, PlanResult, Status
 from planhrc.planning.task import Formulation
 
 ADL_REQUIREMENTS = frozenset(
@@ -85,7 +87,10 @@ class BuiltinPlanner:
     capabilities: Capabilities = field(default_factory=lambda: Capabilities(optimal=True))
 
     def solve(self, encoding: Encoding, timeout_s: float) -> PlanResult:
-        """The optimal plan written in the encoding's vocabulary."""
+        """The optimal plan written in the encoding's vocabulary (feasible when the task is
+        physical: the shortest plan whose every state and motion is free of contacts)."""
+        if encoding.task.geometry is not None:
+            return _solve_feasible(self.name, encoding, timeout_s)
         start, cpu0 = time.perf_counter(), time.process_time()
         outcome = plan_exact(encoding.task)
         elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu0
@@ -110,7 +115,44 @@ class BuiltinPlanner:
         )
 
 
-BUILTIN_DESCRIPTION = "exact dynamic programme over the joints (optimal, any option)"
+def _solve_feasible(name: str, encoding: Encoding, timeout_s: float) -> PlanResult:
+    """The built-in planner on a physical task: :func:`planhrc.planning.feasible.plan_feasible`."""
+    task = encoding.task
+    assert task.geometry is not None
+    start, cpu0 = time.perf_counter(), time.process_time()
+    out = plan_feasible(task, Feasibility(task.object, task.geometry), timeout_s)
+    elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu0
+    status = {
+        SearchStatus.OPTIMAL: Status.SOLVED_OPTIMALLY,
+        SearchStatus.FOUND: Status.TIMEOUT,
+        SearchStatus.TIMEOUT: Status.TIMEOUT,
+        SearchStatus.UNSOLVABLE: Status.UNSOLVABLE,
+    }[out.status]
+    physical = Physical(
+        out.plan is not None,
+        None if out.plan is not None else (-1 if out.contact is not None else None),
+        out.contact,
+        out.relaxed_length,
+        out.relaxed_feasible,
+    )
+    plan = out.plan or ()
+    actions = render_plan(encoding.vocabulary, task.initial, plan) if out.plan else ()
+    return PlanResult(
+        status,
+        name,
+        plan,
+        actions,
+        optimal=True if out.optimal else (None if out.plan is None else False),
+        time_s=elapsed,
+        cpu_s=cpu,
+        reason=out.reason,
+        physical=physical if (out.plan is not None or out.contact is not None) else None,
+    )
+
+
+BUILTIN_DESCRIPTION = (
+    "exact dynamic programme over the joints, A* over collision-free motions (optimal)"
+)
 
 
 def available_planners() -> dict[str, str]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import StrEnum
 
+from planhrc.model.geometry import Contact
 from planhrc.model.rotation import Rotation
 from planhrc.pddl.actions import GroundAction
 
@@ -36,6 +37,27 @@ class Validation:
 
 
 @dataclass(frozen=True)
+class Physical:
+    """Whether a plan is physically feasible (SPEC §8); the first infeasible step when not."""
+
+    feasible: bool
+    step: int | None = None
+    contact: Contact | None = None
+    relaxed_length: int | None = None
+    relaxed_feasible: bool | None = None
+
+    def describe(self) -> str:
+        """``feasible`` or ``step 5: l5 overlaps l1``."""
+        if self.feasible:
+            return "feasible"
+        where = (
+            "the initial state" if self.step is None or self.step < 0 else f"step {self.step + 1}"
+        )
+        text = self.contact.describe() if self.contact is not None else "infeasible"
+        return f"{where}: {text}"
+
+
+@dataclass(frozen=True)
 class PlanResult:
     """One planner run on one task."""
 
@@ -49,11 +71,22 @@ class PlanResult:
     cpu_s: float = 0.0
     reason: str = ""
     log: str = ""
+    physical: Physical | None = None
+
+    @property
+    def has_plan(self) -> bool:
+        """True when a plan came back: solved, or the best plan of a search that ran out of time."""
+        return self.status.solved or (self.status is Status.TIMEOUT and bool(self.plan))
 
     @property
     def length(self) -> int | None:
         """Number of steps, or None without a plan."""
-        return len(self.plan) if self.status.solved else None
+        return len(self.plan) if self.has_plan else None
+
+    @property
+    def feasible(self) -> bool | None:
+        """The physical verdict: None when the task has no geometry or there is no plan."""
+        return self.physical.feasible if self.physical is not None else None
 
     @property
     def valid(self) -> bool | None:

@@ -5,9 +5,11 @@ from __future__ import annotations
 import dataclasses
 
 from planhrc.errors import ExternalToolError
+from planhrc.model.geometry import Feasibility
 from planhrc.pddl.encoding import Encoding
 from planhrc.planning.backend import PlannerBackend
-from planhrc.planning.result import PlanResult, Validation
+from planhrc.planning.feasible import check_plan
+from planhrc.planning.result import Physical, PlanResult, Validation
 from planhrc.planning.val import validate_plan
 
 
@@ -16,10 +18,28 @@ def plan_and_validate(
 ) -> PlanResult:
     """The backend's result, with every returned plan checked by VAL."""
     result = backend.solve(encoding, timeout_s)
-    if not result.status.solved or not validate:
+    if not result.has_plan:
+        return result
+    result = judge_physically(encoding, result)
+    if not validate:
         return result
     try:
         verdict = validate_plan(encoding.domain, encoding.problem, result.actions)
     except ExternalToolError as exc:
         verdict = Validation(None, "", str(exc))
     return dataclasses.replace(result, validation=verdict)
+
+
+def judge_physically(encoding: Encoding, result: PlanResult) -> PlanResult:
+    """Attach the physical verdict to a plan of a physical task: every planner's plan is replayed
+    through the contact tests, since PDDL cannot express the geometry (SPEC §8)."""
+    task = encoding.task
+    if task.geometry is None or result.physical is not None:
+        return result
+    try:
+        check = check_plan(Feasibility(task.object, task.geometry), task.initial, result.plan)
+    except ValueError as exc:
+        return dataclasses.replace(result, physical=Physical(False), reason=str(exc))
+    if check is None:
+        return dataclasses.replace(result, physical=Physical(True))
+    return dataclasses.replace(result, physical=Physical(False, check.index, check.contact))

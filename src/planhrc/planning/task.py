@@ -8,6 +8,7 @@ from enum import StrEnum
 from planhrc.errors import InvalidValueError, UnsupportedError
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal, require_group
+from planhrc.model.geometry import Geometry, require_physical
 from planhrc.model.rotation import MotionModel
 
 
@@ -25,7 +26,10 @@ class Formulation(StrEnum):
 
 @dataclass(frozen=True)
 class PlanningTask:
-    """Everything a planner needs; validated so that every formulation can state it."""
+    """Everything a planner needs; validated so that every formulation can state it.
+
+    ``geometry`` makes the task physical (SPEC §8): plans must be free of contacts. None is the
+    paper's abstract model, in which a configuration is only a vector of angles."""
 
     object: ArticulatedObject
     initial: Configuration
@@ -33,6 +37,7 @@ class PlanningTask:
     formulation: Formulation = Formulation.RELATIVE
     motion: MotionModel | None = None
     name: str = "task"
+    geometry: Geometry | None = None
 
     def __post_init__(self) -> None:
         if self.initial.object != self.object or self.goal.object != self.object:
@@ -41,6 +46,8 @@ class PlanningTask:
             )
         if self.motion is None:
             object.__setattr__(self, "motion", MotionModel.for_object(self.object))
+        if self.geometry is not None:
+            require_physical(self.object, self.moves)
         if self.formulation is Formulation.ABSOLUTE:
             require_group(self.object, "the absolute formulation")
         if not self.goal.is_full and self.goal.frame is not self.formulation.frame:

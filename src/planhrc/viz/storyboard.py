@@ -7,8 +7,11 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from planhrc.model.configuration import Configuration
+from planhrc.model.geometry import Contact, Feasibility, Geometry
 from planhrc.model.kinematics import forward_kinematics
+from planhrc.model.pose import ObjectPose
 from planhrc.model.rotation import MovingSide, Rotation
+from planhrc.planning.feasible import check_plan
 
 
 def draw_storyboard(
@@ -18,8 +21,11 @@ def draw_storyboard(
     title: str = "",
     captions: Sequence[str] | None = None,
     max_columns: int = 6,
+    geometry: Geometry | None = None,
 ) -> Path:
-    """Write a PNG/SVG (by suffix) with each state drawn and the step that produced it."""
+    """Write a PNG/SVG (by suffix) with each state drawn and the step that produced it; with a
+    geometry, obstacles and the table are drawn and links in contact (at rest, or during the
+    motion that led to the state) are marked in red."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -31,7 +37,9 @@ def draw_storyboard(
     rows = math.ceil(count / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(2.6 * cols, 2.6 * rows + 0.4), squeeze=False)
     obj = states[0].object
-    all_pts = [c for st in states for pose in forward_kinematics(st) for c in pose.corners]
+    base = geometry.base if geometry is not None else (0.0, 0.0)
+    contacts = _contacts(states, steps, geometry)
+    all_pts = [c for st in states for pose in forward_kinematics(st, base) for c in pose.corners]
     xs_all, ys_all = [p[0] for p in all_pts], [p[1] for p in all_pts]
     margin = max(link.width for link in obj.links) * 1.5
     x0, x1 = min(xs_all) - margin, max(xs_all) + margin
@@ -40,20 +48,36 @@ def draw_storyboard(
         ax.set_axis_off()
         if i >= count:
             continue
-        poses = forward_kinematics(states[i])
+        poses = forward_kinematics(states[i], base)
         step = steps[i] if i < len(steps) else None
+        contact = contacts[i]
+        hit = set(contact.links) if contact is not None else set()
+        if geometry is not None:
+            for region in (*geometry.obstacles, *([geometry.table] if geometry.table else [])):
+                is_table = region is geometry.table
+                ax.add_patch(
+                    Polygon(
+                        region.points,
+                        closed=True,
+                        facecolor="none" if is_table else "#9aa5b1",
+                        edgecolor="#34495e",
+                        linewidth=0.8,
+                        linestyle="--" if is_table else "-",
+                    )
+                )
         for k, pose in enumerate(poses, start=1):
             moving = step is not None and (
                 (step.moving is MovingSide.DOWNSTREAM and k >= step.joint)
                 or (step.moving is MovingSide.UPSTREAM and k < step.joint)
             )
+            colour = "#e9a23b" if moving else "#c8a878"
             ax.add_patch(
                 Polygon(
                     pose.corners,
                     closed=True,
-                    facecolor="#e9a23b" if moving else "#c8a878",
-                    edgecolor="#5b3a12",
-                    linewidth=0.8,
+                    facecolor="#e74c3c" if k in hit else colour,
+                    edgecolor="#c0392b" if k in hit else "#5b3a12",
+                    linewidth=1.6 if k in hit else 0.8,
                 )
             )
             ax.text(
@@ -80,7 +104,9 @@ def draw_storyboard(
             if captions is not None and i < len(captions)
             else ("initial" if i == 0 else f"{i}: " + (step.describe() if step else ""))
         )
-        ax.set_title(label, fontsize=7)
+        if contact is not None:
+            label += f"\ncontact: {contact.describe()}"
+        ax.set_title(label, fontsize=7, color="#c0392b" if contact is not None else "black")
     if title:
         fig.suptitle(title, fontsize=9)
     fig.tight_layout()
@@ -88,3 +114,22 @@ def draw_storyboard(
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _contacts(
+    states: Sequence[Configuration], steps: Sequence[Rotation | None], geometry: Geometry | None
+) -> list[Contact | None]:
+    """Per state: its own contact, else a contact during the motion that led to it."""
+    if geometry is None:
+        return [None] * len(states)
+    feas = Feasibility(states[0].object, geometry)
+    out: list[Contact | None] = []
+    for i, st in enumerate(states):
+        pose = ObjectPose.of(st, geometry.base)
+        found = feas.pose_contact(pose)
+        step = steps[i] if i < len(steps) else None
+        if found is None and i > 0 and step is not None:
+            check = check_plan(feas, states[i - 1], (step,))
+            found = check.contact if check is not None else None
+        out.append(found)
+    return out

@@ -1,0 +1,425 @@
+"""The shortest physically feasible plan (SPEC §8): A* over configurations, exact lower bounds.
+
+Search (docs/feasibility.md): the collision-ignoring optimum of :mod:`planhrc.planning.exact` is a
+lower bound on every feasible plan, so when its own plan is feasible it is returned at once, proven
+optimal. Otherwise A* searches the configurations with unit step costs and a consistent heuristic
+(``_Bound``: the per-joint — or, for absolute goals, per-group — step distances, which is the
+collision-ignoring optimum itself for downstream-only rotations), with depth-first tie-breaking and
+lazy edge evaluation: a motion is checked for contact only when its end is taken off the open list,
+which keeps A*'s optimality (the search is A* on the graph of feasible motions, whose infeasible
+edges are discovered before they are used). A plan is proven optimal when A* pops it; when the
+budget runs out, a greedy search supplies the best feasible plan it finds, marked not proven.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import time
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+
+from planhrc.model.configuration import Configuration, Frame
+from planhrc.model.geometry import Contact, Feasibility
+from planhrc.model.rotation import Direction, MovingSide, Rotation
+from planhrc.model.sweep import Array
+from planhrc.planning.exact import plan_exact
+from planhrc.planning.task import PlanningTask
+
+#: Default cap on configurations A* takes off its open list (memory guard).
+NODE_LIMIT = 400_000
+
+
+class SearchStatus(StrEnum):
+    """How a feasibility search ended."""
+
+    OPTIMAL = "optimal"
+    FOUND = "found"
+    UNSOLVABLE = "unsolvable"
+    TIMEOUT = "timeout"
+
+
+@dataclass(frozen=True)
+class FeasibleOutcome:
+    """The result of a feasible search, with what it learnt about the collision-ignoring optimum."""
+
+    status: SearchStatus
+    plan: tuple[Rotation, ...] | None
+    reason: str = ""
+    relaxed_length: int | None = None
+    relaxed_feasible: bool | None = None
+    contact: Contact | None = None
+    expanded: int = 0
+
+    @property
+    def optimal(self) -> bool:
+        """True when the plan is proven shortest among feasible plans."""
+        return self.status is SearchStatus.OPTIMAL
+
+
+@dataclass(frozen=True)
+class StepCheck:
+    """The first infeasible step of a plan (index into the plan; -1 = the initial state)."""
+
+    index: int
+    contact: Contact
+
+
+def check_plan(
+    feasibility: Feasibility, initial: Configuration, plan: tuple[Rotation, ...]
+) -> StepCheck | None:
+    """The first state or motion along the plan that is infeasible, or None when all are."""
+    space = _Space(feasibility, initial)
+    angles, base = space.pose(initial.to(Frame.RELATIVE).indices, space.base0)
+    contact = feasibility.state_contact(angles, base)
+    if contact is not None:
+        return StepCheck(-1, contact)
+    rel = initial.to(Frame.RELATIVE).indices
+    for i, rot in enumerate(plan):
+        nxt = space.apply(rel, rot)
+        if nxt is None:
+            raise ValueError(f"step {i + 1} ({rot.describe()}) leaves a joint's range")
+        degrees = space.degrees(rel, rot)
+        contact = feasibility.motion_contact(
+            angles, base, rot.joint, degrees, rot.moving is MovingSide.UPSTREAM, check_start=False
+        )
+        if contact is not None:
+            return StepCheck(i, contact)
+        angles, b = feasibility.rotated(
+            angles, base, rot.joint, degrees, rot.moving is MovingSide.UPSTREAM
+        )
+        base = (float(b[0]), float(b[1]))
+        rel = nxt
+    return None
+
+
+class _Space:
+    """Index arithmetic of the task's configurations and the motions between them."""
+
+    def __init__(self, feasibility: Feasibility, initial: Configuration):
+        obj = feasibility.object
+        self.obj = obj
+        self.feasibility = feasibility
+        self.base0 = feasibility.geometry.base
+        o = obj.orientations
+        self.deg = np.array([float(a) for a in o.angles])
+        self.m = o.size
+        self.initial = initial
+        self.base_matters = False  # True when upstream turns move j1 within a workspace
+
+    def pose(
+        self, rel: tuple[int, ...], base: tuple[float, float]
+    ) -> tuple[Array, tuple[float, float]]:
+        """Absolute angles (degrees) of a relative configuration; the base as given."""
+        return np.mod(np.cumsum(self.deg[list(rel)]), 360.0), base
+
+    def apply(self, rel: tuple[int, ...], rot: Rotation) -> tuple[int, ...] | None:
+        """The relative indices after one step, or None when it leaves a range."""
+        out = list(rel)
+        for k, d in rot.relative_delta().items():
+            nxt = self.obj.ranges[k - 1].step(rel[k - 1], d)
+            if nxt is None:
+                return None
+            out[k - 1] = nxt
+        return tuple(out)
+
+    def degrees(self, rel: tuple[int, ...], rot: Rotation) -> float:
+        """The signed angle the moving side turns by in this step."""
+        k = 1 if rot.moving is MovingSide.UPSTREAM else rot.joint
+        cur = rel[k - 1]
+        nxt = self.obj.ranges[k - 1].step(cur, rot.direction.sign)
+        assert nxt is not None
+        span = (self.deg[nxt] - self.deg[cur]) % 360.0
+        return float(span if rot.direction is Direction.CLOCKWISE else span - 360.0)
+
+
+class _Bound:
+    """A consistent lower bound on the steps still needed (one unit per target or goal group)."""
+
+    def __init__(self, task: PlanningTask):
+        obj = task.object
+        self.obj = obj
+        self.m = obj.orientations.size
+        goal = task.goal.to(Frame.RELATIVE) if task.goal.is_full else task.goal
+        self.units: list[tuple[tuple[int, ...], int, bool]] = []  # (joints 0-based, target, group)
+        if goal.frame is Frame.RELATIVE:
+            for k, t in enumerate(goal.targets):
+                if t is not None:
+                    self.units.append(((k,), t, False))
+        else:
+            prev_link, prev_val = 0, 0
+            for link, t in enumerate(goal.targets, start=1):
+                if t is None:
+                    continue
+                joints = tuple(range(prev_link, link))
+                self.units.append((joints, (t - prev_val) % self.m, True))
+                prev_link, prev_val = link, t
+        self.first_unit = next((i for i, u in enumerate(self.units) if 0 in u[0]), None)
+        self.upstream = task.moves.has_upstream
+        self.unit_of = [-1] * obj.n
+        for i, (joints, _, _) in enumerate(self.units):
+            for j in joints:
+                self.unit_of[j] = i
+
+    def _term(self, rel: tuple[int, ...], unit: tuple[tuple[int, ...], int, bool]) -> int:
+        joints, target, group = unit
+        m = self.m
+        if group:
+            r = (sum(rel[j] for j in joints) - target) % m
+            return min(r, m - r)
+        k = joints[0]
+        rng = self.obj.ranges[k]
+        if rng.circular:
+            r = (rel[k] - target) % m
+            return min(r, m - r)
+        return abs(rng.position(rel[k]) - rng.position(target))
+
+    def state(self, rel: tuple[int, ...]) -> tuple[int, int]:
+        """(sum of the terms of the units without j1, the term of j1's unit)."""
+        terms = [self._term(rel, u) for u in self.units]
+        first = terms[self.first_unit] if self.first_unit is not None else 0
+        return sum(terms) - first, first
+
+    def value(self, state: tuple[int, int]) -> int:
+        """The bound of a state (0 exactly when the goal holds)."""
+        rest, first = state
+        return max(rest, first) if self.upstream else rest + first
+
+    def update(
+        self, rel: tuple[int, ...], nxt: tuple[int, ...], rot: Rotation, state: tuple[int, int]
+    ) -> tuple[int, int]:
+        """The state after one step that changed only the joints the rotation touches."""
+        rest, first = state
+        seen = set()
+        for k in rot.relative_delta():
+            u = self.unit_of[k - 1]
+            if u < 0 or u in seen:
+                continue
+            seen.add(u)
+            diff = self._term(nxt, self.units[u]) - self._term(rel, self.units[u])
+            if u == self.first_unit:
+                first += diff
+            else:
+                rest += diff
+        return rest, first
+
+    def __call__(self, rel: tuple[int, ...]) -> int:
+        """The bound at a configuration (0 exactly when the goal holds)."""
+        return self.value(self.state(rel))
+
+
+def _rotations(task: PlanningTask) -> list[Rotation]:
+    """Every rotation the task's motion model admits."""
+    out = []
+    for k in sorted(task.moves.downstream):
+        for d in Direction:
+            out.append(Rotation(k, d, MovingSide.DOWNSTREAM))
+    for k in sorted(task.moves.upstream):
+        for d in Direction:
+            out.append(Rotation(k, d, MovingSide.UPSTREAM))
+    return out
+
+
+@dataclass
+class _Node:
+    rel: tuple[int, ...]
+    angles: Array
+    base: tuple[float, float]
+    g: int
+    parent: int
+    step: Rotation | None
+    hstate: tuple[int, int] = (0, 0)
+
+
+def plan_feasible(
+    task: PlanningTask,
+    feasibility: Feasibility,
+    timeout_s: float = 10.0,
+    node_limit: int = NODE_LIMIT,
+) -> FeasibleOutcome:
+    """The shortest plan whose every state and motion is feasible, or why there is none."""
+    deadline = time.perf_counter() + max(0.0, timeout_s)
+    relaxed = plan_exact(task)
+    if relaxed.plan is None:
+        return FeasibleOutcome(SearchStatus.UNSOLVABLE, None, relaxed.reason)
+    space = _Space(feasibility, task.initial)
+    space.base_matters = task.moves.has_upstream and feasibility.geometry.has_workspace
+    rel0 = task.initial_relative.indices
+    angles0, base0 = space.pose(rel0, space.base0)
+    contact = feasibility.state_contact(angles0, base0)
+    if contact is not None:
+        return FeasibleOutcome(
+            SearchStatus.UNSOLVABLE,
+            None,
+            f"the initial configuration is infeasible: {contact.describe()}",
+            len(relaxed.plan),
+            None,
+            contact,
+        )
+    if task.goal.is_full and not space.base_matters:
+        goal_rel = task.goal.to(Frame.RELATIVE).full_indices()
+        ga, gb = space.pose(goal_rel, space.base0)
+        contact = feasibility.state_contact(ga, gb)
+        if contact is not None:
+            return FeasibleOutcome(
+                SearchStatus.UNSOLVABLE,
+                None,
+                f"the goal configuration is infeasible: {contact.describe()}",
+                len(relaxed.plan),
+                None,
+                contact,
+            )
+    lower = len(relaxed.plan)
+    if check_plan(feasibility, task.initial, relaxed.plan) is None:
+        return FeasibleOutcome(SearchStatus.OPTIMAL, relaxed.plan, "", lower, True)
+    now = time.perf_counter()
+    astar_deadline = now + 0.75 * max(0.0, deadline - now)
+    return _astar(task, space, (astar_deadline, deadline), node_limit, lower)
+
+
+def _key(space: _Space, rel: tuple[int, ...], base: tuple[float, float]) -> object:
+    """A state's identity: the configuration, and where j1 is when a workspace makes that matter."""
+    if space.base_matters:
+        return (rel, round(base[0], 7), round(base[1], 7))
+    return rel
+
+
+def _astar(
+    task: PlanningTask,
+    space: _Space,
+    deadlines: tuple[float, float],
+    node_limit: int,
+    lower: int,
+) -> FeasibleOutcome:
+    """A* with lazy motion checks; on a budget overrun, a greedy search for some feasible plan."""
+    bound = _Bound(task)
+    rotations = _rotations(task)
+    feas = space.feasibility
+    rel0 = task.initial_relative.indices
+    angles0, base0 = space.pose(rel0, space.base0)
+    nodes = [_Node(rel0, angles0, base0, 0, -1, None, bound.state(rel0))]
+    counter = itertools.count()
+    h0 = bound(rel0)
+    open_list: list[tuple[int, int, int, int, int]] = [(h0, 0, 0, next(counter), 0)]
+    closed: dict[object, int] = {}
+    pops = 0
+    while open_list:
+        f, neg_g, _, _, idx = heapq.heappop(open_list)
+        pops += 1
+        if (pops % 64 == 0 and time.perf_counter() > deadlines[0]) or pops > node_limit:
+            return _greedy(task, space, bound, rotations, lower, pops, deadlines[1])
+        node = nodes[idx]
+        key = _key(space, node.rel, node.base)
+        if key in closed:
+            continue
+        step = node.step
+        if node.parent >= 0 and step is not None:
+            p = nodes[node.parent]
+            up = step.moving is MovingSide.UPSTREAM
+            degrees = space.degrees(p.rel, step)
+            if feas.motion_contact(p.angles, p.base, step.joint, degrees, up, check_start=False):
+                continue
+            node.angles, b = feas.rotated(p.angles, p.base, step.joint, degrees, up)
+            node.base = (float(b[0]), float(b[1]))
+            key = _key(space, node.rel, node.base)
+            if key in closed:
+                continue
+        closed[key] = idx
+        if f - (-neg_g) == 0:  # h == 0: the goal holds
+            plan = _unwind(nodes, idx)
+            return FeasibleOutcome(SearchStatus.OPTIMAL, plan, "", lower, False, expanded=pops)
+        g = -neg_g + 1
+        for rot in rotations:
+            nxt = space.apply(node.rel, rot)
+            if nxt is None:
+                continue
+            if not space.base_matters and nxt in closed:
+                continue
+            hs = bound.update(node.rel, nxt, rot, node.hstate)
+            nodes.append(_Node(nxt, node.angles, node.base, g, idx, rot, hs))
+            same = 0 if step is not None and step.joint == rot.joint else 1
+            entry = (g + bound.value(hs), -g, same, next(counter), len(nodes) - 1)
+            heapq.heappush(open_list, entry)
+    return FeasibleOutcome(
+        SearchStatus.UNSOLVABLE,
+        None,
+        "no sequence of collision-free rotations reaches the goal (every reachable feasible "
+        f"configuration was searched: {len(closed)})",
+        lower,
+        False,
+        expanded=pops,
+    )
+
+
+def _greedy(
+    task: PlanningTask,
+    space: _Space,
+    bound: _Bound,
+    rotations: list[Rotation],
+    lower: int,
+    pops_before: int,
+    deadline: float,
+) -> FeasibleOutcome:
+    """Greedy best-first search for some feasible plan after A*'s budget ran out (not optimal)."""
+    feas = space.feasibility
+    rel0 = task.initial_relative.indices
+    angles0, base0 = space.pose(rel0, space.base0)
+    nodes = [_Node(rel0, angles0, base0, 0, -1, None, bound.state(rel0))]
+    counter = itertools.count()
+    heap: list[tuple[int, int, int]] = [(bound(rel0), next(counter), 0)]
+    seen: set[object] = {_key(space, rel0, base0)}
+    pops = 0
+    while heap and time.perf_counter() < deadline:
+        h, _, idx = heapq.heappop(heap)
+        node = nodes[idx]
+        pops += 1
+        if h == 0:
+            plan = _unwind(nodes, idx)
+            return FeasibleOutcome(
+                SearchStatus.FOUND,
+                plan,
+                f"search budget exceeded before optimality was proven (≥ {lower} steps; "
+                f"{pops_before} configurations searched)",
+                lower,
+                False,
+                expanded=pops_before + pops,
+            )
+        for rot in rotations:
+            nxt = space.apply(node.rel, rot)
+            if nxt is None:
+                continue
+            up = rot.moving is MovingSide.UPSTREAM
+            degrees = space.degrees(node.rel, rot)
+            angles, b = feas.rotated(node.angles, node.base, rot.joint, degrees, up)
+            base = (float(b[0]), float(b[1]))
+            key = _key(space, nxt, base)
+            if key in seen:
+                continue
+            if feas.motion_contact(
+                node.angles, node.base, rot.joint, degrees, up, check_start=False
+            ):
+                continue
+            seen.add(key)
+            hs = bound.update(node.rel, nxt, rot, node.hstate)
+            nodes.append(_Node(nxt, angles, base, node.g + 1, idx, rot, hs))
+            heapq.heappush(heap, (bound.value(hs), next(counter), len(nodes) - 1))
+    return FeasibleOutcome(
+        SearchStatus.TIMEOUT,
+        None,
+        f"search budget exceeded: no feasible plan found yet (≥ {lower} steps needed)",
+        lower,
+        False,
+        expanded=pops_before + pops,
+    )
+
+
+def _unwind(nodes: list[_Node], idx: int) -> tuple[Rotation, ...]:
+    steps: list[Rotation] = []
+    while idx > 0:
+        node = nodes[idx]
+        assert node.step is not None
+        steps.append(node.step)
+        idx = node.parent
+    return tuple(reversed(steps))
