@@ -149,7 +149,7 @@ def test_cli_plan_with_unknown_or_absent_planner(
     capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
     argv = ["plan", "--links", "3", "--orientations", "4"]
-    argv += ["--init", "0,270,180", "--goal", "0,0,90"]
+    argv += ["--init", "0,270,0", "--goal", "0,0,90"]
     assert main([*argv, "--planner", "nope"]) == 2
     assert "unknown planner 'nope'" in capsys.readouterr().err
     monkeypatch.setenv("PATH", str(tmp_path))

@@ -30,7 +30,7 @@ def test_plan_json(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
             "--orientations",
             "4",
             "--init",
-            "0,270,180",
+            "0,270,0",
             "--goal",
             "0,0,90",
             "--out",
@@ -103,6 +103,7 @@ def test_solve_own_files(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> 
             "0,0,0,0,0",
             "--anchored",
             "--upstream",
+            "--ignore-collisions",  # the paper's abstract model: anchored objects turn upstream
             "--limits=j3=-60:120",
             "--out",
             str(tmp_path),

@@ -86,7 +86,7 @@ def test_cli_plan_show_check_export(tmp_path: Path, capsys: pytest.CaptureFixtur
     db = tmp_path / "kb.sqlite3"
     obj = ["--links", "3", "--orientations", "4"]
     assert (
-        main(["ontology", "plan", "--db", str(db), *obj, "--init", "0,270,180", "--goal", "0,0,90"])
+        main(["ontology", "plan", "--db", str(db), *obj, "--init", "0,270,0", "--goal", "0,0,90"])
         == 0
     )
     assert main(["ontology", "show", "--db", str(db)]) == 0
@@ -96,7 +96,7 @@ def test_cli_plan_show_check_export(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert main(["ontology", "check", "--db", str(db), *bad]) == 1
     assert "2 orientations at once" in capsys.readouterr().out
     assert main(["ontology", "show", "--db", str(db)]) == 0  # the what-if left the store alone
-    assert "perceived (state_c): j1=0 j2=270 j3=180" in capsys.readouterr().out
+    assert "perceived (state_c): j1=0 j2=270 j3=0" in capsys.readouterr().out
     assert main(["ontology", "show", "--db", str(db), "--pddl", "domain"]) == 0
     assert "(:action RotateClockwise" in capsys.readouterr().out
     assert main(["ontology", "show", "--db", str(db), "--pddl", "problem"]) == 0

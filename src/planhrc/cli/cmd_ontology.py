@@ -10,7 +10,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from planhrc.cli.parsing import csv_values
+from planhrc.cli.parsing import add_geometry_options, csv_values
 from planhrc.errors import InvalidValueError, UnsupportedError
 
 
@@ -28,6 +28,7 @@ def register(sub: Any) -> None:
     p = sub.add_parser("ontology", help="the OWL knowledge base (TBox, ABox, HermiT, RDF/XML)")
     osub = p.add_subparsers(dest="ontology_command", required=True, parser_class=type(p))
     q = osub.add_parser("plan", help="perceive an initial state, set a goal, store a plan")
+    add_geometry_options(q)
     q.add_argument("--db", type=Path, required=True, help="the SQLite quadstore file")
     _object_options(q, required=True)
     q.add_argument("--init", type=csv_values, required=True, help="degrees per joint j1..jn")
@@ -35,6 +36,7 @@ def register(sub: Any) -> None:
     q.add_argument("--frame", choices=["relative", "absolute"], default="relative")
     q.add_argument("--formulation", choices=["relative", "absolute"], default="relative")
     q.add_argument("--upstream", action="store_true")
+    q.add_argument("--timeout", type=float, default=60.0, help="seconds for the feasible search")
     q.set_defaults(run=cmd_plan)
     s = osub.add_parser("show", help="object, perceived state, goal, plan, expected states")
     s.add_argument("--db", type=Path, required=True)
@@ -108,8 +110,10 @@ def _object(args: argparse.Namespace) -> Any:
 def cmd_plan(args: argparse.Namespace, console: Console) -> int:
     """``planhrc ontology plan``: the exact planner's plan and its expected states into the KB."""
     from planhrc.cli.commands import task_from_args
+    from planhrc.model.geometry import Feasibility
     from planhrc.ontology.kb import OntologyKnowledgeBase
     from planhrc.planning.exact import plan_exact
+    from planhrc.planning.feasible import plan_feasible
 
     task = task_from_args(args)
     kb = OntologyKnowledgeBase(
@@ -118,10 +122,15 @@ def cmd_plan(args: argparse.Namespace, console: Console) -> int:
     try:
         kb.set_goal(task.goal, task.formulation)
         kb.perceive(task.initial, 0.0)
-        outcome = plan_exact(task)
-        if outcome.plan is None:
-            raise UnsupportedError(f"no plan exists: {outcome.reason}")
-        kb.store_plan(task.initial, outcome.plan)
+        if task.geometry is not None:
+            found = plan_feasible(task, Feasibility(task.object, task.geometry), args.timeout)
+            plan, reason = found.plan, found.reason
+        else:
+            outcome = plan_exact(task)
+            plan, reason = outcome.plan, outcome.reason
+        if plan is None:
+            raise UnsupportedError(f"no plan exists: {reason}")
+        kb.store_plan(task.initial, plan)
         console.print(
             f"{args.db}: plan of {len(kb.plan())} steps, {len(kb.expected())} expected states"
         )

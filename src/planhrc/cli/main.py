@@ -12,9 +12,8 @@ from typing import Any
 
 from rich.console import Console
 
-from planhrc.cli.parsing import ArgumentParser, csv_values
+from planhrc.cli.parsing import ArgumentParser, add_geometry_options, csv_values
 from planhrc.errors import PlanhrcError
-from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH
 
 
 def _add_plan(sub: argparse._SubParsersAction[ArgumentParser]) -> None:
@@ -43,25 +42,6 @@ def _add_plan(sub: argparse._SubParsersAction[ArgumentParser]) -> None:
     p.add_argument("--picture", type=Path, help="write a storyboard PNG/SVG of the plan")
     p.add_argument("--no-validate", action="store_true", help="skip VAL")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-
-
-def add_geometry_options(p: ArgumentParser) -> None:
-    """The physical model's options (SPEC §8), shared by the commands that plan for an object."""
-    g = p.add_argument_group("physical feasibility (default: plans free of contacts)")
-    g.add_argument(
-        "--link-length", type=float, default=DEFAULT_LENGTH, help="metres (default 0.155)"
-    )
-    g.add_argument("--link-width", type=float, default=DEFAULT_WIDTH, help="metres (default 0.03)")
-    g.add_argument(
-        "--max-fold",
-        type=float,
-        help="largest |θr| of j2..jn in degrees (default: anything short of folding flat back)",
-    )
-    g.add_argument(
-        "--ignore-collisions",
-        action="store_true",
-        help="the paper's abstract model: a configuration is only a vector of angles",
-    )
 
 
 def _add_solve(sub: argparse._SubParsersAction[ArgumentParser]) -> None:
