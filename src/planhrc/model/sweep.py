@@ -43,6 +43,23 @@ def convex_overlap(a: Array, b: Array) -> npt.NDArray[np.bool_]:
     return result
 
 
+def separation(a: Array, b: Array) -> Array:
+    """A lower bound on the distance between convex polygons ``a[p]`` and ``b[p]``: the largest
+    gap between their projections on the edge normals (0 when they overlap)."""
+    axes = []
+    for poly in (a, b):
+        s, e = edges(poly)
+        d = e - s
+        nrm = np.stack([-d[..., 1], d[..., 0]], axis=-1)
+        axes.append(nrm / np.maximum(np.linalg.norm(nrm, axis=-1, keepdims=True), _EPS))
+    ax = np.concatenate(axes, axis=1)
+    pa = np.einsum("pkd,pvd->pkv", ax, a)
+    pb = np.einsum("pkd,pvd->pkv", ax, b)
+    gap = np.maximum(pb.min(axis=2) - pa.max(axis=2), pa.min(axis=2) - pb.max(axis=2))
+    result: Array = np.maximum(gap.max(axis=1), 0.0)
+    return result
+
+
 def segments_cross(p1: Array, p2: Array, q1: Array, q2: Array) -> npt.NDArray[np.bool_]:
     """True where segment p1p2 meets segment q1q2 (broadcast shapes, last axis 2)."""
 
@@ -87,7 +104,7 @@ def polygons_meet(a: Array, b: Array) -> bool:
 
 
 def arc_hits(
-    vertices: Array, seg_start: Array, seg_end: Array, pivot: Array, delta: float
+    vertices: Array, seg_start: Array, seg_end: Array, pivot: Array, delta: float | Array
 ) -> Array:
     """Angle (radians, ≥ 0, along the turn) at which each vertex, turning about ``pivot`` by
     ``delta``, first meets each segment; ``inf`` where it never does. Shapes broadcast over the
@@ -107,8 +124,8 @@ def arc_hits(
     root = np.sqrt(np.where(ok, disc, 0.0))
     qa_safe = np.where(ok, qa, 1.0)
     start_angle = np.arctan2(v[..., 1], v[..., 0])
-    span = abs(delta)
-    sign = 1.0 if delta >= 0 else -1.0
+    span = np.abs(delta)
+    sign = np.where(np.asarray(delta) >= 0, 1.0, -1.0)
     for s in ((-qb - root) / (2 * qa_safe), (-qb + root) / (2 * qa_safe)):
         valid = ok & (s >= -1e-12) & (s <= 1 + 1e-12)
         q = a + s[..., None] * d
@@ -131,9 +148,14 @@ def rotate(points: Array, pivot: Array, angle: float) -> Array:
     )
 
 
-def first_sweep_contact(moving: Array, static: Array, pivot: Array, delta: float) -> Array:
+def first_sweep_contact(moving: Array, static: Array, pivot: Array, delta: float | Array) -> Array:
     """First contact angle (radians along the turn; 0 = already touching; inf = never) of each
-    moving polygon ``(P, V, 2)`` turning about ``pivot`` by ``delta`` against ``static[p]``."""
+    moving polygon ``(P, V, 2)`` turning about ``pivot`` by ``delta`` against ``static[p]``;
+    ``pivot`` may be ``(P, 2)`` and ``delta`` ``(P,)`` for one turn per pair."""
+    if np.ndim(pivot) == 2:
+        pivot = pivot[:, None, None, :]
+    if np.ndim(delta) == 1:
+        delta = np.asarray(delta)[:, None, None]
     sm, em = edges(moving)
     ss, es = edges(static)
     # Vertices of the moving polygon against the static edges: (P, V, 1, 2) vs (P, 1, W, 2).

@@ -16,6 +16,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -231,6 +232,7 @@ class _Node:
     parent: int
     step: Rotation | None
     hstate: tuple[int, int] = (0, 0)
+    checked: bool = True  # False: the motion into this node is still to be tested
 
 
 def plan_feasible(
@@ -274,9 +276,77 @@ def plan_feasible(
     lower = len(relaxed.plan)
     if check_plan(feasibility, task.initial, relaxed.plan) is None:
         return FeasibleOutcome(SearchStatus.OPTIMAL, relaxed.plan, "", lower, True)
+    for order in _reorderings(space, rel0, relaxed.plan):
+        if time.perf_counter() > deadline:
+            break
+        if check_plan(feasibility, task.initial, order) is None:
+            return FeasibleOutcome(SearchStatus.OPTIMAL, order, "", lower, False)
+    # Anytime: a greedy plan first (an upper bound), then A* to prove it or find a shorter one.
+    bound, rotations = _Bound(task), _rotations(task)
     now = time.perf_counter()
-    astar_deadline = now + 0.75 * max(0.0, deadline - now)
-    return _astar(task, space, (astar_deadline, deadline), node_limit, lower)
+    slice_s = 0.2 * max(0.0, deadline - now)
+    first = _greedy(task, space, bound, rotations, lower, 0, now + slice_s)
+    if first.plan is not None and len(first.plan) == lower:
+        return FeasibleOutcome(
+            SearchStatus.OPTIMAL, first.plan, "", lower, False, expanded=first.expanded
+        )
+    out = _astar(task, space, deadline - slice_s, node_limit, lower, first.plan)
+    if out.status is not SearchStatus.TIMEOUT or out.plan is not None:
+        return out
+    late = _greedy(task, space, bound, rotations, lower, out.expanded, deadline)
+    return late if late.plan is not None else out
+
+
+def _unfolds(space: _Space, rel: tuple[int, ...], rot: Rotation, nxt: tuple[int, ...]) -> bool:
+    """True when the step brings its joint closer to straight (|θr_k| shrinks)."""
+    k = rot.joint - 1
+    return _fold(space.deg[nxt[k]]) < _fold(space.deg[rel[k]])
+
+
+def _fold(deg: float) -> float:
+    return abs((deg + 180.0) % 360.0 - 180.0)
+
+
+def _reorderings(
+    space: _Space, rel0: tuple[int, ...], plan: tuple[Rotation, ...]
+) -> list[tuple[Rotation, ...]]:
+    """The collision-ignoring optimum's steps in other orders (each as short, so optimal if
+    feasible): every joint first unfolds towards straight, then folds to its goal, joints taken
+    tip first or base first in each phase, and the whole joint blocks tip first."""
+    unfold: dict[int, list[Rotation]] = {}
+    fold: dict[int, list[Rotation]] = {}
+    rel = rel0
+    for rot in plan:
+        nxt = space.apply(rel, rot)
+        if nxt is None:
+            return []
+        (unfold if _unfolds(space, rel, rot, nxt) else fold).setdefault(rot.joint, []).append(rot)
+        rel = nxt
+    joints = sorted(set(unfold) | set(fold))
+    blocks: dict[int, list[Rotation]] = {}
+    for rot in plan:
+        blocks.setdefault(rot.joint, []).append(rot)
+    orders = []
+    for first in (reversed(joints), joints):
+        for second in (joints, reversed(joints)):
+            a = [r for k in list(first) for r in unfold.get(k, [])]
+            b = [r for k in list(second) for r in fold.get(k, [])]
+            orders.append(tuple(a + b))
+    orders.append(tuple(r for k in reversed(joints) for r in blocks[k]))
+    out: list[tuple[Rotation, ...]] = []
+    for o in orders:
+        if o != plan and o not in out and _within_ranges(space, rel0, o):
+            out.append(o)
+    return out
+
+
+def _within_ranges(space: _Space, rel: tuple[int, ...], plan: tuple[Rotation, ...]) -> bool:
+    for rot in plan:
+        nxt = space.apply(rel, rot)
+        if nxt is None:
+            return False
+        rel = nxt
+    return True
 
 
 def _key(space: _Space, rel: tuple[int, ...], base: tuple[float, float]) -> object:
@@ -286,62 +356,136 @@ def _key(space: _Space, rel: tuple[int, ...], base: tuple[float, float]) -> obje
     return rel
 
 
+def _expand(
+    space: _Space, rotations: list[Rotation], node: _Node, skip: Callable[[tuple[int, ...]], bool]
+) -> list[tuple[Rotation, tuple[int, ...], float]]:
+    """The feasible motions out of a (feasible) node: one batch of contact tests for all."""
+    cands: list[tuple[Rotation, tuple[int, ...], float]] = []
+    for rot in rotations:
+        nxt = space.apply(node.rel, rot)
+        if nxt is None or skip(nxt):
+            continue
+        cands.append((rot, nxt, space.degrees(node.rel, rot)))
+    if not cands:
+        return []
+    clear = space.feasibility.motions_clear(
+        node.angles,
+        node.base,
+        [r.joint for r, _, _ in cands],
+        [d for _, _, d in cands],
+        [r.moving is MovingSide.UPSTREAM for r, _, _ in cands],
+    )
+    return [c for c, ok in zip(cands, clear, strict=True) if ok]
+
+
+def _materialise(space: _Space, nodes: list[_Node], node: _Node) -> None:
+    """Fill in a node's pose from its parent's (poses are computed only for nodes taken)."""
+    if node.parent < 0 or node.step is None:
+        return
+    p = nodes[node.parent]
+    up = node.step.moving is MovingSide.UPSTREAM
+    angles, b = space.feasibility.rotated(
+        p.angles, p.base, node.step.joint, space.degrees(p.rel, node.step), up
+    )
+    node.angles, node.base = angles, (float(b[0]), float(b[1]))
+
+
 def _astar(
     task: PlanningTask,
     space: _Space,
-    deadlines: tuple[float, float],
+    deadline: float,
     node_limit: int,
     lower: int,
+    incumbent: tuple[Rotation, ...] | None,
 ) -> FeasibleOutcome:
-    """A* with lazy motion checks; on a budget overrun, a greedy search for some feasible plan."""
+    """A* over feasible motions, looking only for plans shorter than the incumbent (if any):
+    when none exists the incumbent is proven optimal."""
+    upper = len(incumbent) if incumbent is not None else None
     bound = _Bound(task)
     rotations = _rotations(task)
-    feas = space.feasibility
     rel0 = task.initial_relative.indices
     angles0, base0 = space.pose(rel0, space.base0)
     nodes = [_Node(rel0, angles0, base0, 0, -1, None, bound.state(rel0))]
     counter = itertools.count()
-    h0 = bound(rel0)
-    open_list: list[tuple[int, int, int, int, int]] = [(h0, 0, 0, next(counter), 0)]
-    closed: dict[object, int] = {}
+    open_list: list[tuple[int, int, int, int, int, int]] = [(bound(rel0), 0, 0, 0, 0, 0)]
+    closed: set[object] = set()
     pops = 0
+
+    def skip(nxt: tuple[int, ...]) -> bool:
+        return not space.base_matters and nxt in closed
+
     while open_list:
-        f, neg_g, _, _, idx = heapq.heappop(open_list)
+        f, neg_g, _, _, _, idx = heapq.heappop(open_list)
         pops += 1
-        if (pops % 64 == 0 and time.perf_counter() > deadlines[0]) or pops > node_limit:
-            return _greedy(task, space, bound, rotations, lower, pops, deadlines[1])
+        if (pops % 32 == 0 and time.perf_counter() > deadline) or pops > node_limit:
+            reason = (
+                f"search budget exceeded before optimality was proven (≥ {lower} steps; "
+                f"{pops} configurations searched)"
+            )
+            if incumbent is not None:
+                return FeasibleOutcome(
+                    SearchStatus.FOUND, incumbent, reason, lower, False, expanded=pops
+                )
+            return FeasibleOutcome(
+                SearchStatus.TIMEOUT,
+                None,
+                f"search budget exceeded: no feasible plan found yet (≥ {lower} steps needed)",
+                lower,
+                False,
+                expanded=pops,
+            )
         node = nodes[idx]
+        if not space.base_matters and node.rel in closed:
+            continue
+        if not node.checked:
+            p, step = nodes[node.parent], node.step
+            assert step is not None
+            up = step.moving is MovingSide.UPSTREAM
+            deg = space.degrees(p.rel, step)
+            if space.feasibility.motion_contact(
+                p.angles, p.base, step.joint, deg, up, check_start=False
+            ):
+                continue
+        _materialise(space, nodes, node)
         key = _key(space, node.rel, node.base)
         if key in closed:
             continue
-        step = node.step
-        if node.parent >= 0 and step is not None:
-            p = nodes[node.parent]
-            up = step.moving is MovingSide.UPSTREAM
-            degrees = space.degrees(p.rel, step)
-            if feas.motion_contact(p.angles, p.base, step.joint, degrees, up, check_start=False):
-                continue
-            node.angles, b = feas.rotated(p.angles, p.base, step.joint, degrees, up)
-            node.base = (float(b[0]), float(b[1]))
-            key = _key(space, node.rel, node.base)
-            if key in closed:
-                continue
-        closed[key] = idx
-        if f - (-neg_g) == 0:  # h == 0: the goal holds
-            plan = _unwind(nodes, idx)
-            return FeasibleOutcome(SearchStatus.OPTIMAL, plan, "", lower, False, expanded=pops)
-        g = -neg_g + 1
+        closed.add(key)
+        if f + neg_g == 0:  # h == 0: the goal holds
+            return FeasibleOutcome(
+                SearchStatus.OPTIMAL, _unwind(nodes, idx), "", lower, False, expanded=pops
+            )
+        g = node.g + 1
+        h_here = f + neg_g
+        progress: list[tuple[Rotation, tuple[int, ...], tuple[int, int]]] = []
+        detours: list[tuple[Rotation, tuple[int, ...], tuple[int, int]]] = []
         for rot in rotations:
             nxt = space.apply(node.rel, rot)
-            if nxt is None:
-                continue
-            if not space.base_matters and nxt in closed:
+            if nxt is None or skip(nxt):
                 continue
             hs = bound.update(node.rel, nxt, rot, node.hstate)
-            nodes.append(_Node(nxt, node.angles, node.base, g, idx, rot, hs))
-            same = 0 if step is not None and step.joint == rot.joint else 1
-            entry = (g + bound.value(hs), -g, same, next(counter), len(nodes) - 1)
+            (progress if bound.value(hs) < h_here else detours).append((rot, nxt, hs))
+        # Steps towards the goal are tested at once (A* takes most of them); detours lazily.
+        clear = space.feasibility.motions_clear(
+            node.angles,
+            node.base,
+            [r.joint for r, _, _ in progress],
+            [space.degrees(node.rel, r) for r, _, _ in progress],
+            [r.moving is MovingSide.UPSTREAM for r, _, _ in progress],
+        )
+        children = [(c, True) for c, ok in zip(progress, clear, strict=True) if ok]
+        children += [(c, False) for c in detours]
+        for (rot, nxt, hs), checked in children:
+            if upper is not None and g + bound.value(hs) >= upper:
+                continue  # cannot beat the incumbent
+            child = _Node(nxt, node.angles, node.base, g, idx, rot, hs, checked)
+            nodes.append(child)
+            same = 0 if node.step is not None and node.step.joint == rot.joint else 1
+            opening = 0 if _unfolds(space, node.rel, rot, nxt) else 1
+            entry = (g + bound.value(hs), -g, opening, same, next(counter), len(nodes) - 1)
             heapq.heappush(open_list, entry)
+    if incumbent is not None:
+        return FeasibleOutcome(SearchStatus.OPTIMAL, incumbent, "", lower, False, expanded=pops)
     return FeasibleOutcome(
         SearchStatus.UNSOLVABLE,
         None,
@@ -363,48 +507,46 @@ def _greedy(
     deadline: float,
 ) -> FeasibleOutcome:
     """Greedy best-first search for some feasible plan after A*'s budget ran out (not optimal)."""
-    feas = space.feasibility
     rel0 = task.initial_relative.indices
     angles0, base0 = space.pose(rel0, space.base0)
     nodes = [_Node(rel0, angles0, base0, 0, -1, None, bound.state(rel0))]
     counter = itertools.count()
-    heap: list[tuple[int, int, int]] = [(bound(rel0), next(counter), 0)]
+    heap: list[tuple[int, int, int, int]] = [(bound(rel0), 0, next(counter), 0)]
     seen: set[object] = {_key(space, rel0, base0)}
     pops = 0
+
+    def skip(nxt: tuple[int, ...]) -> bool:
+        return not space.base_matters and nxt in seen
+
     while heap and time.perf_counter() < deadline:
-        h, _, idx = heapq.heappop(heap)
+        h, _, _, idx = heapq.heappop(heap)
         node = nodes[idx]
+        _materialise(space, nodes, node)
         pops += 1
         if h == 0:
-            plan = _unwind(nodes, idx)
             return FeasibleOutcome(
                 SearchStatus.FOUND,
-                plan,
+                _unwind(nodes, idx),
                 f"search budget exceeded before optimality was proven (≥ {lower} steps; "
                 f"{pops_before} configurations searched)",
                 lower,
                 False,
                 expanded=pops_before + pops,
             )
-        for rot in rotations:
-            nxt = space.apply(node.rel, rot)
-            if nxt is None:
-                continue
-            up = rot.moving is MovingSide.UPSTREAM
-            degrees = space.degrees(node.rel, rot)
-            angles, b = feas.rotated(node.angles, node.base, rot.joint, degrees, up)
-            base = (float(b[0]), float(b[1]))
-            key = _key(space, nxt, base)
+        for rot, nxt, _deg in _expand(space, rotations, node, skip):
+            child = _Node(nxt, node.angles, node.base, node.g + 1, idx, rot)
+            child.hstate = bound.update(node.rel, nxt, rot, node.hstate)
+            if space.base_matters:
+                _materialise(space, nodes, child)
+            key = _key(space, nxt, child.base)
             if key in seen:
                 continue
-            if feas.motion_contact(
-                node.angles, node.base, rot.joint, degrees, up, check_start=False
-            ):
-                continue
             seen.add(key)
-            hs = bound.update(node.rel, nxt, rot, node.hstate)
-            nodes.append(_Node(nxt, angles, base, node.g + 1, idx, rot, hs))
-            heapq.heappush(heap, (bound.value(hs), next(counter), len(nodes) - 1))
+            nodes.append(child)
+            opening = 0 if _unfolds(space, node.rel, rot, nxt) else 1
+            heapq.heappush(
+                heap, (bound.value(child.hstate), opening, next(counter), len(nodes) - 1)
+            )
     return FeasibleOutcome(
         SearchStatus.TIMEOUT,
         None,
