@@ -109,6 +109,7 @@ def test_summary_and_charts(tmp_path: Path) -> None:
         "time-absolute-builtin.png",
         "solved.png",
         "quality.png",
+        "feasible.png",
     }
     assert all(p.stat().st_size > 1000 for p in paths)
 
@@ -169,3 +170,18 @@ def test_cli_bench_with_fast_downward(tmp_path: Path) -> None:
         ("builtin", "true"),
         ("fast-downward", "true"),
     }
+
+
+def test_physical_bench_judges_every_plan(tmp_path: Path) -> None:
+    config = BenchConfig([4, 5], [4, 8], runs=1, timeout_s=10, physical=True, validate=False)
+    assert all(i.label.endswith("f") for i in config.instances)
+    rows = run_bench(config, tmp_path / "p.csv", {"builtin": BuiltinPlanner()})
+    assert {r["feasible"] for r in rows} == {"true"}
+    assert summarise(rows, "relative", "builtin").feasible_share == 1.0
+    abstract = run_bench(
+        BenchConfig([5], [8], runs=1, validate=False),
+        tmp_path / "a.csv",
+        {"builtin": BuiltinPlanner()},
+    )
+    # The paper's abstract instances are judged too (with the default 15.5 x 3 cm links).
+    assert all(r["feasible"] in ("true", "false") for r in abstract)

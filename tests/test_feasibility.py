@@ -347,3 +347,29 @@ def test_formulations_agree_on_feasible_lengths() -> None:
         assert result.status is Status.SOLVED_OPTIMALLY and result.valid is True
         lengths.add(len(result.plan))
     assert lengths == {9}
+
+
+@given(n=st.integers(3, 9), m=st.sampled_from([4, 6, 8, 12]), seed=st.integers(0, 10**6))
+@settings(max_examples=100, deadline=None)
+def test_batch_motion_test_agrees_with_the_single_one(n: int, m: int, seed: int) -> None:
+    rng = random.Random(seed)
+    obj = ArticulatedObject.chain(n, OrientationSet.uniform(m))
+    config = Configuration(obj, Frame.RELATIVE, (0, *(rng.randrange(m) for _ in range(n - 1))))
+    feas = Feasibility(obj)
+    angles = physics.abs_degrees(config)
+    assume(feas.state_contact(angles, (0.0, 0.0)) is None)
+    motions = [
+        (k, s * rng.randrange(1, 3) * 360.0 / m, up)
+        for k in range(2, n + 1)
+        for s in (1, -1)
+        for up in (False, True)
+    ]
+    batch = feas.motions_clear(
+        angles, (0.0, 0.0), [k for k, _, _ in motions], [d for _, d, _ in motions],
+        [u for _, _, u in motions],
+    )  # fmt: skip
+    single = [
+        feas.motion_contact(angles, (0.0, 0.0), k, d, u, check_start=False) is None
+        for k, d, u in motions
+    ]
+    assert list(batch) == single

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 from planhrc.errors import InvalidValueError
 from planhrc.model.articulated import ArticulatedObject
-from planhrc.model.geometry import Feasibility, Geometry
 from planhrc.model.configuration import Configuration, Frame, Goal
+from planhrc.model.geometry import Feasibility, Geometry
 from planhrc.model.orientations import OrientationSet
 from planhrc.model.rotation import MotionModel
 from planhrc.planning.task import Formulation, PlanningTask

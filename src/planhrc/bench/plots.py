@@ -81,6 +81,35 @@ def solved_chart(items: Sequence[Summary], out: Path) -> Path:
     return path
 
 
+def feasible_chart(items: Sequence[Summary], out: Path) -> Path:
+    """The share of solved runs whose plan is physically feasible, per planner and formulation."""
+    plt = _pyplot()
+    formulations = list(dict.fromkeys(s.formulation for s in items))
+    planners = list(dict.fromkeys(s.planner for s in items))
+    fig, ax = plt.subplots(figsize=(6.5, 3.4))
+    width = 0.8 / max(1, len(planners))
+    for j, p in enumerate(planners):
+        shares = [
+            next((s.feasible_share for s in items if s.formulation == f and s.planner == p), 0.0)
+            for f in formulations
+        ]
+        shares = [0.0 if x != x else 100 * x for x in shares]
+        xs = [i + j * width for i in range(len(formulations))]
+        bars = ax.bar(xs, shares, width=width, label=p)
+        ax.bar_label(bars, fmt="%.0f%%", fontsize=7)
+    ax.set_xticks([i + width * (len(planners) - 1) / 2 for i in range(len(formulations))])
+    ax.set_xticklabels(formulations)
+    ax.set_ylim(0, 110)
+    ax.set_ylabel("solved runs physically feasible (%)")
+    ax.set_title("Plans a real object can follow (no link through another)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    path = out / "feasible.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def quality_chart(rows: Sequence[Row], items: Sequence[Summary], out: Path) -> Path:
     """Plan length over the optimum and runs per joint, per formulation × planner (H2, H4)."""
     plt = _pyplot()
@@ -113,4 +142,9 @@ def draw_all(rows: Sequence[Row], items: Sequence[Summary], out: Path) -> list[P
     """Every chart of a benchmark into a directory."""
     out.mkdir(parents=True, exist_ok=True)
     paths = [time_chart(rows, s.formulation, s.planner, out) for s in items]
-    return [*paths, solved_chart(items, out), quality_chart(rows, items, out)]
+    return [
+        *paths,
+        solved_chart(items, out),
+        quality_chart(rows, items, out),
+        feasible_chart(items, out),
+    ]

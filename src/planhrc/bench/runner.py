@@ -8,18 +8,20 @@ holds seed 0, the default.)
 from __future__ import annotations
 
 import csv
+import dataclasses
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from planhrc.bench.grid import Instance, grid
 from planhrc.errors import InvalidValueError
+from planhrc.model.geometry import Geometry
 from planhrc.pddl.encoding import Encoding
 from planhrc.planning.backend import PlannerBackend
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.quality import plan_quality
-from planhrc.planning.result import PlanResult
-from planhrc.planning.service import plan_and_validate
+from planhrc.planning.result import Physical, PlanResult
+from planhrc.planning.service import judge_physically, plan_and_validate
 from planhrc.planning.task import Formulation
 
 COLUMNS = (
@@ -41,6 +43,7 @@ COLUMNS = (
     "timeout_s",
     "reason",
     "seed",
+    "feasible",
 )
 KEY_COLUMNS = ("instance", "formulation", "planner", "run")
 
@@ -60,6 +63,7 @@ class BenchConfig:
     runs: int = 10
     timeout_s: float = 300.0
     validate: bool = True
+    physical: bool = False
     instances: tuple[Instance, ...] = field(init=False)
 
     def __post_init__(self) -> None:
@@ -72,7 +76,8 @@ class BenchConfig:
         bad = [x for x in self.links if x < 2] + [y for y in self.orientations if y < 2]
         if bad:
             raise InvalidValueError(f"grid values {bad} too small: links and orientations ≥ 2")
-        object.__setattr__(self, "instances", tuple(grid(self.links, self.orientations, self.seed)))
+        instances = grid(self.links, self.orientations, self.seed, self.physical)
+        object.__setattr__(self, "instances", tuple(instances))
 
     @property
     def total(self) -> int:
@@ -121,7 +126,7 @@ def result_row(
     optimal_length: int | None, timeout_s: float,
 ) -> Row:  # fmt: skip
     """One CSV row for one run."""
-    q = plan_quality(res.plan) if res.status.solved else None
+    q = plan_quality(res.plan) if res.has_plan else None
     return {
         "instance": inst.label,
         "links": str(inst.links),
@@ -141,7 +146,21 @@ def result_row(
         "timeout_s": f"{timeout_s:g}",
         "reason": res.reason.replace("\n", " ")[:300],
         "seed": str(inst.seed),
+        "feasible": "" if res.feasible is None else str(res.feasible).lower(),
     }
+
+
+def physical_verdict(encoding: Encoding, res: PlanResult) -> PlanResult:
+    """Every plan judged physically (SPEC §8): an abstract instance is judged with the default
+    object, so the share of the paper's plans a real object could follow is measured too."""
+    if not res.has_plan or res.physical is not None:
+        return res
+    task = encoding.task
+    if task.geometry is None:
+        if task.object.anchored and task.moves.has_upstream:
+            return dataclasses.replace(res, physical=Physical(False))
+        task = dataclasses.replace(task, geometry=Geometry())
+    return judge_physically(dataclasses.replace(encoding, task=task), res)
 
 
 def _header(path: Path) -> list[str]:
@@ -212,6 +231,7 @@ def run_bench(
                 )
             enc, optimal_length = encodings[cache_key]
             res = plan_and_validate(enc, backends[job.planner], config.timeout_s, config.validate)
+            res = physical_verdict(enc, res)
             row = result_row(
                 job.instance, job.formulation, job.planner, job.run, res, optimal_length,
                 config.timeout_s,

@@ -65,6 +65,7 @@ class Summary:
     runs_per_joint: float
     reversals: float
     statuses: dict[str, int]
+    feasible_share: float = float("nan")
 
 
 def per_instance(rows: Iterable[Row]) -> list[InstanceTimes]:
@@ -119,7 +120,14 @@ def summarise(rows: Sequence[Row], formulation: str, planner: str) -> Summary:
         _mean([float(r["runs_per_joint"]) for r in good if r["runs_per_joint"]]),
         _mean([float(r["reversals"]) for r in good if r["reversals"]]),
         dict(statuses),
+        _share([r.get("feasible", "") for r in good]),
     )
+
+
+def _share(flags: Sequence[str | None]) -> float:
+    """The share of ``true`` among the runs judged (nan when none was)."""
+    judged = [f for f in flags if f in ("true", "false")]
+    return sum(1 for f in judged if f == "true") / len(judged) if judged else float("nan")
 
 
 def summaries(
@@ -133,14 +141,15 @@ def markdown_table(items: Sequence[Summary]) -> str:
     """The summaries as a Markdown table (for docs/benchmarks.md)."""
     head = (
         "| formulation | planner | solved | runs solved | mean s | CPU s | var s² | max s "
-        "| < 1 s | < 0.2 s | length / optimum | optimal | runs/joint | reversals |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+        "| < 1 s | < 0.2 s | length / optimum | optimal | runs/joint | reversals "
+        "| physically feasible |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     )
     lines = [
         f"| {s.formulation} | {s.planner} | {s.solved}/{s.instances} | {s.solved_runs}/{s.runs} "
         f"| {s.mean_s:.3f} | {s.mean_cpu_s:.3f} | {s.variance_s2:.4f} | {s.max_s:.2f} | {s.under_1s} | {s.under_02s} "
         f"| {s.length_ratio:.3f} | {s.optimal_share:.0%} | {s.runs_per_joint:.2f} "
-        f"| {s.reversals:.2f} |"
+        f"| {s.reversals:.2f} | {s.feasible_share:.0%} |"
         for s in items
     ]
     return head + "\n".join(lines) + "\n"

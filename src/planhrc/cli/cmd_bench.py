@@ -35,6 +35,11 @@ def register(sub: Any) -> None:
     p.add_argument("--timeout", type=float, default=300.0, help="seconds per run (default 300)")
     p.add_argument("--no-validate", action="store_true", help="skip VAL on the plans")
     p.add_argument(
+        "--physical",
+        action="store_true",
+        help="instances drawn free of contacts and planned with the physical model (SPEC §8)",
+    )
+    p.add_argument(
         "--csv",
         type=Path,
         default=Path("planhrc-bench/bench.csv"),
@@ -102,6 +107,7 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
         args.runs,
         args.timeout,
         not args.no_validate,
+        args.physical,
     )
     columns = (
         TextColumn("{task.description}"),
@@ -159,6 +165,7 @@ def _print_summary(items: list[Any], console: Console) -> None:
         "len/opt",
         "runs/joint",
         "reversals",
+        "feasible",
         "statuses",
         title="planhrc bench",
     )
@@ -175,6 +182,7 @@ def _print_summary(items: list[Any], console: Console) -> None:
             _fmt(s.length_ratio, 3),
             _fmt(s.runs_per_joint, 2),
             _fmt(s.reversals, 2),
+            "–" if math.isnan(s.feasible_share) else f"{s.feasible_share:.0%}",
             ", ".join(f"{k} {v}" for k, v in sorted(s.statuses.items())),
         )
     wide = Console(file=console.file, width=max(console.width, 150), no_color=console.no_color)
