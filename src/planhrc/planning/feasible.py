@@ -13,6 +13,7 @@ budget runs out, a greedy search supplies the best feasible plan it finds, marke
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import itertools
 import time
@@ -286,6 +287,9 @@ def plan_feasible(
     now = time.perf_counter()
     slice_s = 0.2 * max(0.0, deadline - now)
     first = _greedy(task, space, bound, rotations, lower, 0, now + slice_s)
+    via = _via_straight(task, space)
+    if via is not None and (first.plan is None or len(via) < len(first.plan)):
+        first = dataclasses.replace(first, plan=via)
     if first.plan is not None and len(first.plan) == lower:
         return FeasibleOutcome(
             SearchStatus.OPTIMAL, first.plan, "", lower, False, expanded=first.expanded
@@ -295,6 +299,126 @@ def plan_feasible(
         return out
     late = _greedy(task, space, bound, rotations, lower, out.expanded, deadline)
     return late if late.plan is not None else out
+
+
+def _via_straight(task: PlanningTask, space: _Space) -> tuple[Rotation, ...] | None:
+    """A natural feasible plan when one is quickly found: straighten the chain (every joint to 0,
+    base side first or tip first), turn j1 if needed, then fold it into the goal (the reverse of
+    straightening the goal). None when the goal is partial or no such plan is free of contacts."""
+    if not task.goal.is_full:
+        return None
+    start = task.initial_relative.indices
+    goal = task.goal.to(Frame.RELATIVE).full_indices()
+    zero = space.obj.orientations.index(0) if 0 in space.obj.orientations.angles else None
+    if zero is None:
+        return None
+    for order in (range(2, space.obj.n + 1), range(space.obj.n, 1, -1)):
+        out = _straighten(task, space, start, list(order), zero)
+        back = _straighten(task, space, goal, list(order), zero)
+        if out is None or back is None:
+            continue
+        turn: list[Rotation] = []
+        if start[0] != goal[0]:
+            if 1 not in task.moves.downstream:
+                return None
+            turn = _joint_steps(space, 1, start[0], goal[0])
+            if not turn:
+                return None
+        undo = [Rotation(r.joint, _flip(r.direction), r.moving) for r in reversed(back)]
+        plan = tuple(out + turn + undo)
+        if check_plan(space.feasibility, task.initial, plan) is None:
+            return plan
+    return None
+
+
+def _straighten(
+    task: PlanningTask, space: _Space, rel: tuple[int, ...], order: list[int], zero: int
+) -> list[Rotation] | None:
+    """Steps taking joints j2..jn to 0: repeatedly the first joint (in ``order``) whose whole turn
+    to 0 — the shorter way, else the longer — is free of contacts; else one step that unfolds
+    some joint. None when stuck."""
+    feas = space.feasibility
+    angles, base = space.pose(rel, space.base0)
+    steps: list[Rotation] = []
+    for _ in range(4 * space.obj.n * space.m):
+        todo = [k for k in order if rel[k - 1] != zero]
+        if not todo:
+            return steps
+        if any(k not in task.moves.downstream for k in todo):
+            return None
+        moved = False
+        for k in todo:
+            for way in _ways(space, k, rel[k - 1], zero):
+                plan = tuple(way)
+                if check_plan_from(feas, space, rel, angles, base, plan):
+                    for rot in plan:
+                        deg = space.degrees(rel, rot)
+                        angles, b = feas.rotated(angles, base, rot.joint, deg, False)
+                        base = (float(b[0]), float(b[1]))
+                        nxt = space.apply(rel, rot)
+                        assert nxt is not None
+                        rel = nxt
+                    steps += plan
+                    moved = True
+                    break
+            if moved:
+                break
+        if not moved:
+            return None
+    return None
+
+
+def check_plan_from(
+    feas: Feasibility,
+    space: _Space,
+    rel: tuple[int, ...],
+    angles: Array,
+    base: tuple[float, float],
+    plan: tuple[Rotation, ...],
+) -> bool:
+    """True when every motion of the plan from a feasible state is free of contacts."""
+    for rot in plan:
+        nxt = space.apply(rel, rot)
+        if nxt is None:
+            return False
+        deg = space.degrees(rel, rot)
+        up = rot.moving is MovingSide.UPSTREAM
+        if feas.motion_contact(angles, base, rot.joint, deg, up, check_start=False) is not None:
+            return False
+        angles, b = feas.rotated(angles, base, rot.joint, deg, up)
+        base = (float(b[0]), float(b[1]))
+        rel = nxt
+    return True
+
+
+def _ways(space: _Space, k: int, frm: int, to: int) -> list[list[Rotation]]:
+    """The shorter and the longer way for joint jk from ``frm`` to ``to`` (one for bounded)."""
+    short = _joint_steps(space, k, frm, to)
+    rng = space.obj.ranges[k - 1]
+    if not short or not rng.circular:
+        return [short] if short else []
+    rot = short[0]
+    longer = [Rotation(k, _flip(rot.direction), MovingSide.DOWNSTREAM)] * (rng.size - len(short))
+    return [short, longer]
+
+
+def _joint_steps(space: _Space, k: int, frm: int, to: int) -> list[Rotation]:
+    """The fewest downstream steps taking joint jk from index ``frm`` to ``to`` within its range."""
+    rng = space.obj.ranges[k - 1]
+    if not rng.contains(to):
+        return []
+    if rng.circular:
+        m = rng.size
+        d = (rng.position(to) - rng.position(frm)) % m
+        count, sign = (d, 1) if d <= m - d else (m - d, -1)
+    else:
+        diff = rng.position(to) - rng.position(frm)
+        count, sign = abs(diff), (1 if diff > 0 else -1)
+    return [Rotation(k, Direction.of_sign(sign), MovingSide.DOWNSTREAM)] * count
+
+
+def _flip(d: Direction) -> Direction:
+    return Direction.ANTICLOCKWISE if d is Direction.CLOCKWISE else Direction.CLOCKWISE
 
 
 def _unfolds(space: _Space, rel: tuple[int, ...], rot: Rotation, nxt: tuple[int, ...]) -> bool:
