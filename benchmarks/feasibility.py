@@ -66,7 +66,9 @@ def main() -> None:
         for r in optimal
         if r["length"] is not None and r["relaxed_length"] is not None
     ]
-    print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}"
+    )
     print(f"instances: {n} (links {lo}..{hi} x orientations 3..12, seed {args.seed})")
     print(
         f"solved optimally-feasible within {args.timeout:g} s: {len(optimal)}/{n} "
@@ -86,6 +88,13 @@ def main() -> None:
         f"mean extra length {statistics.fmean(extra) if extra else 0:.2f} steps "
         f"(over the {len(extra)} proven optima)"
     )
+    found = [r for r in rows if r["status"] == SearchStatus.FOUND.value and r["relaxed_length"]]
+    if found:
+        ratio = statistics.fmean(r["length"] / r["relaxed_length"] for r in found)
+        print(
+            f"not proven but a feasible plan returned: {len(found)}; its length / the "
+            f"collision-ignoring lower bound: mean {ratio:.2f}"
+        )
     by_links: dict[int, list[dict[str, object]]] = {}
     for r in rows:
         by_links.setdefault(int(r["links"]), []).append(r)
