@@ -244,7 +244,9 @@ def test_uncertain_perception_never_acts() -> None:
 
 def test_normative_check_lets_a_changed_state_proceed() -> None:
     # late in a1 the human turns j2 further: se2 no longer matches, pre(a2) (about j3) holds
+    # (the goal folds j2 flat back: a test of the abstract model, so collisions are ignored)
     extra = "human: {script: [{during_step: 1, fraction: 0.95, rotate: {joint: 2, degrees: 90}}]}\n"
+    extra += "ignore_collisions: true\n"
     ep = drive(scenario(extra, THREE.replace("goal: [0, 270, 0]", "goal: [0, 180, 0]")))
     second = [d for d in ep.trace.decisions if d.kind is K.EXECUTE][1]
     assert second.step == 1 and "meets pre(a2), the normative check" in second.reason
@@ -252,8 +254,9 @@ def test_normative_check_lets_a_changed_state_proceed() -> None:
 
 
 def test_plan_done_but_goal_not_met_replans() -> None:
-    # during the last motion the human undoes j2: the plan ends short of the goal
-    extra = "human: {script: [{during_step: 2, fraction: 0.5, rotate: {joint: 2, degrees: 90}}]}\n"
+    # as the last motion releases the links the human undoes j2: the plan ends short of the goal
+    # (earlier in that motion the grippers hold l2 and l3, and the world refuses the turn)
+    extra = "human: {script: [{during_step: 2, fraction: 0.97, rotate: {joint: 2, degrees: 90}}]}\n"
     ep = drive(scenario(extra, THREE.replace("goal: [0, 270, 0]", "goal: [0, 0, 0]")))
     replan = next(d for d in ep.trace.decisions if d.kind is K.REPLAN)
     assert "plan is done" in replan.reason and kinds(ep)[-1] is K.GOAL_REACHED

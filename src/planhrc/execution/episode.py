@@ -17,14 +17,17 @@ from planhrc.execution.perceiver import SimulatedPerceiver
 from planhrc.execution.scenario import Scenario
 from planhrc.execution.simrobot import SimulatedRobot
 from planhrc.execution.trace import Decision, DecisionKind, Trace, world_json
-from planhrc.execution.world import Human, World
+from planhrc.execution.world import EventKind, Human, World
 from planhrc.knowledge.base import KnowledgeBase, MemoryKnowledgeBase
 from planhrc.model.configuration import Configuration
+from planhrc.model.geometry import Feasibility
 from planhrc.model.pose import ObjectPose
 from planhrc.model.rotation import Rotation
 from planhrc.perception.types import Perceiver
 from planhrc.planning.backend import get_planner
 from planhrc.planning.exact import plan_exact
+from planhrc.planning.feasible import plan_feasible
+from planhrc.planning.task import PlanningTask
 
 
 def ontology_knowledge_base(scenario: Scenario) -> KnowledgeBase:
@@ -48,15 +51,38 @@ def default_knowledge_base(scenario: Scenario) -> tuple[KnowledgeBase, str]:
 
 
 def camera_perceiver(scenario: Scenario, world: World) -> Perceiver:
-    """``planhrc.perception.camera.CameraPerceiver`` on rendered images of the world's true pose."""
+    """``planhrc.perception.camera.CameraPerceiver`` on rendered images of the world's true pose,
+    with the scenario's ``occlusion`` drawn as a human hand over a link (SPEC §6)."""
     module = importlib.import_module("planhrc.perception.camera")  # needs OpenCV
+    render = importlib.import_module("planhrc.perception.render")
+    hands = HandPlacer(scenario.noise.occlusion, random.Random(f"{scenario.seed}-hand"))
+
+    def scene() -> Any:
+        hand = hands.place(world.pose)
+        return render.Scene(world.pose, None if hand is None else render.Hand(*hand))
+
     perceiver: Perceiver = module.CameraPerceiver.simulated(
-        scenario.task.object,
-        lambda: world.pose,
-        seed=scenario.seed,
-        tolerance_deg=scenario.noise.tolerance_deg,
+        scenario.task.object, scene, seed=scenario.seed, tolerance_deg=scenario.noise.tolerance_deg
     )
     return perceiver
+
+
+@dataclass
+class HandPlacer:
+    """Where a hand covers the camera's view in a frame: with the chance that at least one of
+    the n markers is hidden when each is hidden with probability ``occlusion`` (as in simulated
+    perception), a hand over a random link; the fingers point away from the robot's side."""
+
+    occlusion: float
+    rng: random.Random
+
+    def place(self, pose: ObjectPose) -> tuple[tuple[float, float], float] | None:
+        """Palm centre and finger direction (degrees), or None for a frame without a hand."""
+        n = pose.object.n
+        if self.occlusion <= 0 or self.rng.random() >= 1 - (1 - self.occlusion) ** n:
+            return None
+        cx, cy = pose.link_centres()[self.rng.randrange(n)]
+        return (cx, cy - 0.02), 90.0 + self.rng.uniform(-30, 30)
 
 
 def make_perceiver(scenario: Scenario, world: World) -> tuple[Perceiver, str]:
@@ -103,6 +129,11 @@ class EpisodeSummary:
     decision_ms_max: float
     knowledge: str
     perceiver: str
+    physical: bool = False
+    contacts: int = 0
+    conflicts: int = 0
+    plans: int = 0
+    feasible_plans: int = 0
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-able."""
@@ -164,7 +195,7 @@ class Episode:
     def _story(self, seen: list[int]) -> None:
         """Storyboard frames: each newly seen configuration, captioned with what caused it."""
         for e in self.world.events[seen[0] :]:
-            if e.actor.startswith("human"):
+            if e.actor.startswith("human") and e.kind is EventKind.CHANGE:
                 self._causes.append((e.time, "human", None))
         for m in self.trace.motions[seen[1] :]:
             r = m.command.rotation
@@ -187,7 +218,8 @@ class Episode:
     def _summary(self, end: str, wall: float) -> EpisodeSummary:
         decisions = self.trace.decisions
         kinds = Counter(d.kind.value for d in decisions)
-        optimum = plan_exact(self.scenario.task).plan
+        optimum = shortest_plan(self.scenario.task)
+        verdicts = self.monitor.feasible_plans
         ms = [d.wall_s * 1000 for d in decisions]
         return EpisodeSummary(
             name=self.scenario.name,
@@ -199,12 +231,29 @@ class Episode:
             motions=len(self.trace.motions),
             steps_executed=sum(m.steps_done for m in self.trace.motions),
             optimum=None if optimum is None else len(optimum),
-            human_events=sum(1 for e in self.world.events if e.actor.startswith("human")),
+            human_events=sum(
+                1
+                for e in self.world.events
+                if e.actor.startswith("human") and e.kind is EventKind.CHANGE
+            ),
             decision_ms_mean=round(sum(ms) / len(ms), 3) if ms else 0.0,
             decision_ms_max=round(max(ms), 3) if ms else 0.0,
             knowledge=self.knowledge_label,
             perceiver=self.perceiver_label,
+            physical=self.scenario.task.geometry is not None,
+            contacts=len(self.world.contacts),
+            conflicts=sum(1 for e in self.world.events if e.kind is EventKind.CONFLICT),
+            plans=len(verdicts),
+            feasible_plans=sum(1 for v in verdicts if v),
         )
+
+
+def shortest_plan(task: PlanningTask) -> tuple[Rotation, ...] | None:
+    """The optimum the episode is measured against: the shortest feasible plan of a physical
+    task (SPEC §8), the collision-ignoring optimum of the abstract model."""
+    if task.geometry is None:
+        return plan_exact(task).plan
+    return plan_feasible(task, Feasibility(task.object, task.geometry), 10.0).plan
 
 
 def build_episode(
@@ -218,8 +267,10 @@ def build_episode(
     """Wire a scenario's components; knowledge base and perceiver are injectable."""
     task = scenario.task
     obj = task.object
-    base = scenario.base or (-sum(link.length for link in obj.links) / 2, 0.0)
-    world = World(ObjectPose.of(task.initial, base), task.goal, scenario.timing.tick_s)
+    geometry = task.geometry
+    feasibility = Feasibility(obj, geometry) if geometry is not None else None
+    pose = ObjectPose.of(task.initial, scenario.start_base)
+    world = World(pose, task.goal, scenario.timing.tick_s, feasibility=feasibility)
     world.humans.append(ScriptedHuman(scenario.script))
     if scenario.operator is not None:
         world.humans.append(
@@ -250,6 +301,7 @@ def build_episode(
         scenario.validate,
         scenario.timing.wait_s,
         scenario.timing.idle_s,
+        geometry,
     )
     monitor = Monitor(task.goal, knowledge, perceiver, robot, world, settings, trace, world)
     trace.add(
@@ -261,6 +313,7 @@ def build_episode(
             "goal": task.goal.describe(),
             "formulation": task.formulation.value,
             "planner": scenario.planner,
+            "physical": geometry is not None,
             "knowledge": kb_label,
             "perceiver": p_label,
             "script": [iv.describe() for iv in scenario.script],

@@ -7,8 +7,13 @@ from dataclasses import dataclass
 from enum import StrEnum
 
 from planhrc.errors import InvalidValueError
-from planhrc.execution.world import World, heading_fix
+from planhrc.execution.world import World, heading_fix, partial_rest
 from planhrc.model.orientations import wrap180
+from planhrc.model.pose import ObjectPose
+
+#: Step (metres) at which a slide is checked against obstacles and the table's edge: below the
+#: contact tolerance, so a slide cannot pass through a contact between two checks.
+_SLIDE_STEP = 0.0005
 
 
 class Trigger(StrEnum):
@@ -166,15 +171,25 @@ class RandomOperator:
             self.left -= int(self.meddle(world))
 
     def help(self, world: World) -> None:
-        """Finish a partial rotation, square the links up, give l1 the goal's heading."""
-        if not world.complete_partial("human (helping)"):
-            world.snap("human (helping)")
-        turn = heading_fix(world)
-        if turn is not None:
-            world.turn_object(turn, "human (helping)")
+        """Finish a partial rotation, square the links up, give l1 the goal's heading — each
+        only when it is free of contact (SPEC §8)."""
+        helper = "human (helping)"
+        if world.partial is not None:
+            k, turn = partial_rest(world)
+            upstream = world.partial.moving_link < world.partial.held_link
+            if rotation_free(world, k, turn, upstream):
+                world.complete_partial(helper)
+            else:
+                world.partial = None
+        if world.partial is None:
+            snap_free(world, helper)
+        heading = heading_fix(world)
+        if heading is not None and rotation_free(world, 1, heading):
+            world.turn_object(heading, helper)
 
     def meddle(self, world: World) -> bool:
-        """One random change that keeps every joint on the grid of O; False if none is possible."""
+        """One random change that keeps every joint on the grid of O and is free of contact,
+        also for the robot's motion in progress; False if the drawn one is not."""
         # While the robot works about jk it holds l(k−1) and lk: the human then turns only
         # joints beyond jk, and neither turns nor slides the object.
         obj = world.pose.object
@@ -182,7 +197,10 @@ class RandomOperator:
         busy = world.activity.command.rotation.joint if world.activity is not None else None
         roll = self.rng.random()
         if busy is None and roll < 0.15:
-            world.move_object(self.rng.uniform(-0.05, 0.05), self.rng.uniform(-0.05, 0.05))
+            dx, dy = self.rng.uniform(-0.05, 0.05), self.rng.uniform(-0.05, 0.05)
+            if not slide_free(world, dx, dy):
+                return False
+            world.move_object(dx, dy)
             return True
         first = 1 if (roll < 0.3 or obj.n == 1) else 2
         if busy is not None:
@@ -194,9 +212,66 @@ class RandomOperator:
         here, _ = o.nearest(current)
         choices = [p for p in obj.range(k).positions if p != here]
         target = float(o.angle(self.rng.choice(choices)))
-        world.rotate_joint(k, wrap180(target - current))
+        turn = wrap180(target - current)
+        if not rotation_free(world, k, turn):
+            return False
+        world.rotate_joint(k, turn)
         return True
 
     def pending(self, world: World) -> bool:
         """True while the operator may still meddle."""
         return self.left > 0 and world.now() < self.settings.active_s
+
+
+def rotation_free(world: World, joint: int, degrees: float, upstream: bool = False) -> bool:
+    """True when turning one side of ``joint`` by ``degrees`` now touches nothing, and leaves the
+    robot's rotation in progress free of contact too."""
+    feas = world.feasibility
+    if feas is None:
+        return True
+    pose = world.pose
+    if feas.motion_contact(pose.angles, pose.base, joint, degrees, upstream) is not None:
+        return False
+    return robot_clear(world, pose.rotated(joint, degrees, upstream=upstream))
+
+
+def slide_free(world: World, dx: float, dy: float) -> bool:
+    """True when sliding the object by (dx, dy) meets no obstacle nor the table's edge."""
+    feas = world.feasibility
+    if feas is None or not feas.geometry.has_workspace:
+        return True
+    pose = world.pose
+    steps = max(1, int(max(abs(dx), abs(dy)) / _SLIDE_STEP) + 1)
+    for i in range(1, steps + 1):
+        b = (pose.base[0] + dx * i / steps, pose.base[1] + dy * i / steps)
+        if feas.state_contact(pose.angles, b) is not None:
+            return False
+    return True
+
+
+def robot_clear(world: World, pose: ObjectPose) -> bool:
+    """True when the robot's rotation in progress (if any) would stay free of contact from a pose."""
+    feas, a = world.feasibility, world.activity
+    if feas is None or a is None or world.turn_left is None or abs(world.turn_left) < 1e-9:
+        return True
+    cmd = a.command
+    upstream = cmd.moving_link < cmd.held_link
+    left = -world.turn_left if upstream else world.turn_left
+    contact = feas.motion_contact(pose.angles, pose.base, cmd.rotation.joint, left, upstream)
+    return contact is None
+
+
+def snap_free(world: World, actor: str) -> None:
+    """Put every joint off the grid of O on the nearest value that can be reached without contact."""
+    obj = world.pose.object
+    o = obj.orientations
+    for k in range(1, obj.n + 1):
+        r = world.pose.relative_angles()[k - 1]
+        near = sorted(obj.range(k).positions, key=lambda i: abs(wrap180(float(o.angle(i)) - r)))[:2]
+        for i in near:
+            d = wrap180(float(o.angle(i)) - r)
+            if abs(d) <= 1e-6:
+                break
+            if rotation_free(world, k, d):
+                world.rotate_joint(k, d, actor)
+                break

@@ -17,6 +17,7 @@ from planhrc.execution.trace import Decision, DecisionKind, Observer
 from planhrc.knowledge.base import KnowledgeBase, first_compatible
 from planhrc.knowledge.state import State, compatible
 from planhrc.model.configuration import Configuration, Goal
+from planhrc.model.geometry import Feasibility, Geometry
 from planhrc.model.rotation import (
     MotionModel,
     Rotation,
@@ -27,7 +28,8 @@ from planhrc.model.rotation import (
 )
 from planhrc.pddl.encoding import Encoding
 from planhrc.perception.types import Perceiver
-from planhrc.planning.backend import PlannerBackend
+from planhrc.planning.backend import BuiltinPlanner, PlannerBackend
+from planhrc.planning.result import PlanResult
 from planhrc.planning.service import plan_and_validate
 from planhrc.planning.task import Formulation, PlanningTask
 
@@ -58,7 +60,8 @@ class HelpChannel(Protocol):
 
 @dataclass(frozen=True)
 class MonitorSettings:
-    """The planning problem's fixed parts and the loop's waiting times."""
+    """The planning problem's fixed parts and the loop's waiting times; ``geometry`` makes every
+    plan, state and motion physical (SPEC §8), None is the paper's abstract model."""
 
     planner: PlannerBackend
     formulation: Formulation = Formulation.RELATIVE
@@ -67,6 +70,7 @@ class MonitorSettings:
     validate: bool = True
     wait_s: float = 1.0
     idle_s: float = 1.0
+    geometry: Geometry | None = None
 
 
 class Monitor:
@@ -101,6 +105,10 @@ class Monitor:
         self.perceived: State | None = None  # the state of the last certain perception
         self.stuck: State | None = None
         self.planned_once = False
+        g = settings.geometry
+        self.feasibility = Feasibility(goal.object, g) if g is not None else None
+        self.base = g.base if g is not None else (0.0, 0.0)  # where j1 was last seen
+        self.feasible_plans: list[bool | None] = []  # the physical verdict of every plan made
         knowledge.set_goal(goal, settings.formulation)
 
     def request_replan(self) -> None:
@@ -119,6 +127,16 @@ class Monitor:
             reason = f"perception uncertain ({p.describe()}); re-perceiving, asking the human"
             return (self._wait(reason, None, t0),)
         config = p.configuration
+        if p.base is not None:
+            self.base = p.base
+        if self.feasibility is not None:
+            contact = self.feasibility.state_contact(config.absolute_degrees(), self.base)
+            if contact is not None:
+                reason = (
+                    f"the perceived configuration is in contact ({contact.describe()}); "
+                    "no motion is safe from it: asking the human for help"
+                )
+                return (self._wait(reason, config, t0),)
         s = self.perceived = self.kb.perceive(config, now)
         if compatible(s, self.kb.goal_state()):
             kind = DecisionKind.MONITOR if self.at_goal else DecisionKind.GOAL_REACHED
@@ -194,6 +212,18 @@ class Monitor:
             why = f"a{j + 1} would take j{rotation.joint} past its limit from this state"
             return (self._plan(config, DecisionKind.REPLAN, why, t0),)
         command: MotionCommand = command_for(config, rotation, m, j)  # from the perceived state
+        if self.feasibility is not None:
+            upstream = command.moving_link < command.held_link
+            contact = self.feasibility.motion_contact(
+                config.absolute_degrees(),
+                self.base,
+                rotation.joint,
+                command.moving_degrees,
+                upstream,
+            )
+            if contact is not None:  # like a failed normative check: never start it
+                why = f"{command.describe()} is not feasible from this state ({contact.describe()})"
+                return (self._plan(config, DecisionKind.REPLAN, why, t0),)
         merged = f" (a{j + 1}..a{j + m} merged)" if m > 1 else ""
         d = self._decide(
             DecisionKind.EXECUTE,
@@ -211,20 +241,17 @@ class Monitor:
 
     def _plan(self, config: Configuration, kind: DecisionKind, why: str, t0: float) -> Decision:
         """Plan from the perceived state to the same goal and store plan and expected states."""
-        s = self.settings
         self.planned_once = True
-        task = PlanningTask(
-            self.goal.object, config, self.goal, s.formulation, self.motion, "monitor"
-        )
-        result = plan_and_validate(Encoding.native(task), s.planner, s.timeout_s, s.validate)
-        if not result.status.solved or result.valid is False:
+        result, note = self._solve(config)
+        if not result.has_plan or result.valid is False or result.feasible is False:
             # the state planned from, as perceived: not written to the knowledge base again
             self.plan, self.stuck = None, self.perceived
-            verdict = (
-                "VAL rejected the plan"
-                if result.status.solved
-                else (f"{result.status.value}: {result.reason or 'no plan'}")
-            )
+            if result.feasible is False and result.physical is not None:
+                verdict = f"the plan is not feasible: {result.physical.describe()}"
+            elif result.has_plan:
+                verdict = "VAL rejected the plan"
+            else:
+                verdict = f"{result.status.value}: {result.reason or 'no plan'}"
             return self._wait(
                 f"{why}; no plan exists ({verdict}); asking the human to intervene", config, t0
             )
@@ -233,9 +260,30 @@ class Monitor:
         self.configs = replay(config, result.plan)
         self.next = 0
         self.kb.store_plan(config, result.plan)
+        self.feasible_plans.append(result.feasible)
         val = {True: "VAL: valid", False: "VAL: invalid", None: "VAL: no verdict"}[result.valid]
-        reason = f"{why}; {len(result.plan)} steps by {result.planner} ({val})"
+        if result.feasible:
+            val += "; physically feasible"
+            if not result.status.solved:
+                val += ", the best found within the time limit (not proven shortest)"
+        reason = f"{why}; {len(result.plan)} steps by {result.planner} ({val}{note})"
         return self._decide(kind, reason, config, t0, plan=result.plan, expected=self.configs[-1])
+
+    def _solve(self, config: Configuration) -> tuple[PlanResult, str]:
+        """Plan on the physical task (when there is a geometry): a planner whose plan is not
+        feasible is followed by the built-in planner, which returns only feasible plans."""
+        s = self.settings
+        geometry = s.geometry.with_base(self.base) if s.geometry is not None else None
+        task = PlanningTask(
+            self.goal.object, config, self.goal, s.formulation, self.motion, "monitor", geometry
+        )
+        encoding = Encoding.native(task)
+        result = plan_and_validate(encoding, s.planner, s.timeout_s, s.validate)
+        if result.feasible is not False or isinstance(s.planner, BuiltinPlanner):
+            return result, ""
+        assert result.physical is not None
+        first = f"; {result.planner}'s plan was not feasible ({result.physical.describe()})"
+        return plan_and_validate(encoding, BuiltinPlanner(), s.timeout_s, s.validate), first
 
     def _wait(self, reason: str, config: Configuration | None, t0: float) -> Decision:
         """Ask the human, then let time pass before perceiving again."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import random
 from dataclasses import dataclass, field
 
@@ -45,7 +46,8 @@ class SimulatedPerceiver:
                 measured.append((a + self.rng.gauss(0.0, self.noise.sigma_deg)) % 360.0)
             else:
                 measured.append(a)
-        return quantize(pose.object, time, measured, self.tolerance(pose.object.orientations))
+        p = quantize(pose.object, time, measured, self.tolerance(pose.object.orientations))
+        return dataclasses.replace(p, base=pose.base)
 
     def tolerance(self, orientations: OrientationSet) -> float:
         """The tolerance, kept under half the smallest gap of O so no reading snaps wrongly."""

@@ -37,12 +37,15 @@ class Arm(StrEnum):
 
 
 class MotionStatus(StrEnum):
-    """How a motion ended: all steps done, none, some, or stopped on request."""
+    """How a motion ended: all steps done, none, some, stopped on request, at a contact, or
+    because the human took hold of a link a gripper held (SPEC §8)."""
 
     SUCCEEDED = "succeeded"
     FAILED = "failed"
     PARTIAL = "partial"
     CANCELLED = "cancelled"
+    OBSTRUCTED = "obstructed"
+    DISTURBED = "disturbed"
 
 
 @dataclass(frozen=True)
@@ -67,6 +70,11 @@ class MotionCommand:
         return (
             f"{self.rotation.describe()}{times} (hold l{self.held_link}, move l{self.moving_link})"
         )
+
+    @property
+    def moving_degrees(self) -> float:
+        """How far the moving side turns in the table frame (upstream: against θr_k's change)."""
+        return -self.relative_delta if self.moving_link < self.held_link else self.relative_delta
 
 
 def command_for(

@@ -16,6 +16,13 @@ from planhrc.execution.perceiver import PerceptionNoise
 from planhrc.execution.simrobot import Durations, Fault, FaultKind, FaultRates
 from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH, ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
+from planhrc.model.geometry import Geometry
+from planhrc.model.geometry_spec import (
+    ANCHORED_UPSTREAM,
+    FOLD_SCHEMA,
+    POLYGON_SCHEMA,
+    geometry_of,
+)
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel
 from planhrc.planning.task import Formulation, PlanningTask
@@ -81,9 +88,25 @@ SCHEMA: dict[str, Any] = _obj(
                     "additionalProperties": False,
                 },
                 "base": {"type": "array", "items": _NUM, "minItems": 2, "maxItems": 2},
+                "max_fold": {
+                    "oneOf": [
+                        FOLD_SCHEMA,
+                        {
+                            "type": "object",
+                            "patternProperties": {"^j[0-9]+$": FOLD_SCHEMA},
+                            "additionalProperties": False,
+                        },
+                    ]
+                },
             },
             ("links",),
         ),
+        "ignore_collisions": {"type": "boolean"},
+        "table": POLYGON_SCHEMA,
+        "obstacles": {
+            "type": "array",
+            "items": _obj({"name": {"type": "string"}, "points": POLYGON_SCHEMA}, ("points",)),
+        },
         "frame": {"enum": ["relative", "absolute"]},
         "formulation": {"enum": ["relative", "absolute"]},
         "upstream": {"type": "boolean"},
@@ -188,6 +211,13 @@ class Scenario:
     timing: Timing = field(default_factory=Timing)
     seed: int = 0
 
+    @property
+    def start_base(self) -> tuple[float, float]:
+        """Where j1 lies at the start: the file's ``base``, or the object centred on the origin."""
+        if self.base is not None:
+            return self.base
+        return (-sum(link.length for link in self.task.object.links) / 2, 0.0)
+
 
 def _key(path: Any) -> str:
     out = ""
@@ -227,6 +257,10 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
         init = Configuration.from_angles(obj, frame, d["initial"])
         where = "goal"
         goal = Goal.from_angles(obj, frame, d["goal"])
+        where = "upstream"
+        if obj.anchored and d.get("upstream", False) and not d.get("ignore_collisions", False):
+            raise ScenarioError(ANCHORED_UPSTREAM)
+        geometry = _geometry(d, obj, _start(o, obj), src)
         where = "formulation"
         task = PlanningTask(
             obj,
@@ -235,6 +269,7 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
             Formulation(d.get("formulation", "relative")),
             MotionModel.for_object(obj, upstream=d.get("upstream", False)),
             d.get("name", "scenario"),
+            geometry,
         )
         where = "human.script"
         script = tuple(
@@ -251,6 +286,10 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
         noise = PerceptionNoise(
             p.get("sigma_deg", 0.0), p.get("occlusion", 0.0), p.get("tolerance_deg", 10.0)
         )
+    except ScenarioError as exc:
+        if str(exc).startswith(f"{src}: "):
+            raise
+        raise ScenarioError(f"{src}: {where}: {exc}") from None
     except PlanhrcError as exc:
         raise ScenarioError(f"{src}: {where}: {exc}") from None
     h = d.get("human", {})
@@ -273,6 +312,26 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
         timing=Timing(**d.get("timing", {})),
         seed=d.get("seed", 0),
     )
+
+
+def _start(o: dict[str, Any], obj: ArticulatedObject) -> tuple[float, float]:
+    base = o.get("base")
+    if base:
+        return (float(base[0]), float(base[1]))
+    return (-sum(link.length for link in obj.links) / 2, 0.0)
+
+
+def _geometry(
+    d: dict[str, Any], obj: ArticulatedObject, base: tuple[float, float], src: str
+) -> Geometry | None:
+    """The physical model of the file (SPEC §8); None with ``ignore_collisions: true``."""
+    spec: dict[str, Any] = {k: d[k] for k in ("ignore_collisions", "table", "obstacles") if k in d}
+    if "max_fold" in d["object"]:
+        spec["max_fold"] = d["object"]["max_fold"]
+    try:
+        return geometry_of(spec, obj, base)
+    except InvalidValueError as exc:  # the message names the key
+        raise ScenarioError(f"{src}: {exc}") from None
 
 
 def _object(o: dict[str, Any]) -> ArticulatedObject:

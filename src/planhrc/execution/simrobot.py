@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import random
 from dataclasses import dataclass, field
@@ -17,7 +18,13 @@ from planhrc.execution.robot import (
     MotionStatus,
 )
 from planhrc.execution.world import World
+from planhrc.model.geometry import Contact
 from planhrc.model.orientations import wrap180
+
+#: Statuses after which some of the rotation may have been carried out.
+_SOME_DONE = (MotionStatus.PARTIAL, MotionStatus.OBSTRUCTED, MotionStatus.DISTURBED)
+#: How far short of a contact the servo stops (degrees): the contact is felt, not pushed into.
+_SHORT_DEG = 0.05
 
 
 @dataclass(frozen=True)
@@ -137,10 +144,13 @@ class SimulatedRobot:
         records: list[BehaviourRecord] = []
 
         def finish(status: MotionStatus, done: float, reason: str) -> MotionOutcome:
+            w.release()  # the grippers open: from now on the human may turn any link
             w.wait(d.release_s)
-            w.end_motion(status is MotionStatus.SUCCEEDED)
+            w.end_motion(
+                status is MotionStatus.SUCCEEDED, resumable=status is not MotionStatus.OBSTRUCTED
+            )
             steps = command.steps if status is MotionStatus.SUCCEEDED else 0
-            if status is MotionStatus.PARTIAL and command.relative_delta:
+            if status in _SOME_DONE and command.relative_delta:
                 steps = int(abs(done / command.relative_delta) * command.steps + 1e-6)
             return MotionOutcome(
                 command, status, steps, done, tuple(records), start, w.now(), reason
@@ -164,9 +174,15 @@ class SimulatedRobot:
                     BehaviourRecord(behaviour, arm, link, t0, w.now(), False, self._cancel)
                 )
                 return finish(MotionStatus.CANCELLED, 0.0, self._cancel)
+            if w.disturbed is not None:
+                records.append(
+                    BehaviourRecord(behaviour, arm, link, t0, w.now(), False, w.disturbed)
+                )
+                return finish(MotionStatus.DISTURBED, 0.0, w.disturbed)
             records.append(BehaviourRecord(behaviour, arm, link, t0, w.now(), not note, note))
             if note:
                 return finish(MotionStatus.FAILED, 0.0, note)
+            w.grip(link, arm.value)
         status, done, reason = self._rotate(command, fault, move_arm, records)
         return finish(status, done, reason)
 
@@ -191,24 +207,55 @@ class SimulatedRobot:
         secs = self.durations.rotation(total)
         ticks = max(1, math.ceil(secs / w.tick_s - 1e-9))
         t0, done = w.now(), 0.0
+        w.turn_left = total
+        contact: Contact | None = None
         for i in range(1, ticks + 1):
             w.wait(secs / ticks)
-            if self._cancel is not None:
+            if self._cancel is not None or w.disturbed is not None:
                 break
             inc = total * min(i / ticks, stop) - done
-            w.move_robot_link(w.pose.rotated(k, -inc if upstream else inc, upstream=upstream))
+            inc, contact = self._clear_part(k, inc, upstream)
+            w.move_robot_link(w.pose.rotated(k, -inc if upstream else inc, upstream=upstream), inc)
             done += inc
+            if contact is not None:
+                contact = dataclasses.replace(contact, at_deg=abs(done))
+                w.record_contact("robot", contact)
+                break
             if i / ticks >= stop:
                 break
         full = math.isclose(done, total, abs_tol=1e-6)
-        reason = self._cancel or (
+        stopped = w.disturbed or self._cancel
+        if contact is not None:
+            stopped = f"stopped at first contact after {done:+.1f} of {total:+.1f} deg: " + (
+                contact.describe()
+            )
+        reason = stopped or (
             "" if full else f"the rotation stopped after {done:+.1f} of {total:+.1f} deg"
         )
+        ok = full and stopped is None
         records.append(
-            BehaviourRecord(Behaviour.ROTATE, arm, command.moving_link, t0, w.now(), full, reason)
+            BehaviourRecord(Behaviour.ROTATE, arm, command.moving_link, t0, w.now(), ok, reason)
         )
+        if contact is not None:
+            return MotionStatus.OBSTRUCTED, done, reason
+        if w.disturbed is not None:
+            return MotionStatus.DISTURBED, done, w.disturbed
         if self._cancel is not None:
             return MotionStatus.CANCELLED, done, self._cancel
         if full:
             return MotionStatus.SUCCEEDED, done, ""
         return (MotionStatus.PARTIAL if done else MotionStatus.FAILED), done, reason
+
+    def _clear_part(self, joint: int, inc: float, upstream: bool) -> tuple[float, Contact | None]:
+        """How much of a tick's increment is free of contact, and the contact that stops it."""
+        feas = self.world.feasibility
+        if feas is None or inc == 0:
+            return inc, None
+        pose = self.world.pose
+        turn = -inc if upstream else inc
+        c = feas.motion_contact(pose.angles, pose.base, joint, turn, upstream)
+        if c is None:
+            return inc, None
+        # stop just short of the contact: touching within the tolerance is not contact
+        free = max(0.0, (c.at_deg or 0.0) - _SHORT_DEG)
+        return math.copysign(min(free, abs(inc)), inc), c

@@ -136,9 +136,11 @@ def world_json(e: WorldEvent) -> dict[str, Any]:
         "event": "world",
         "t": round(e.time, 6),
         "actor": e.actor,
+        "kind": e.kind.value,
         "what": e.what,
         "angles": [round(a, 3) for a in e.pose.angles],
         "base": [round(v, 4) for v in e.pose.base],
+        **({"contact": e.contact.as_dict()} if e.contact is not None else {}),
     }
 
 

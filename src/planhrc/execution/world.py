@@ -4,14 +4,24 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 from typing import Protocol
 
 from planhrc.errors import InvalidValueError
 from planhrc.execution.robot import MotionCommand
 from planhrc.model.configuration import Configuration, Goal
+from planhrc.model.geometry import Contact, Feasibility
 from planhrc.model.orientations import wrap180
 from planhrc.model.pose import ObjectPose
 from planhrc.perception.types import quantize
+
+
+class EventKind(StrEnum):
+    """A change of the object, a human action refused as a conflict, or a contact (SPEC §8)."""
+
+    CHANGE = "change"
+    CONFLICT = "conflict"
+    CONTACT = "contact"
 
 
 @dataclass(frozen=True)
@@ -22,6 +32,8 @@ class WorldEvent:
     actor: str
     what: str
     pose: ObjectPose
+    kind: EventKind = EventKind.CHANGE
+    contact: Contact | None = None
 
 
 @dataclass(frozen=True)
@@ -49,11 +61,23 @@ class Human(Protocol):
 class World:
     """The simulation's single mutable thing; its clock is the monitor's injected clock."""
 
-    def __init__(self, pose: ObjectPose, goal: Goal, tick_s: float = 0.1, start: float = 0.0):
+    def __init__(
+        self,
+        pose: ObjectPose,
+        goal: Goal,
+        tick_s: float = 0.1,
+        start: float = 0.0,
+        feasibility: Feasibility | None = None,
+    ):
         if not tick_s > 0:
             raise InvalidValueError(f"tick must be positive, got {tick_s}")
         self.tick_s = tick_s
         self.goal = goal
+        self.feasibility = feasibility
+        self.held: dict[int, str] = {}  # link -> the gripper holding it, during a robot motion
+        self.disturbed: str | None = None  # a refused human action on a held link
+        self.turn_left: float | None = None  # degrees the robot's rotation still has to go
+        self._in_contact = False
         self.humans: list[Human] = []
         self.events: list[WorldEvent] = []
         self.activity: Activity | None = None
@@ -65,6 +89,7 @@ class World:
         self._pose = pose
         self._now = start
         self._note_goal()
+        self._note_contact("initial")
 
     @property
     def pose(self) -> ObjectPose:
@@ -93,11 +118,47 @@ class World:
         self._pose = pose
         self.events.append(WorldEvent(self._now, actor, what, pose))
         self._note_goal()
+        self._note_contact(actor)
 
-    def move_robot_link(self, pose: ObjectPose) -> None:
-        """A robot increment (not logged as an event; the motion outcome is)."""
+    def move_robot_link(self, pose: ObjectPose, degrees: float = 0.0) -> None:
+        """A robot increment of ``degrees`` (not logged as an event; the motion outcome is)."""
         self._pose = pose
+        if self.turn_left is not None:
+            self.turn_left -= degrees
         self._note_goal()
+        self._note_contact("robot")
+
+    @property
+    def contacts(self) -> list[WorldEvent]:
+        """Every contact so far: states entering contact and robot motions stopped by one."""
+        return [e for e in self.events if e.kind is EventKind.CONTACT]
+
+    def record_contact(self, actor: str, contact: Contact) -> None:
+        """A contact the world saw (a robot motion stopped at it, or a state in contact)."""
+        what = f"contact: {contact.describe()}"
+        self.events.append(
+            WorldEvent(self._now, actor, what, self._pose, EventKind.CONTACT, contact)
+        )
+
+    def _note_contact(self, actor: str) -> None:
+        """Record the true pose entering contact (once per contact, until it is free again)."""
+        if self.feasibility is None:
+            return
+        c = self.feasibility.pose_contact(self._pose)
+        if c is not None and not self._in_contact:
+            self.record_contact(actor, c)
+        self._in_contact = c is not None
+
+    def _conflict(self, actor: str, what: str, links: set[int]) -> bool:
+        """Refuse a human change that would move a link a gripper holds (SPEC §8); True if so."""
+        held = sorted(set(self.held) & links)
+        if not held:
+            return False
+        who = ", ".join(f"l{k} is held by the {self.held[k]} gripper" for k in held)
+        reason = f"{actor} tried to {what}, but {who}: refused"
+        self.events.append(WorldEvent(self._now, actor, reason, self._pose, EventKind.CONFLICT))
+        self.disturbed = reason
+        return True
 
     def _note_goal(self) -> None:
         c = self.true_configuration()
@@ -112,14 +173,28 @@ class World:
         """The robot starts a motion; returns its ordinal (1-based)."""
         self.motions += 1
         self.partial = None
+        self.disturbed = None
+        self.turn_left = command.relative_delta
         self.activity = Activity(self.motions, command, self._now, duration)
         return self.motions
 
-    def end_motion(self, completed: bool) -> None:
-        """The robot's motion is over; a short one is remembered for the human to complete."""
-        if self.activity is not None and not completed:
+    def grip(self, link: int, gripper: str) -> None:
+        """A gripper has closed on a link (l0, the fixture, is not gripped)."""
+        if link >= 1:
+            self.held[link] = gripper
+
+    def release(self) -> None:
+        """The grippers open."""
+        self.held = {}
+
+    def end_motion(self, completed: bool, resumable: bool = True) -> None:
+        """The robot's motion is over and the grippers open; a short one that can still be
+        finished is remembered for the human to complete."""
+        if self.activity is not None and not completed and resumable:
             self.partial = self.activity.command
         self.activity = None
+        self.held = {}
+        self.turn_left = None
 
     # The monitor's channel to the human (Section 4.2: ask for help).
     def request(self, reason: str, time: float) -> None:
@@ -139,34 +214,39 @@ class World:
     ) -> None:
         """Turn the links after jk (or before it, upstream) by an angle."""
         side = " upstream" if upstream else ""
-        self.set_pose(
-            self._pose.rotated(joint, degrees, upstream=upstream),
-            actor,
-            f"rotate j{joint}{side} by {degrees:+.1f} deg",
-        )
+        what = f"rotate j{joint}{side} by {degrees:+.1f} deg"
+        n = self._pose.object.n
+        moved = set(range(1, joint)) if upstream else set(range(joint, n + 1))
+        if self._conflict(actor, what, moved):
+            return
+        self.set_pose(self._pose.rotated(joint, degrees, upstream=upstream), actor, what)
 
     def turn_object(self, degrees: float, actor: str = "human") -> None:
         """Turn the whole object about j1."""
-        self.set_pose(
-            self._pose.rotated(1, degrees), actor, f"turn the object by {degrees:+.1f} deg"
-        )
+        what = f"turn the object by {degrees:+.1f} deg"
+        if self._conflict(actor, what, set(range(1, self._pose.object.n + 1))):
+            return
+        self.set_pose(self._pose.rotated(1, degrees), actor, what)
 
     def move_object(self, dx: float, dy: float, actor: str = "human") -> None:
         """Slide the object on the table."""
+        what = f"move the object by ({dx:+.3f}, {dy:+.3f}) m"
+        if self._conflict(actor, what, set(range(1, self._pose.object.n + 1))):
+            return
         b = self._pose.base
         pose = ObjectPose(self._pose.object, (b[0] + dx, b[1] + dy), self._pose.angles)
-        self.set_pose(pose, actor, f"move the object by ({dx:+.3f}, {dy:+.3f}) m")
+        self.set_pose(pose, actor, what)
 
     def complete_partial(self, actor: str = "human") -> bool:
         """Finish the robot's last short rotation (Figure 17); False if there is none."""
         cmd = self.partial
         if cmd is None:
             return False
-        k = cmd.rotation.joint
-        rest = wrap180(cmd.target_relative - self._pose.relative_angles()[k - 1])
+        k, turn = partial_rest(self)
         upstream = cmd.moving_link < cmd.held_link
-        pose = self._pose.rotated(k, -rest if upstream else rest, upstream=upstream)
+        pose = self._pose.rotated(k, turn, upstream=upstream)
         self.partial = None
+        rest = -turn if upstream else turn
         self.set_pose(pose, actor, f"complete the robot's rotation of j{k} ({rest:+.1f} deg)")
         return True
 
@@ -187,6 +267,15 @@ class World:
     def quiet(self) -> bool:
         """True when no human has anything still to come."""
         return not any(h.pending(self) for h in self.humans)
+
+
+def partial_rest(world: World) -> tuple[int, float]:
+    """The joint of the robot's short rotation and how far its moving side has still to turn."""
+    cmd = world.partial
+    assert cmd is not None
+    k = cmd.rotation.joint
+    rest = wrap180(cmd.target_relative - world.pose.relative_angles()[k - 1])
+    return k, (-rest if cmd.moving_link < cmd.held_link else rest)
 
 
 def heading_fix(world: World) -> float | None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -113,7 +115,22 @@ class SceneReader:
                     )
         q = quantize(obj, time, measured, self.tolerance_deg)
         if not own:
-            return q
+            return dataclasses.replace(q, base=_base(obj, by_id, hom, measured[0]))
         flagged = {i.link for i in own}
         merged = sorted(own + [i for i in q.issues if i.link not in flagged], key=lambda i: i.link)
         return Perception(time, None, tuple(measured), tuple(merged))
+
+
+def _base(
+    obj: ArticulatedObject,
+    by_id: dict[int, list[MarkerObservation]],
+    hom: Homography,
+    angle: float | None,
+) -> tuple[float, float] | None:
+    """Where j1 is: l1's marker sits at the middle of l1 (SPEC §6), so half a length behind it."""
+    seen = by_id.get(obj.links[0].marker_id, [])
+    if angle is None or len(seen) != 1 or not hom.metric:
+        return None
+    cx, cy = hom.to_table(seen[0].corners).mean(axis=0)
+    t, half = math.radians(angle), obj.links[0].length / 2
+    return (float(cx - half * math.cos(t)), float(cy - half * math.sin(t)))

@@ -8,6 +8,10 @@ orientations: 8           # |O| (uniform, resolution 360/|O|), or a list of angl
 circular: true            # only for an explicit list (default: a full ring or not)
 anchored: false
 limits: {j2: "-90:90"}    # optional joint limits, LO:HI in degrees
+max_fold: 120             # optional (SPEC §8): |θr_k| limit, or {j3: 90}; no joint folds flat
+table: [[-0.5, -0.4], [0.5, -0.4], [0.5, 0.4], [-0.5, 0.4]]   # optional outline, metres
+obstacles: [{name: box, points: [[0.1, 0.1], [0.2, 0.1], [0.2, 0.2]]}]  # optional polygons
+ignore_collisions: false  # true: the paper's abstract model (no geometry)
 """
 
 from __future__ import annotations
@@ -20,13 +24,30 @@ import yaml
 
 from planhrc.errors import InvalidValueError
 from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH, ArticulatedObject, Link
+from planhrc.model.geometry import Geometry
+from planhrc.model.geometry_spec import GEOMETRY_KEYS, geometry_of
 from planhrc.model.orientations import JointLimits, OrientationSet
 
-KEYS = {"links", "length", "width", "markers", "orientations", "circular", "anchored", "limits"}
+KEYS = {
+    "links",
+    "length",
+    "width",
+    "markers",
+    "orientations",
+    "circular",
+    "anchored",
+    "limits",
+    *GEOMETRY_KEYS,
+}
 
 
 def load_object(path: Path) -> ArticulatedObject:
     """Read an object description from a ``.yaml``/``.yml`` or ``.json`` file."""
+    return load_object_geometry(path)[0]
+
+
+def load_object_geometry(path: Path) -> tuple[ArticulatedObject, Geometry | None]:
+    """An object file's object and its physical model (None with ``ignore_collisions: true``)."""
     try:
         text = path.read_text()
     except OSError as exc:
@@ -38,7 +59,8 @@ def load_object(path: Path) -> ArticulatedObject:
     if not isinstance(data, dict):
         raise InvalidValueError(f"{path}: the object file must be a mapping of {sorted(KEYS)}")
     try:
-        return object_from_dict(data)
+        obj = object_from_dict(data)
+        return obj, geometry_of(data, obj)
     except InvalidValueError as exc:
         raise InvalidValueError(f"{path}: {exc}") from None
 

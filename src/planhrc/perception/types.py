@@ -32,6 +32,7 @@ class Perception:
     configuration: Configuration | None
     measured: tuple[float | None, ...]
     issues: tuple[LinkIssue, ...] = ()
+    base: tuple[float, float] | None = None  # where j1 was seen (metres), when the source says
 
     @property
     def certain(self) -> bool:
