@@ -81,7 +81,9 @@ def _problem(text: str) -> tuple[object, ...]:
 
 
 def _kb(task: PlanningTask) -> OntologyKnowledgeBase:
-    kb = OntologyKnowledgeBase(task.object, formulation=task.formulation, motion=task.moves)
+    kb = OntologyKnowledgeBase(
+        task.object, formulation=task.formulation, motion=task.moves, ignore_collisions=True
+    )  # the grid's anchored objects with upstream rotations: the paper's abstract model
     kb.set_goal(task.goal, task.formulation)
     return kb
 
@@ -204,7 +206,7 @@ def _walks(draw):
 def test_expected_states_by_eq_6_7_match_replay(walk) -> None:
     obj, motion, formulation, initial, plan = walk
     final = replay(initial, plan)[-1]
-    kb = OntologyKnowledgeBase(obj, formulation=formulation, motion=motion)
+    kb = OntologyKnowledgeBase(obj, formulation=formulation, motion=motion, ignore_collisions=True)
     kb.set_goal(Goal.of(final), formulation)
     kb.store_plan(initial, plan)
     assert kb.expected() == expected_states(initial, plan, formulation)

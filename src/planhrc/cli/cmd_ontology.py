@@ -117,7 +117,11 @@ def cmd_plan(args: argparse.Namespace, console: Console) -> int:
 
     task = task_from_args(args)
     kb = OntologyKnowledgeBase(
-        task.object, args.db, formulation=task.formulation, motion=task.moves
+        task.object,
+        args.db,
+        formulation=task.formulation,
+        motion=task.moves,
+        ignore_collisions=task.geometry is None,
     )
     try:
         kb.set_goal(task.goal, task.formulation)

@@ -36,6 +36,9 @@ _COLOURS = {
 }
 
 
+_IGNORE = "the paper's abstract model: plan and run with no geometry (default: contact-free)"
+
+
 def _episode_options(p: argparse.ArgumentParser, out: bool) -> None:
     if out:
         p.add_argument("--out", type=Path, help="directory for trace.jsonl, storyboard, summary")
@@ -44,6 +47,7 @@ def _episode_options(p: argparse.ArgumentParser, out: bool) -> None:
     p.add_argument("--perception", choices=["auto", "simulated", "camera"])
     p.add_argument("--quiet", action="store_true", help="no live progress, only the summary")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--ignore-collisions", action="store_true", help=_IGNORE)
 
 
 def register(sub: Any) -> None:
@@ -66,6 +70,7 @@ def register(sub: Any) -> None:
     s.add_argument("--no-validate", action="store_true", help="skip VAL on every plan")
     s.add_argument("--json", action="store_true", help="print the report as one JSON object")
     s.add_argument("--out", type=Path, help="write one JSON line per episode here")
+    s.add_argument("--ignore-collisions", action="store_true", help=_IGNORE)
     s.set_defaults(run=cmd_soak)
 
 
@@ -99,6 +104,9 @@ def _run_scenario(scenario: Scenario, out: Path, args: argparse.Namespace, conso
         scenario = dataclasses.replace(scenario, seed=args.seed)
     if args.perception is not None:
         scenario = dataclasses.replace(scenario, perception_mode=args.perception)
+    if args.ignore_collisions:
+        task = dataclasses.replace(scenario.task, geometry=None)
+        scenario = dataclasses.replace(scenario, task=task)
     kb, kb_label = _knowledge(args, scenario)
     out.mkdir(parents=True, exist_ok=True)
     with (out / "trace.jsonl").open("w") as stream:
@@ -169,6 +177,11 @@ def _print_summary(s: EpisodeSummary, console: Console) -> None:
     table.add_row("simulated time", f"{s.sim_time_s:.1f} s (wall {s.wall_s:.2f} s)")
     table.add_row("robot motions", f"{s.motions} ({s.steps_executed} steps; optimum {s.optimum})")
     table.add_row("human interventions", str(s.human_events))
+    if s.physical:
+        table.add_row("feasible plans", f"{s.feasible_plans}/{s.plans}")
+        table.add_row("contacts", f"{s.contacts} (conflicts refused: {s.conflicts})")
+    else:
+        table.add_row("feasibility", "ignored (the paper's abstract model)")
     table.add_row("decisions", ", ".join(f"{k} {v}" for k, v in s.decisions.items() if v))
     table.add_row(
         "time per decision", f"mean {s.decision_ms_mean:.2f} ms, max {s.decision_ms_max:.2f} ms"
@@ -194,7 +207,9 @@ def cmd_soak(args: argparse.Namespace, console: Console) -> int:
                     )
                 progress.advance(bar)
 
-            report = run_soak(args.episodes, args.seed, not args.no_validate, tick)
+            report = run_soak(
+                args.episodes, args.seed, not args.no_validate, tick, not args.ignore_collisions
+            )
     finally:
         if stream is not None:
             stream.close()
@@ -206,6 +221,9 @@ def cmd_soak(args: argparse.Namespace, console: Console) -> int:
         "reached_rate": report.reached_reachable / report.reachable if report.reachable else 1.0,
         "unreachable_reached": report.unreachable_reached,
         "crashed": report.crashed,
+        "physical": not args.ignore_collisions,
+        "contacts": report.contacts,
+        "conflicts": report.conflicts,
         "wall_s": round(report.wall_s, 3),
         **{k: round(v, 4) for k, v in totals.items()},
         "missed": report.missed[:20],
@@ -222,4 +240,5 @@ def cmd_soak(args: argparse.Namespace, console: Console) -> int:
         for line in report.missed[:20] + report.crashes[:20]:
             console.print(f"[red]{line}[/]")
     ok = report.crashed == 0 and report.reached_reachable == report.reachable
+    ok = ok and report.contacts == 0
     return 0 if ok else 1

@@ -35,7 +35,10 @@ def ontology_knowledge_base(scenario: Scenario) -> KnowledgeBase:
     module = importlib.import_module("planhrc.ontology.kb")
     task = scenario.task
     kb: KnowledgeBase = module.OntologyKnowledgeBase(
-        task.object, formulation=task.formulation, motion=task.moves
+        task.object,
+        formulation=task.formulation,
+        motion=task.moves,
+        ignore_collisions=task.geometry is None,
     )
     return kb
 

@@ -16,14 +16,21 @@ from planhrc.execution.scenario import Scenario, Timing
 from planhrc.execution.simrobot import FaultRates
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
+from planhrc.model.geometry import Feasibility, Geometry
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel
 from planhrc.planning.exact import plan_exact
+from planhrc.planning.feasible import plan_feasible
 from planhrc.planning.task import Formulation, PlanningTask
 
 
-def random_scenario(seed: int, index: int, validate: bool = True) -> tuple[Scenario, bool]:
-    """A random episode and whether its goal is reachable (by the robot, or with the human's help)."""
+def random_scenario(
+    seed: int, index: int, validate: bool = True, physical: bool = True
+) -> tuple[Scenario, bool]:
+    """A random episode and whether its goal is reachable (by the robot, or with the human's help).
+
+    ``physical`` (the default) draws start and goal free of contacts and plans with the geometry
+    (SPEC §8); an anchored object then never gets upstream rotations."""
     rng = random.Random(f"soak-{seed}-{index}")
     m = rng.choice([3, 4, 6, 8, 12])
     n = rng.randint(2, 6)
@@ -35,9 +42,11 @@ def random_scenario(seed: int, index: int, validate: bool = True) -> tuple[Scena
     formulation = (
         Formulation.ABSOLUTE if limits is None and rng.random() < 0.2 else Formulation.RELATIVE
     )
-    upstream = rng.random() < 0.15
-    init = Configuration(obj, Frame.RELATIVE, tuple(rng.choice(r.positions) for r in obj.ranges))
-    goal_rel = [rng.choice(r.positions) for r in obj.ranges]
+    upstream = rng.random() < 0.15 and not (physical and anchored)
+    geometry = Geometry(base=(-sum(link.length for link in obj.links) / 2, 0.0))
+    feas = Feasibility(obj, geometry) if physical else None
+    init = _draw(obj, rng, feas)
+    goal_rel = list(_draw(obj, rng, feas).indices)
     helps = rng.random() < 0.95
     roll = rng.random()
     if not anchored and roll < 0.7:
@@ -50,9 +59,18 @@ def random_scenario(seed: int, index: int, validate: bool = True) -> tuple[Scena
         if any(t is not None for t in targets):
             goal = Goal(obj, goal.frame, tuple(targets))
     task = PlanningTask(
-        obj, init, goal, formulation, MotionModel.for_object(obj, upstream), f"soak-{index}"
+        obj,
+        init,
+        goal,
+        formulation,
+        MotionModel.for_object(obj, upstream),
+        f"soak-{index}",
+        geometry if physical else None,
     )
-    reachable = helps or plan_exact(task).solved
+    if feas is None:
+        reachable = helps or plan_exact(task).solved
+    else:
+        reachable = helps or plan_feasible(task, feas, 10.0).plan is not None
     scenario = Scenario(
         name=f"soak-{seed}-{index}",
         description="random soak episode",
@@ -72,6 +90,14 @@ def random_scenario(seed: int, index: int, validate: bool = True) -> tuple[Scena
     return scenario, reachable
 
 
+def _draw(obj: ArticulatedObject, rng: random.Random, feas: Feasibility | None) -> Configuration:
+    """A random relative configuration, redrawn until it is free of contacts (when physical)."""
+    while True:
+        c = Configuration(obj, Frame.RELATIVE, tuple(rng.choice(r.positions) for r in obj.ranges))
+        if feas is None or feas.state_contact(c.absolute_degrees(), feas.geometry.base) is None:
+            return c
+
+
 @dataclass
 class SoakReport:
     """What many episodes did."""
@@ -81,6 +107,8 @@ class SoakReport:
     reached_reachable: int = 0
     unreachable_reached: int = 0
     crashed: int = 0
+    contacts: int = 0  # states or motions in contact, from the worlds' ground truth
+    conflicts: int = 0  # human turns of held links the worlds refused
     crashes: list[str] = field(default_factory=list)
     missed: list[str] = field(default_factory=list)
     summaries: list[EpisodeSummary] = field(default_factory=list)
@@ -115,6 +143,7 @@ def run_soak(
     seed: int,
     validate: bool = True,
     progress: Callable[[int, EpisodeSummary | None], None] | None = None,
+    physical: bool = True,
 ) -> SoakReport:
     """Run the episodes; an episode that raises is counted and reported, never fatal."""
     report = SoakReport()
@@ -123,7 +152,7 @@ def run_soak(
         report.episodes += 1
         summary: EpisodeSummary | None = None
         try:
-            scenario, reachable = random_scenario(seed, i, validate)
+            scenario, reachable = random_scenario(seed, i, validate, physical)
             summary = build_episode(scenario).run()
         except Exception as exc:  # a soak counts and reports every failure, never dies
             report.crashed += 1
@@ -131,6 +160,8 @@ def run_soak(
             report.crashes.append(f"episode {i}: {tb}")
         else:
             report.summaries.append(summary)
+            report.contacts += summary.contacts
+            report.conflicts += summary.conflicts
             if reachable:
                 report.reachable += 1
                 if summary.reached:

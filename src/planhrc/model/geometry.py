@@ -288,16 +288,17 @@ class Feasibility:
         rel = _wrap(np.diff(np.concatenate([[0.0], angles])))
         fold: Array = self._fold
         end = rel[joint - 1] + (-degrees if upstream else degrees)
+        best: tuple[float, Contact] | None = None
         if abs(end) > fold[joint - 1]:
-            # The fold grows monotonically along the arc: find where it crosses the limit.
+            # The fold grows monotonically along the arc: find where it crosses the limit
+            # (a contact between links may still come first).
             lim, start = float(fold[joint - 1]), float(rel[joint - 1])
             at = lim - start if end > start else start + lim
-            return self._fold_contact(joint, end, at=max(0.0, at))
+            best = (math.radians(max(0.0, at)), self._fold_contact(joint, end))
         moving = np.arange(joint - 1) if upstream else np.arange(joint - 1, n)
         held = np.arange(joint - 1, n) if upstream else np.arange(joint - 1)
         pivot = self.joints(angles, base)[joint - 1]
         delta = math.radians(degrees)
-        best: tuple[float, Contact] | None = None
         if len(moving) and len(held):
             rects = self.corners(angles, base, self._half_tol)
             mask = np.abs(moving[:, None] - held[None, :]) >= 2
@@ -311,7 +312,7 @@ class Feasibility:
             if check_start:
                 t = np.where(convex_overlap(rects[mi], rects[hj]), 0.0, t)
             i = int(np.argmin(t))
-            if np.isfinite(t[i]):
+            if np.isfinite(t[i]) and (best is None or t[i] < best[0]):
                 a, b = int(mi[i]) + 1, int(hj[i]) + 1
                 best = (float(t[i]), Contact(ContactKind.LINKS, max(a, b), min(a, b)))
         found = self._workspace_sweep(angles, base, moving, pivot, delta)

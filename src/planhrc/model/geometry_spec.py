@@ -29,10 +29,15 @@ POLYGON_SCHEMA: dict[str, Any] = {
 }
 FOLD_SCHEMA: dict[str, Any] = {"type": "number", "minimum": 0, "exclusiveMaximum": 180}
 
-ANCHORED_UPSTREAM = (
+#: Why an anchored object has no upstream rotations (SPEC §8).
+ANCHORED_NO_UPSTREAM = (
     "an anchored object has no upstream rotations: turning the side of a joint towards "
-    "the fixture would drag the fixture (SPEC §8); remove 'upstream: true', or set "
-    "'ignore_collisions: true' for the paper's abstract model"
+    "the fixture would drag the fixture (SPEC §8)"
+)
+#: The same, for a file that asks for them.
+ANCHORED_UPSTREAM = (
+    f"{ANCHORED_NO_UPSTREAM}; remove 'upstream: true', or set 'ignore_collisions: true' for the "
+    "paper's abstract model"
 )
 
 

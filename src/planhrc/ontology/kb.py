@@ -12,11 +12,12 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
-from planhrc.errors import InvalidValueError
+from planhrc.errors import InvalidValueError, UnsupportedError
 from planhrc.knowledge.base import KnowledgeBase, first_compatible
 from planhrc.knowledge.state import Fact, State, compatible, goal_facts, state_of
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Goal
+from planhrc.model.geometry_spec import ANCHORED_NO_UPSTREAM
 from planhrc.model.rotation import MotionModel, Rotation, replay
 from planhrc.ontology import abox as ab
 from planhrc.ontology.expected import GroundStep, expected_from_steps
@@ -32,6 +33,15 @@ from planhrc.pddl.native import NativeVocabulary
 from planhrc.planning.task import Formulation, PlanningTask
 
 PERCEIVED, GOAL, PROBLEM, PLAN = "state_c", "state_g", "problem_c", "plan_c"
+
+
+def _require_physical(obj: ArticulatedObject, motion: MotionModel) -> None:
+    """Refuse upstream rotations of an anchored object unless collisions are ignored (SPEC §8)."""
+    if obj.anchored and motion.has_upstream:
+        raise UnsupportedError(
+            f"{ANCHORED_NO_UPSTREAM}; open the knowledge base with ignore_collisions=True "
+            "(planhrc: --ignore-collisions) for the paper's abstract model"
+        )
 
 
 class OntologyKnowledgeBase:
@@ -55,7 +65,10 @@ class OntologyKnowledgeBase:
         *,
         formulation: Formulation = Formulation.RELATIVE,
         motion: MotionModel | None = None,
+        ignore_collisions: bool = False,
     ) -> None:
+        if obj is not None and motion is not None and not ignore_collisions:
+            _require_physical(obj, motion)
         self.path = Path(path) if path is not None else None
         self.world = open_world(path)
         self.tbox = define_tbox(self.world)
@@ -76,6 +89,12 @@ class OntologyKnowledgeBase:
                 raise InvalidValueError(f"{path} was created with another motion model")
             obj, motion = stored
             formulation = Formulation(self.abox.onto["object"].formulation)
+            if not ignore_collisions:
+                try:
+                    _require_physical(obj, motion)
+                except UnsupportedError:
+                    self.world.close()
+                    raise
         self.object: ArticulatedObject = obj
         self.motion: MotionModel = motion
         self.formulation = formulation

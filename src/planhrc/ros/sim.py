@@ -29,6 +29,8 @@ from planhrc.execution.robot import MotionCommand
 from planhrc.execution.simrobot import SimulatedRobot
 from planhrc.execution.world import World
 from planhrc.model.configuration import Goal
+from planhrc.model.geometry import Feasibility
+from planhrc.model.geometry_spec import ANCHORED_NO_UPSTREAM
 from planhrc.model.pose import ObjectPose
 from planhrc.ros import graph
 from planhrc.ros.core import EVENTS, LATCHED, READINGS
@@ -44,9 +46,15 @@ class PacedWorld(World):
     """A World whose simulated time keeps pace with the wall clock; stops waiting on shutdown."""
 
     def __init__(
-        self, pose: ObjectPose, goal: Goal, tick_s: float, speed: float, stop: threading.Event
+        self,
+        pose: ObjectPose,
+        goal: Goal,
+        tick_s: float,
+        speed: float,
+        stop: threading.Event,
+        feasibility: Feasibility | None = None,
     ):
-        super().__init__(pose, goal, tick_s)
+        super().__init__(pose, goal, tick_s, feasibility=feasibility)
         if not speed > 0:
             raise InvalidValueError(f"--speed must be positive, got {speed}")
         self.speed = speed
@@ -64,8 +72,11 @@ class PacedWorld(World):
             super().wait(step)
 
 
-def intervention_of(doc: dict[str, Any], n: int) -> Intervention:
-    """An intervention from the human topic, due at once (``{"act": "rotate", "joint": 2, ...}``)."""
+def intervention_of(
+    doc: dict[str, Any], n: int, anchored: bool = False, physical: bool = False
+) -> Intervention:
+    """An intervention from the human topic, due at once (``{"act": "rotate", "joint": 2, ...}``);
+    an upstream turn of an anchored object is refused in the physical model (SPEC §8)."""
     try:
         act = Act(doc.get("act", ""))
     except ValueError:
@@ -74,6 +85,8 @@ def intervention_of(doc: dict[str, Any], n: int) -> Intervention:
     joint = int(doc.get("joint", 0))
     if act is Act.ROTATE and not 1 <= joint <= n:
         raise InvalidValueError(f"human: rotate needs a joint in 1..{n}, got {joint}")
+    if act is Act.ROTATE and anchored and physical and bool(doc.get("upstream", False)):
+        raise InvalidValueError(f"human: {ANCHORED_NO_UPSTREAM}")
     return Intervention(
         Trigger.AT,
         0.0,
@@ -168,7 +181,9 @@ class WorldNode:
     def on_human(self, msg: Any) -> None:
         """An intervention on the object, applied at the world's next tick."""
         try:
-            iv = intervention_of(doc_of(msg, "human"), self.world.pose.object.n)
+            obj = self.world.pose.object
+            physical = self.world.feasibility is not None
+            iv = intervention_of(doc_of(msg, "human"), obj.n, obj.anchored, physical)
         except PlanhrcError as exc:
             self.node.get_logger().error(f"intervention ignored: {exc}")
             return

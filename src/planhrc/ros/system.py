@@ -26,6 +26,7 @@ from planhrc.execution.scenario import Scenario
 from planhrc.execution.simrobot import Fault, SimulatedRobot
 from planhrc.execution.trace import DecisionKind, Trace
 from planhrc.knowledge.base import KnowledgeBase
+from planhrc.model.geometry import Feasibility
 from planhrc.model.pose import ObjectPose
 from planhrc.planning.backend import get_planner
 from planhrc.ros import graph
@@ -81,7 +82,8 @@ def _world(opts: RunOptions, stop: threading.Event) -> tuple[PacedWorld, QueuedH
     sc = opts.scenario
     task = sc.task
     pose = ObjectPose.of(task.initial, object_base(task.object, sc.base))
-    world = PacedWorld(pose, task.goal, sc.timing.tick_s, opts.speed, stop)
+    feasibility = Feasibility(task.object, task.geometry) if task.geometry is not None else None
+    world = PacedWorld(pose, task.goal, sc.timing.tick_s, opts.speed, stop, feasibility)
     topic_human = QueuedHuman()
     world.humans.append(topic_human)
     if opts.scripted_human and sc.script:
@@ -151,6 +153,7 @@ def _host_core(
         sc.validate,
         sc.timing.wait_s,
         sc.timing.idle_s,
+        sc.task.geometry,
     )
 
     def decided(doc: dict[str, object]) -> None:
