@@ -23,6 +23,7 @@ from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.orientations import OrientationSet
 from planhrc.model.pose import ObjectPose
 from planhrc.model.rotation import Direction, MovingSide, Rotation
+from planhrc.perception.types import quantize, safe_tolerance
 
 THREE = """
 name: t
@@ -49,7 +50,13 @@ class CheckedRobot:
     def execute(self, command: MotionCommand) -> MotionOutcome:
         """Check, then delegate."""
         m = self.episode.monitor
-        true = self.episode.world.true_configuration()
+        # within the perception tolerance of the grid: a rotation stopped part-way a few degrees
+        # short of a value of O is read, with certainty, as that value (SPEC §6)
+        w = self.episode.world
+        o = w.pose.object.orientations
+        true = quantize(
+            w.pose.object, w.now(), w.pose.angles, safe_tolerance(o, 10.0)
+        ).configuration
         assert true is not None, "a motion started while the object was off the grid"
         pre = m.kb.preconditions(command.first_step)
         assert compatible(state_of(true, m.settings.formulation), pre), (command, true)

@@ -38,9 +38,29 @@ def test_run_json_summary(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     assert data["reached"] and data["motions"] == 2 and data["optimum"] == 3
 
 
-def test_demo(tmp_path: Path) -> None:
+def test_demo(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["demo", "--out", str(tmp_path), *FAST]) == 0
     assert (tmp_path / "trace.jsonl").exists() and (tmp_path / "storyboard.png").exists()
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["physical"] and summary["contacts"] == 0
+    assert summary["feasible_plans"] == summary["plans"] >= 2
+    rows = {" ".join(line.split()) for line in capsys.readouterr().out.splitlines()}
+    assert f"│ feasible plans │ {summary['plans']}/{summary['plans']} │" in rows
+    assert "│ contacts │ 0 (conflicts refused: 0) │" in rows
+
+
+def test_demo_ignoring_collisions_says_so(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["demo", "--out", str(tmp_path), "--ignore-collisions", *FAST]) == 0
+    assert json.loads((tmp_path / "summary.json").read_text())["physical"] is False
+    assert "ignored (the paper's abstract model)" in capsys.readouterr().out
+
+
+def test_soak_reports_contacts(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["soak", "--episodes", "4", "--seed", "1", "--no-validate", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["physical"] is True and data["contacts"] == 0 and data["crashed"] == 0
 
 
 def test_run_with_a_bad_scenario_is_one_line(

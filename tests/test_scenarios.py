@@ -78,6 +78,9 @@ def test_demo_replans_and_restores() -> None:
     assert k[0] is K.PLAN and K.REPLAN in k and K.RESTORE in k and k[-1] is K.GOAL_REACHED
     assert ep.scenario.task.object.n == 5
     assert ep.scenario.task.object.links[0].length == pytest.approx(0.155)
+    # every plan physically feasible, and nothing touched in the world's ground truth
+    assert ep.scenario.task.geometry is not None and not ep.world.contacts
+    assert len(ep.monitor.feasible_plans) >= 2 and all(ep.monitor.feasible_plans)
 
 
 BASE = """

@@ -167,6 +167,7 @@ def _storyboard(episode: Episode, path: Path) -> Path:
         path,
         title=f"{episode.scenario.name}: goal {episode.scenario.task.goal.describe()}",
         captions=[f.caption for f in frames],
+        geometry=episode.scenario.task.geometry,
     )
 
 
