@@ -60,6 +60,7 @@ def test_clean_frames_every_link_within_one_degree(seed: int) -> None:
         assert error(measured, truth) < 1.0
     truth_config = tuple(O8.nearest(a)[0] for a in pose.angles)
     assert p.configuration is not None and p.configuration.indices == truth_config
+    assert p.base is not None and np.hypot(*np.subtract(p.base, pose.base)) < 0.002  # j1 seen
 
 
 def test_whole_table_view_calibrates_from_corner_markers() -> None:

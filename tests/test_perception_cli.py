@@ -106,3 +106,22 @@ def test_perceive_bench_small(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert main(["perceive-bench", "--frames", "2", "--sweeps", "links", "--csv", str(csv)]) == 0
     rows = csv.read_text().splitlines()
     assert len(rows) == 6 and "detection_rate" in rows[0]
+
+
+def test_perceive_says_whether_the_reading_is_free_of_contacts(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    common = ["--links", "3", "--orientations", "8"]
+    img = tmp_path / "f.png"
+    verdicts = []
+    for angles in ("0,135,270", "0,90,0"):  # l3 across l1; then an L, free of contacts
+        assert main(["perceive-render", *common, "--angles", angles, "--out", str(img)]) == 0
+        capsys.readouterr()
+        assert main(["perceive", str(img), *common, "--json"]) == 0
+        verdicts.append(json.loads(capsys.readouterr().out)["physical"])
+    assert verdicts[0]["feasible"] is False and verdicts[0]["contact"]["links"] == [3, 1]
+    assert verdicts[1] == {"feasible": True, "contact": None}
+    obj = tmp_path / "o.yaml"
+    obj.write_text("links: 3\norientations: 8\nignore_collisions: true\n")
+    assert main(["perceive", str(img), "--object", str(obj), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["physical"] is None

@@ -15,8 +15,9 @@ from planhrc.cli.parsing import csv_values
 from planhrc.errors import InvalidValueError
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Frame
+from planhrc.model.geometry import Feasibility, Geometry
 from planhrc.model.orientations import OrientationSet
-from planhrc.perception.objectfile import load_object
+from planhrc.perception.objectfile import load_object, load_object_geometry
 from planhrc.perception.types import Perception
 
 
@@ -71,6 +72,26 @@ def object_from_args(args: argparse.Namespace) -> ArticulatedObject:
     return ArticulatedObject.chain(args.links, OrientationSet.uniform(args.orientations))
 
 
+def geometry_from_object_args(args: argparse.Namespace) -> Geometry | None:
+    """The physical model of ``--object`` (None with ``ignore_collisions: true``), else the
+    default one: links that must not cross or fold flat back (SPEC §8)."""
+    if args.object is not None:
+        return load_object_geometry(args.object)[1]
+    return Geometry()
+
+
+def contact_json(p: Perception, obj: ArticulatedObject, geometry: Geometry | None) -> Any:
+    """Whether a certain reading is free of contacts: None when not judged, else the verdict.
+    Obstacles and the table count only when the reading says where j1 is."""
+    if geometry is None or not p.certain or p.configuration is None:
+        return None
+    if p.base is None:
+        geometry = Geometry(max_fold=geometry.max_fold, tolerance=geometry.tolerance)
+    base = p.base or geometry.base
+    c = Feasibility(obj, geometry).state_contact(p.configuration.absolute_degrees(), base)
+    return {"feasible": c is None, "contact": None if c is None else c.as_dict()}
+
+
 def cmd_perceive(args: argparse.Namespace, console: Console) -> int:
     """Read one configuration; exit 0 when certain, 1 when uncertain."""
     from planhrc.perception.camera import CameraPerceiver
@@ -120,6 +141,7 @@ def cmd_perceive(args: argparse.Namespace, console: Console) -> int:
     data = perception_json(result)
     data["markers_seen"] = seen
     data["homography"] = used.as_list() if used else None
+    data["physical"] = contact_json(result, obj, geometry_from_object_args(args))
     if args.json:
         print(json.dumps(data))
     else:
@@ -172,6 +194,11 @@ def _print_human(p: Perception, data: dict[str, Any], console: Console) -> None:
         if c.object.orientations.is_group:
             console.print(f"absolute {c.to(Frame.ABSOLUTE).describe()}")
         console.print(f"relative {c.to(Frame.RELATIVE).describe()}")
+        physical = data.get("physical")
+        if physical is not None and physical["contact"] is not None:
+            console.print(f"[red]in contact[/]: {physical['contact']['text']}")
+        elif physical is not None:
+            console.print("free of contacts")
     else:
         console.print("[yellow]uncertain[/]: " + "; ".join(i.describe() for i in p.issues))
 
