@@ -355,3 +355,22 @@ def test_object_file_geometry(tmp_path: Path) -> None:
     f.write_text("links: 4\norientations: 8\ntable: [[0, 0], [1, 0]]\n")
     with pytest.raises(InvalidValueError, match=r"obj.yaml: table must be a list of at least 3"):
         load_object_geometry(f)
+
+
+def test_ros_human_topic_and_ontology_refuse_upstream_turns_of_an_anchored_object() -> None:
+    pytest.importorskip("rclpy", reason="the ROS 2 nodes need the ros extra (rclpy)")
+    pytest.importorskip("owlready2", reason="the ontology needs the ontology extra (owlready2)")
+    from planhrc.errors import UnsupportedError
+    from planhrc.model.rotation import MotionModel
+    from planhrc.ontology.kb import OntologyKnowledgeBase
+    from planhrc.ros.sim import intervention_of
+
+    doc = {"act": "rotate", "joint": 2, "degrees": 90, "upstream": True}
+    with pytest.raises(InvalidValueError, match="anchored object has no upstream rotations"):
+        intervention_of(doc, 3, anchored=True, physical=True)
+    assert intervention_of(doc, 3, anchored=True, physical=False).upstream
+    obj = ArticulatedObject.chain(3, OrientationSet.uniform(4), anchored=True)
+    motion = MotionModel.for_object(obj, upstream=True)
+    with pytest.raises(UnsupportedError, match=r"drag the fixture.*ignore_collisions=True"):
+        OntologyKnowledgeBase(obj, motion=motion)
+    OntologyKnowledgeBase(obj, motion=motion, ignore_collisions=True).close()

@@ -92,6 +92,11 @@ def register(sub: Any) -> None:
     )
     r.add_argument("--camera-hz", type=float, default=10.0, help="frames per second")
     r.add_argument("--trace", type=Path, help="write the monitor's JSONL trace here")
+    r.add_argument(
+        "--ignore-collisions",
+        action="store_true",
+        help="the paper's abstract model: plan and run with no geometry (default: contact-free)",
+    )
     r.set_defaults(run=cmd_ros_run)
     t = rs.add_parser("topics", help="list every topic and service with its type")
     t.add_argument("--namespace", default="planhrc")
@@ -152,6 +157,9 @@ def cmd_ros_run(args: argparse.Namespace, console: Console) -> int:
             flag = "--" + name.replace("_", "-")
             raise InvalidValueError(f"{flag} must be positive, got {getattr(args, name)}")
     scenario = load_scenario(args.scenario)
+    if args.ignore_collisions:
+        task = dataclasses.replace(scenario.task, geometry=None)
+        scenario = dataclasses.replace(scenario, task=task)
     domain = args.domain_id
     if domain is None:
         text = os.environ.get("ROS_DOMAIN_ID", "") or "0"
