@@ -19,8 +19,10 @@ from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.geometry import Geometry
 from planhrc.model.geometry_spec import (
     ANCHORED_UPSTREAM,
-    FOLD_SCHEMA,
+    MAX_FOLD_SCHEMA,
+    OBSTACLES_SCHEMA,
     POLYGON_SCHEMA,
+    centred_base,
     geometry_of,
 )
 from planhrc.model.orientations import JointLimits, OrientationSet
@@ -88,25 +90,13 @@ SCHEMA: dict[str, Any] = _obj(
                     "additionalProperties": False,
                 },
                 "base": {"type": "array", "items": _NUM, "minItems": 2, "maxItems": 2},
-                "max_fold": {
-                    "oneOf": [
-                        FOLD_SCHEMA,
-                        {
-                            "type": "object",
-                            "patternProperties": {"^j[0-9]+$": FOLD_SCHEMA},
-                            "additionalProperties": False,
-                        },
-                    ]
-                },
+                "max_fold": MAX_FOLD_SCHEMA,
             },
             ("links",),
         ),
         "ignore_collisions": {"type": "boolean"},
         "table": POLYGON_SCHEMA,
-        "obstacles": {
-            "type": "array",
-            "items": _obj({"name": {"type": "string"}, "points": POLYGON_SCHEMA}, ("points",)),
-        },
+        "obstacles": OBSTACLES_SCHEMA,
         "frame": {"enum": ["relative", "absolute"]},
         "formulation": {"enum": ["relative", "absolute"]},
         "upstream": {"type": "boolean"},
@@ -214,9 +204,7 @@ class Scenario:
     @property
     def start_base(self) -> tuple[float, float]:
         """Where j1 lies at the start: the file's ``base``, or the object centred on the origin."""
-        if self.base is not None:
-            return self.base
-        return (-sum(link.length for link in self.task.object.links) / 2, 0.0)
+        return self.base if self.base is not None else centred_base(self.task.object)
 
 
 def _key(path: Any) -> str:
@@ -260,7 +248,9 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
         where = "upstream"
         if obj.anchored and d.get("upstream", False) and not d.get("ignore_collisions", False):
             raise ScenarioError(ANCHORED_UPSTREAM)
-        geometry = _geometry(d, obj, _start(o, obj), src)
+        base = o.get("base")
+        start = (float(base[0]), float(base[1])) if base else centred_base(obj)
+        geometry = _geometry(d, obj, start, src)
         where = "formulation"
         task = PlanningTask(
             obj,
@@ -293,7 +283,6 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
     except PlanhrcError as exc:
         raise ScenarioError(f"{src}: {where}: {exc}") from None
     h = d.get("human", {})
-    base = o.get("base")
     return Scenario(
         name=d.get("name", Path(src).stem),
         description=d.get("description", ""),
@@ -312,13 +301,6 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
         timing=Timing(**d.get("timing", {})),
         seed=d.get("seed", 0),
     )
-
-
-def _start(o: dict[str, Any], obj: ArticulatedObject) -> tuple[float, float]:
-    base = o.get("base")
-    if base:
-        return (float(base[0]), float(base[1]))
-    return (-sum(link.length for link in obj.links) / 2, 0.0)
 
 
 def _geometry(

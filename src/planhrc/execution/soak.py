@@ -17,6 +17,7 @@ from planhrc.execution.simrobot import FaultRates
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.geometry import Feasibility, Geometry
+from planhrc.model.geometry_spec import centred_base
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel
 from planhrc.planning.exact import plan_exact
@@ -43,7 +44,7 @@ def random_scenario(
         Formulation.ABSOLUTE if limits is None and rng.random() < 0.2 else Formulation.RELATIVE
     )
     upstream = rng.random() < 0.15 and not (physical and anchored)
-    geometry = Geometry(base=(-sum(link.length for link in obj.links) / 2, 0.0))
+    geometry = Geometry(base=centred_base(obj))
     feas = Feasibility(obj, geometry) if physical else None
     init = _draw(obj, rng, feas)
     goal_rel = list(_draw(obj, rng, feas).indices)

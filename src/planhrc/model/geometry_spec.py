@@ -28,6 +28,25 @@ POLYGON_SCHEMA: dict[str, Any] = {
     "minItems": 3,
 }
 FOLD_SCHEMA: dict[str, Any] = {"type": "number", "minimum": 0, "exclusiveMaximum": 180}
+MAX_FOLD_SCHEMA: dict[str, Any] = {
+    "oneOf": [
+        FOLD_SCHEMA,
+        {
+            "type": "object",
+            "patternProperties": {"^j[0-9]+$": FOLD_SCHEMA},
+            "additionalProperties": False,
+        },
+    ]
+}
+OBSTACLES_SCHEMA: dict[str, Any] = {
+    "type": "array",
+    "items": {
+        "type": "object",
+        "additionalProperties": False,
+        "properties": {"name": {"type": "string"}, "points": POLYGON_SCHEMA},
+        "required": ["points"],
+    },
+}
 
 #: Why an anchored object has no upstream rotations (SPEC §8).
 ANCHORED_NO_UPSTREAM = (
@@ -39,6 +58,11 @@ ANCHORED_UPSTREAM = (
     f"{ANCHORED_NO_UPSTREAM}; remove 'upstream: true', or set 'ignore_collisions: true' for the "
     "paper's abstract model"
 )
+
+
+def centred_base(obj: ArticulatedObject) -> tuple[float, float]:
+    """Where j1 lies by default: the straight object centred on the table's origin."""
+    return (-sum(link.length for link in obj.links) / 2, 0.0)
 
 
 def geometry_of(
