@@ -189,8 +189,10 @@ def test_obstructed_arm_cancels_and_retries() -> None:
 
 
 def test_stop_on_a_whole_step_resumes_from_the_matching_state() -> None:
-    # j2 90 -> 270 is two merged steps; stopping half-way leaves it exactly on 180 = se2
-    ep = drive(scenario("robot: {faults: [{kind: stops_partway, motion: 1, fraction: 0.5}]}\n"))
+    # j2 90 -> 270 is two merged steps, by 0 (through 180 j2 would fold flat back); stopping
+    # half-way leaves it exactly on 0 = se2
+    extra = "robot: {faults: [{kind: stops_partway, motion: 1, fraction: 0.5}]}\n"
+    ep = drive(scenario(extra, THREE.replace("goal: [0, 270, 0]", "goal: [0, 270, 90]")))
     assert ep.trace.motions[0].status is MotionStatus.PARTIAL
     resume = next(d for d in ep.trace.decisions if d.kind is K.RESUME)
     assert resume.step == 1 and kinds(ep)[-1] is K.GOAL_REACHED

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import socket
 import xml.etree.ElementTree as ET
 
@@ -95,6 +96,8 @@ def test_state_and_perception_round_trip(data: st.DataObject) -> None:
     readings = [None if h else a for a, h in zip(measured, hidden, strict=True)]
     p = quantize(obj, 12.5, readings)
     assert codec.perception_of(obj, _wire(codec.perception_doc(p))) == p
+    located = dataclasses.replace(p, base=(0.25, -0.125))
+    assert codec.perception_of(obj, _wire(codec.perception_doc(located))) == located
 
 
 @pytest.mark.parametrize("moving", list(MovingSide))

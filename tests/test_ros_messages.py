@@ -24,6 +24,7 @@ from planhrc.ros.messages import (
     image_pixels,
     markers_of_pose,
     measured_angles,
+    measured_base,
     quaternion_yaw,
     string_msg,
     yaw_quaternion,
@@ -55,6 +56,8 @@ def test_pose_array_round_trips_link_angles(n: int, data: st.DataObject) -> None
     back = measured_angles(obj, msg)
     for a, b, s in zip(angles, back, seen, strict=True):
         assert (b is None) if not s else (b is not None and _close(a, b))
+    j1 = measured_base(obj, msg)  # where j1 is, from l1's marker
+    assert (j1 is None) if not seen[0] else (j1 is not None and math.dist(j1, base) < 1e-6)
 
 
 def test_marker_ids_index_the_array_and_positions_are_link_centres() -> None:

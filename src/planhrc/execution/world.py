@@ -250,20 +250,6 @@ class World:
         self.set_pose(pose, actor, f"complete the robot's rotation of j{k} ({rest:+.1f} deg)")
         return True
 
-    def snap(self, actor: str = "human") -> None:
-        """Put every joint on the nearest value of O within its range (a helpful tidy-up)."""
-        obj = self._pose.object
-        o = obj.orientations
-        pose = self._pose
-        for k in range(1, obj.n + 1):
-            r = pose.relative_angles()[k - 1]
-            best = min(obj.range(k).positions, key=lambda i: abs(wrap180(float(o.angle(i)) - r)))
-            d = wrap180(float(o.angle(best)) - r)
-            if abs(d) > 1e-6:
-                pose = pose.rotated(k, d)
-        if pose != self._pose:
-            self.set_pose(pose, actor, "square every link up with the grid of O")
-
     def quiet(self) -> bool:
         """True when no human has anything still to come."""
         return not any(h.pending(self) for h in self.humans)

@@ -141,6 +141,7 @@ def perception_doc(p: Perception) -> Document:
         "measured": list(p.measured),
         "issues": [{"link": i.link, "reason": i.reason} for i in p.issues],
         "text": p.describe(),
+        "base": None if p.base is None else list(p.base),
     }
 
 
@@ -152,7 +153,16 @@ def perception_of(obj: ArticulatedObject, doc: Mapping[str, Any]) -> Perception:
         None if cfg is None else configuration_of(obj, cfg),
         tuple(None if m is None else float(m) for m in doc.get("measured", ())),
         tuple(LinkIssue(int(i["link"]), str(i["reason"])) for i in doc.get("issues", ())),
+        _base(doc.get("base")),
     )
+
+
+def _base(value: Any) -> tuple[float, float] | None:
+    if value is None:
+        return None
+    if not isinstance(value, list | tuple) or len(value) != 2:
+        raise InvalidValueError(f"perception: base must be [x, y] or null, got {value!r}")
+    return (float(value[0]), float(value[1]))
 
 
 def command_doc(command: MotionCommand) -> Document:

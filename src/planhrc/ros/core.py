@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import threading
 from collections.abc import Callable
@@ -26,7 +27,7 @@ from planhrc.ros import graph
 from planhrc.ros.codec import Document, dumps, parse_goal, perception_doc
 from planhrc.ros.dispatch import Dispatch, Feedback
 from planhrc.ros.loop import MonitorLoop
-from planhrc.ros.messages import doc_of, image_pixels, measured_angles, string_msg
+from planhrc.ros.messages import doc_of, image_pixels, measured_angles, measured_base, string_msg
 from planhrc.ros.proxies import DispatchingRobot, LatestPerception, PublishedHelp
 
 if TYPE_CHECKING:
@@ -86,7 +87,7 @@ class PerceptionNode:
         """Quantize one reading of the markers (SPEC §6) and publish it."""
         stamp = header_seconds(msg)
         p = quantize(self.object, stamp, measured_angles(self.object, msg), self.tolerance)
-        self._publish(p, stamp)
+        self._publish(dataclasses.replace(p, base=measured_base(self.object, msg)), stamp)
 
     def on_image(self, msg: Any) -> None:
         """Detect the markers in one frame, measure and quantize (SPEC §6), publish."""

@@ -81,6 +81,19 @@ def measured_angles(obj: ArticulatedObject, markers: Any) -> tuple[float | None,
     return tuple(out)
 
 
+def measured_base(obj: ArticulatedObject, markers: Any) -> tuple[float, float] | None:
+    """Where j1 is: half a length of l1 behind l1's marker (None when that marker is unseen)."""
+    m = obj.links[0].marker_id
+    if m >= len(markers.poses):
+        return None
+    pose = markers.poses[m]
+    yaw = quaternion_yaw(pose.orientation)
+    if yaw is None:
+        return None
+    half, t = obj.links[0].length / 2, math.radians(yaw)
+    return (pose.position.x - half * math.cos(t), pose.position.y - half * math.sin(t))
+
+
 def string_msg(doc: Document) -> String:
     """A JSON document in a std_msgs/String."""
     return String(data=dumps(doc))
