@@ -374,3 +374,23 @@ def test_ros_human_topic_and_ontology_refuse_upstream_turns_of_an_anchored_objec
     with pytest.raises(UnsupportedError, match=r"drag the fixture.*ignore_collisions=True"):
         OntologyKnowledgeBase(obj, motion=motion)
     OntologyKnowledgeBase(obj, motion=motion, ignore_collisions=True).close()
+
+
+def test_reordered_plans_keep_every_step() -> None:
+    # regression (found by tests/test_feasibility.py): the planner's reorderings of the
+    # collision-ignoring optimum once dropped the unfolding steps, and a 3-step plan that misses
+    # the goal came back as optimal
+    from fractions import Fraction
+
+    from planhrc.model.orientations import JointLimits
+    from planhrc.pddl.encoding import Encoding
+    from planhrc.planning.backend import BuiltinPlanner
+    from planhrc.planning.task import PlanningTask
+
+    limits = [None, None, None, JointLimits(Fraction(216), Fraction(72)), None, None]
+    obj = ArticulatedObject.chain(6, OrientationSet.uniform(5), anchored=True, limits=limits)
+    init = Configuration(obj, Frame.RELATIVE, (0, 0, 0, 3, 0, 0))
+    goal = Goal(obj, Frame.RELATIVE, (None, None, 2, 1, None, None))
+    task = PlanningTask(obj, init, goal, geometry=Geometry())
+    result = BuiltinPlanner().solve(Encoding.native(task), 5.0)
+    assert result.has_plan and goal.satisfied_by(replay(init, result.plan)[-1])

@@ -451,10 +451,11 @@ def _reorderings(
     for rot in plan:
         blocks.setdefault(rot.joint, []).append(rot)
     orders = []
-    for first in (reversed(joints), joints):
-        for second in (joints, reversed(joints)):
-            a = [r for k in list(first) for r in unfold.get(k, [])]
-            b = [r for k in list(second) for r in fold.get(k, [])]
+    backwards = joints[::-1]  # a list: a reversed() iterator would be empty when reused
+    for first in (backwards, joints):
+        for second in (joints, backwards):
+            a = [r for k in first for r in unfold.get(k, [])]
+            b = [r for k in second for r in fold.get(k, [])]
             orders.append(tuple(a + b))
     orders.append(tuple(r for k in reversed(joints) for r in blocks[k]))
     out: list[tuple[Rotation, ...]] = []
