@@ -373,3 +373,58 @@ def test_batch_motion_test_agrees_with_the_single_one(n: int, m: int, seed: int)
         for k, d, u in motions
     ]
     assert list(batch) == single
+
+
+def _bfs_exact(task: PlanningTask, feas: Feasibility) -> int | None:
+    """Breadth-first search over feasible configurations with the exact motion test."""
+    from collections import deque
+
+    from planhrc.model.rotation import apply_rotation, can_apply
+
+    from .bfs import all_rotations
+
+    start = task.initial.to(Frame.RELATIVE)
+    seen, queue = {start.indices}, deque([(start, 0)])
+    moves = all_rotations(task)
+    while queue:
+        c, d = queue.popleft()
+        if task.goal.satisfied_by(c):
+            return d
+        angles = physics.abs_degrees(c)
+        cands = []
+        for r in moves:
+            if can_apply(c, r) and (nxt := apply_rotation(c, r)).indices not in seen:
+                turn = nxt.absolute_degrees()[r.joint - 1] - angles[r.joint - 1]
+                cands.append((r, nxt, (turn + 180) % 360 - 180))
+        clear = feas.motions_clear(
+            angles, (0.0, 0.0), [r.joint for r, _, _ in cands], [t for _, _, t in cands],
+            [False] * len(cands),
+        )  # fmt: skip
+        for (_, nxt, _), ok in zip(cands, clear, strict=True):
+            if ok and nxt.indices not in seen:
+                seen.add(nxt.indices)
+                queue.append((nxt, d + 1))
+    return None
+
+
+def test_the_issue_sample_of_five_link_tasks() -> None:
+    """Random 5-link x 8 tasks with feasible start and goal (as the issue's sample): the search's
+    length equals BFS over feasible configurations, whichever stage of the search answers."""
+    rng = random.Random(10)
+    feas = Feasibility(FIVE)
+    relaxed_infeasible = longer = 0
+    for _ in range(20):
+        ends = []
+        while len(ends) < 2:
+            c = Configuration(FIVE, Frame.RELATIVE, (0, *(rng.randrange(8) for _ in range(4))))
+            if physics.state_ok(FIVE, physics.abs_degrees(c)):
+                ends.append(c)
+        task = _physical(PlanningTask(FIVE, ends[0], Goal.of(ends[1])))
+        out = plan_feasible(task, feas, timeout_s=30)
+        assert out.status is SearchStatus.OPTIMAL and out.plan is not None, out.reason
+        assert task.goal.satisfied_by(replay(task.initial, out.plan)[-1])
+        assert physics.plan_ok(task.initial, out.plan)[0]
+        assert len(out.plan) == _bfs_exact(task, feas)
+        relaxed_infeasible += out.relaxed_feasible is False
+        longer += len(out.plan) > (out.relaxed_length or 0)
+    assert relaxed_infeasible > 5 and longer > 0  # the sample does exercise the search

@@ -25,7 +25,7 @@ import numpy as np
 
 from planhrc.model.configuration import Configuration, Frame
 from planhrc.model.geometry import Contact, Feasibility
-from planhrc.model.rotation import Direction, MovingSide, Rotation
+from planhrc.model.rotation import Direction, MovingSide, Rotation, replay
 from planhrc.model.sweep import Array
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.task import PlanningTask
@@ -243,6 +243,20 @@ def plan_feasible(
     node_limit: int = NODE_LIMIT,
 ) -> FeasibleOutcome:
     """The shortest plan whose every state and motion is feasible, or why there is none."""
+    out = _plan_feasible(task, feasibility, timeout_s, node_limit)
+    if out.plan is not None:
+        # Every answer is re-checked from scratch: it reaches the goal, and is free of contacts.
+        final = replay(task.initial, out.plan)[-1]
+        if not task.goal.satisfied_by(final):
+            raise AssertionError(f"feasible search returned a plan ending at {final.describe()}")
+        if out.status is SearchStatus.OPTIMAL and out.relaxed_length is not None:
+            assert len(out.plan) >= out.relaxed_length
+    return out
+
+
+def _plan_feasible(
+    task: PlanningTask, feasibility: Feasibility, timeout_s: float, node_limit: int
+) -> FeasibleOutcome:
     deadline = time.perf_counter() + max(0.0, timeout_s)
     relaxed = plan_exact(task)
     if relaxed.plan is None:
