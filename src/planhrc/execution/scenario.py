@@ -29,6 +29,9 @@ from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel
 from planhrc.planning.task import Formulation, PlanningTask
 
+#: The planner's default budget per decision: the feasible search returns its best plan by then.
+PLAN_BUDGET_S = 5.0
+
 
 class ScenarioError(InvalidValueError):
     """A scenario file that cannot be read or does not describe a valid episode."""
@@ -188,7 +191,7 @@ class Scenario:
     description: str
     task: PlanningTask
     planner: str = "builtin"
-    timeout_s: float = 60.0
+    timeout_s: float = PLAN_BUDGET_S
     validate: bool = True
     base: tuple[float, float] | None = None
     durations: Durations = field(default_factory=Durations)
@@ -288,7 +291,7 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
         description=d.get("description", ""),
         task=task,
         planner=d.get("planner", "builtin"),
-        timeout_s=d.get("timeout_s", 60.0),
+        timeout_s=d.get("timeout_s", PLAN_BUDGET_S),
         validate=d.get("validate", True),
         base=(float(base[0]), float(base[1])) if base else None,
         durations=Durations(**r.get("durations", {})),

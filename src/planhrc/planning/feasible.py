@@ -333,9 +333,7 @@ def _via_straight(task: PlanningTask, space: _Space) -> tuple[Rotation, ...] | N
             continue
         turn: list[Rotation] = []
         if start[0] != goal[0]:
-            if 1 not in task.moves.downstream:
-                return None
-            turn = _joint_steps(space, 1, start[0], goal[0])
+            turn = _turn_heading(task, space, start[0], goal[0])
             if not turn:
                 return None
         undo = [Rotation(r.joint, _flip(r.direction), r.moving) for r in reversed(back)]
@@ -343,6 +341,20 @@ def _via_straight(task: PlanningTask, space: _Space) -> tuple[Rotation, ...] | N
         if check_plan(space.feasibility, task.initial, plan) is None:
             return plan
     return None
+
+
+def _turn_heading(task: PlanningTask, space: _Space, frm: int, to: int) -> list[Rotation]:
+    """Steps turning the straight chain's heading θr_1: about j1 when it is a joint (anchored), else
+    by pairs about j2 — l1 upstream, then l2..ln downstream — which keep the chain straight."""
+    if 1 in task.moves.downstream:
+        return _joint_steps(space, 1, frm, to)
+    if 2 not in task.moves.upstream or 2 not in task.moves.downstream:
+        return []
+    base_steps = _joint_steps(space, 1, frm, to) if space.obj.ranges[0].circular else []
+    out: list[Rotation] = []
+    for step in base_steps:
+        out += [Rotation(2, step.direction, MovingSide.UPSTREAM), Rotation(2, step.direction)]
+    return out
 
 
 def _straighten(
