@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import cached_property
 
 from planhrc.errors import InvalidValueError, OrientationError
 
@@ -195,17 +196,25 @@ class JointRange:
         """Number of values the joint can take."""
         return len(self.positions)
 
+    @cached_property
+    def places(self) -> dict[int, int]:
+        """Place along the range of each orientation index in it (O(1) look-ups)."""
+        return {i: p for p, i in enumerate(self.positions)}
+
     def contains(self, index: int) -> bool:
         """True when the orientation index is within the range."""
-        return index in self.positions
+        return index in self.places
 
     def position(self, index: int) -> int:
         """Place of an orientation index along the range."""
-        return self.positions.index(index)
+        try:
+            return self.places[index]
+        except KeyError:
+            raise ValueError(f"orientation index {index} is not in the range") from None
 
     def step(self, index: int, sign: int) -> int | None:
         """The index one step clockwise (+1) or anticlockwise (−1), or None past a bound."""
-        p = self.positions.index(index) + sign
+        p = self.position(index) + sign
         if self.circular:
             return self.positions[p % len(self.positions)]
         if 0 <= p < len(self.positions):

@@ -10,11 +10,11 @@ upstream rotations (``RotateUpstream*`` actions) and joint limits (``InRange`` f
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 from planhrc.errors import PDDLError
-from planhrc.model.configuration import Configuration, Frame
 from planhrc.model.rotation import Direction, MovingSide, Rotation
-from planhrc.pddl.actions import GroundAction
+from planhrc.pddl.actions import GroundAction, StateView
 from planhrc.pddl.names import joint_name, link_name, orientation_name
 from planhrc.planning.task import Formulation, PlanningTask
 
@@ -289,44 +289,55 @@ class NativeVocabulary:
 
     task: PlanningTask
 
-    def render(self, rotation: Rotation, state: Configuration) -> GroundAction:
-        """The ground action for a step from a state."""
+    @cached_property
+    def _names(self) -> list[str]:
+        return [orientation_name(a) for a in self.task.object.orientations.angles]
+
+    @cached_property
+    def _links(self) -> list[str]:
+        return [link_name(k) for k in range(self.task.object.n + 1)]
+
+    @cached_property
+    def _joints(self) -> list[str]:
+        return [joint_name(k) for k in range(self.task.object.n + 1)]
+
+    def render(self, rotation: Rotation, state: StateView) -> GroundAction:
+        """The ground action for a step from a state (O(1) look-ups of the angles it names)."""
         obj = self.task.object
-        o = obj.orientations
-        names = [orientation_name(a) for a in o.angles]
+        names = self._names
         k, sign = rotation.joint, rotation.direction.sign
         name = ACTION_NAMES[rotation.direction, rotation.moving]
-        rel = self.task.formulation is Formulation.RELATIVE
-        bounded = obj.bounded
-        r = state.relative_indices()
-        held = link_name(k - 1) if rotation.moving is MovingSide.DOWNSTREAM else link_name(k)
-        moving = link_name(k) if rotation.moving is MovingSide.DOWNSTREAM else link_name(k - 1)
-        jk = joint_name(k)
-        if rel:
-            rk = r[k - 1]
-            if rotation.moving is MovingSide.DOWNSTREAM:
+        down = rotation.moving is MovingSide.DOWNSTREAM
+        links = self._links
+        held = links[k - 1] if down else links[k]
+        moving = links[k] if down else links[k - 1]
+        jk = self._joints[k]
+        if self.task.formulation is Formulation.RELATIVE:
+            rk = state.relative(k)
+            if down:
                 nxt = obj.ranges[k - 1].step(rk, sign)
                 assert nxt is not None
                 return GroundAction(name, (moving, held, jk, names[rk], names[nxt]))
+            r1 = state.relative(1)
             nk = obj.ranges[k - 1].step(rk, -sign)
-            n1 = obj.ranges[0].step(r[0], sign)
+            n1 = obj.ranges[0].step(r1, sign)
             assert nk is not None and n1 is not None
-            up_args = (moving, held, jk, "j1", names[rk], names[nk], names[r[0]], names[n1])
+            up_args = (moving, held, jk, "j1", names[rk], names[nk], names[r1], names[n1])
             return GroundAction(name, up_args)
-        a = state.to(Frame.ABSOLUTE).indices
-        m = o.size
-        if rotation.moving is MovingSide.DOWNSTREAM:
-            args = [moving, held, jk, names[a[k - 1]], names[(a[k - 1] + sign) % m]]
-            if bounded:
-                prev = names[a[k - 2]] if k >= 2 else names[0]
+        m = obj.orientations.size
+        if down:
+            ak = state.absolute(k)
+            args = [moving, held, jk, names[ak], names[(ak + sign) % m]]
+            if obj.bounded:
+                prev = names[state.absolute(k - 1)] if k >= 2 else names[0]
                 args += [joint_name(k - 1), prev]
             return GroundAction(name, tuple(args))
         args = [moving, held, jk]
-        if bounded:
-            am = a[k - 2]
+        if obj.bounded:
+            am, a1 = state.absolute(k - 1), state.absolute(1)
             args += [joint_name(k - 1), "j1", "j0"]
-            args += [names[am], names[(am + sign) % m], names[a[k - 1]]]
-            args += [names[a[0]], names[(a[0] + sign) % m], names[0]]
+            args += [names[am], names[(am + sign) % m], names[state.absolute(k)]]
+            args += [names[a1], names[(a1 + sign) % m], names[0]]
         return GroundAction(name, tuple(args))
 
     def interpret(self, action: GroundAction) -> Rotation:

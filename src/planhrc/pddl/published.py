@@ -30,7 +30,7 @@ from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import Direction, MotionModel, MovingSide, Rotation
-from planhrc.pddl.actions import GroundAction
+from planhrc.pddl.actions import GroundAction, StateView
 from planhrc.pddl.encoding import Encoding
 from planhrc.pddl.native import NativeVocabulary
 from planhrc.planning.task import Formulation, PlanningTask
@@ -147,11 +147,11 @@ def _goal_angles(
 class TableVocabulary:
     """A vocabulary given by a table: each rotation's action template and how to fill it."""
 
-    render_table: dict[tuple[int, Direction, MovingSide], Callable[[Configuration], GroundAction]]
+    render_table: dict[tuple[int, Direction, MovingSide], Callable[[StateView], GroundAction]]
     interpret_table: dict[tuple[str, tuple[str, ...]], Rotation]
     arg_keys: Callable[[GroundAction], tuple[str, ...]]
 
-    def render(self, rotation: Rotation, state: Configuration) -> GroundAction:
+    def render(self, rotation: Rotation, state: StateView) -> GroundAction:
         """The file's ground action for a step."""
         key = (rotation.joint, rotation.direction, rotation.moving)
         if key not in self.render_table:
@@ -234,7 +234,7 @@ def _read_relative(p: _Problem, dtext: str, ptext: str, where: str) -> Encoding:
         MotionModel.for_object(obj),
         name=Path(where).stem,
     )
-    render: dict[tuple[int, Direction, MovingSide], Callable[[Configuration], GroundAction]] = {}
+    render: dict[tuple[int, Direction, MovingSide], Callable[[StateView], GroundAction]] = {}
     interp: dict[tuple[str, tuple[str, ...]], Rotation] = {}
     for k in range(2, n + 1):
         for sign in (1, -1):
@@ -242,14 +242,14 @@ def _read_relative(p: _Problem, dtext: str, ptext: str, where: str) -> Encoding:
             jn, la, lb = joints[k - 2], links[k - 2], links[k - 1]
 
             def fn(
-                s: Configuration,
+                s: StateView,
                 k: int = k,
                 sign: int = sign,
                 jn: str = jn,
                 la: str = la,
                 lb: str = lb,
             ) -> GroundAction:
-                r = s.indices[k - 1]
+                r = s.relative(k)
                 return GroundAction(
                     _dir_name(sign), (la, lb, jn, names[r], names[_step(obj, k, r, sign)])
                 )
@@ -293,7 +293,7 @@ def _read_oriented(p: _Problem, dtext: str, ptext: str, where: str) -> Encoding:
         motion,
         name=Path(where).stem,
     )
-    render: dict[tuple[int, Direction, MovingSide], Callable[[Configuration], GroundAction]] = {}
+    render: dict[tuple[int, Direction, MovingSide], Callable[[StateView], GroundAction]] = {}
     interp: dict[tuple[str, tuple[str, ...]], Rotation] = {}
     for k in range(1, n + 1):
         for sign in (1, -1):
@@ -302,7 +302,7 @@ def _read_oriented(p: _Problem, dtext: str, ptext: str, where: str) -> Encoding:
             fsign = -sign if k == 1 else sign  # the root angle is read negated
 
             def down(
-                s: Configuration,
+                s: StateView,
                 jn: str = jn,
                 parent: str = parent,
                 child: str = child,
@@ -321,7 +321,7 @@ def _read_oriented(p: _Problem, dtext: str, ptext: str, where: str) -> Encoding:
             usign = -sign  # θr_k −= s and root = −θr_1 −= s: both move by −s in the file
 
             def up(
-                s: Configuration,
+                s: StateView,
                 jn: str = jn,
                 parent: str = parent,
                 child: str = child,
@@ -344,8 +344,8 @@ def _read_oriented(p: _Problem, dtext: str, ptext: str, where: str) -> Encoding:
             render[(k, d, MovingSide.UPSTREAM)] = up
             interp[(_dir_name(usign), (jn, root))] = Rotation(k, d, MovingSide.UPSTREAM)
 
-    def raw_angle(s: Configuration, k: int) -> int:
-        r = s.relative_indices()[k - 1]
+    def raw_angle(s: StateView, k: int) -> int:
+        r = s.relative(k)
         return (-r) % m if k == 1 else r
 
     def keys(a: GroundAction) -> tuple[str, ...]:
@@ -464,7 +464,7 @@ def _absolute_encoding(
         name=Path(where).stem,
     )
     simplified = kind == "published-simplified"
-    render: dict[tuple[int, Direction, MovingSide], Callable[[Configuration], GroundAction]] = {}
+    render: dict[tuple[int, Direction, MovingSide], Callable[[StateView], GroundAction]] = {}
     interp: dict[tuple[str, tuple[str, ...]], Rotation] = {}
     for (k, side), (mover, other, jn) in table:
         # The file joint whose own angle the action changes: jn's index, or the link's.
@@ -473,14 +473,14 @@ def _absolute_encoding(
             d = Direction.of_sign(sign)
 
             def fn(
-                s: Configuration,
+                s: StateView,
                 own: int = own,
                 sign: int = sign,
                 mover: str = mover,
                 other: str = other,
                 jn: str = jn,
             ) -> GroundAction:
-                cur = s.to(Frame.ABSOLUTE).indices[own - 1]
+                cur = s.absolute(own)
                 nxt = names[(cur + sign) % m]
                 if simplified:
                     return GroundAction(_dir_name(sign), (mover, names[cur], nxt))

@@ -20,9 +20,21 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from planhrc.model.chain import ChainState
 from planhrc.model.configuration import Frame
-from planhrc.model.orientations import JointRange
-from planhrc.model.rotation import Direction, MovingSide, Rotation, apply_rotation
+from planhrc.model.rotation import Direction, MovingSide, Rotation
+from planhrc.planning.minplus import (
+    Choices,
+    CircularRecord,
+    Kernel,
+    backtrack_circular,
+    fold_downstream,
+    fold_upstream,
+    joint_choices,
+    kernel,
+    own_steps,
+    signed_min,
+)
 from planhrc.planning.task import PlanningTask
 
 INF = np.inf
@@ -39,103 +51,6 @@ class ExactOutcome:
     def solved(self) -> bool:
         """True when a plan exists."""
         return self.plan is not None
-
-
-@dataclass(frozen=True)
-class _Choices:
-    """One joint's options as parallel arrays: group-sum increment, upstream count, steps, cost."""
-
-    g_add: npt.NDArray[np.int64]
-    u: npt.NDArray[np.int64]
-    d: npt.NDArray[np.int64]
-    cost: npt.NDArray[np.int64]
-
-
-def _signed_min(delta: int, m: int) -> int:
-    """The representative of delta mod m with the smallest magnitude (ties: clockwise)."""
-    r = delta % m
-    return r if r <= m // 2 else r - m
-
-
-def _choices(
-    rng: JointRange,
-    current: int,
-    finals: list[int],
-    us: list[int],
-    may_down: bool,
-    track: bool,
-    m: int,
-) -> _Choices:
-    """Every (final angle, upstream count) of one joint with its cost; dominated ones dropped."""
-    f_arr = np.array(finals)[:, None]
-    u_arr = np.array(us)[None, :]
-    if rng.circular:
-        d = (f_arr - current + u_arr) % m
-        d = np.where(d <= m // 2, d, d - m)
-    else:
-        pos = np.array([rng.position(f) for f in finals])[:, None]
-        d = pos - rng.position(current) + u_arr
-    cost = np.abs(d) + np.abs(u_arr)
-    if not may_down:
-        cost = np.where(d == 0, cost, 10**9)
-    if not track:  # the final angle is free: keep the cheapest per upstream count
-        best = np.argmin(cost, axis=0)
-        cols = np.arange(len(us))
-        c, dd = cost[best, cols], d[best, cols]
-        keep = c < 10**9
-        return _Choices(
-            np.zeros(int(keep.sum()), dtype=np.int64), np.array(us)[keep], dd[keep], c[keep]
-        )
-    g = np.broadcast_to(f_arr % m, cost.shape).ravel()
-    u = np.broadcast_to(u_arr, cost.shape).ravel()
-    keep = cost.ravel() < 10**9
-    return _Choices(g[keep], u[keep], d.ravel()[keep], cost.ravel()[keep])
-
-
-@dataclass(frozen=True)
-class _TwoStage:
-    """Backtracking record of a circular joint inside an absolute group (two 1-D stages)."""
-
-    u_values: npt.NDArray[np.int64]
-    arg_u: npt.NDArray[np.int64]
-    arg_d: npt.NDArray[np.int64]
-    current: int
-
-
-def _two_stage(
-    dp: npt.NDArray[np.float64],
-    current: int,
-    us: list[int],
-    may_down: bool,
-    m: int,
-    s_mod: bool,
-) -> tuple[npt.NDArray[np.float64], _TwoStage]:
-    """new[g, s] = min_{u,d} dp[g − c − d + u, s − u] + |u| + |d| without enumerating (d, u) pairs.
-
-    Stage 1 folds the upstream count: B[h, s] = min_u dp[h + u, s − u] + |u|. Stage 2 folds the
-    downstream steps: new[g, s] = min_d B[g − c − d, s] + min(d, m − d).
-    """
-    g_dim, s_dim = dp.shape
-    u_arr = np.array(us)
-    gi = np.arange(g_dim)[None, :, None]
-    si = np.arange(s_dim)[None, None, :]
-    src_g = (gi + u_arr[:, None, None]) % g_dim
-    src_s = si - u_arr[:, None, None]
-    if s_mod:
-        stage1 = dp[src_g, src_s % s_dim]
-    else:
-        ok = (src_s >= 0) & (src_s < s_dim)
-        stage1 = np.where(ok, dp[src_g, np.clip(src_s, 0, s_dim - 1)], INF)
-    stage1 = stage1 + np.abs(u_arr)[:, None, None]
-    arg_u = np.argmin(stage1, axis=0)
-    b = np.take_along_axis(stage1, arg_u[None], axis=0)[0]
-    ds = np.arange(m) if may_down else np.array([0])
-    dcost = np.minimum(ds, m - ds)
-    src = (np.arange(g_dim)[None, :] - current - ds[:, None]) % g_dim
-    stage2 = b[src] + dcost[:, None, None]
-    arg_d = np.argmin(stage2, axis=0)
-    new = np.take_along_axis(stage2, arg_d[None], axis=0)[0]
-    return new, _TwoStage(u_arr, arg_u, ds[arg_d], current)
 
 
 def plan_exact(task: PlanningTask) -> ExactOutcome:
@@ -181,33 +96,60 @@ def plan_exact(task: PlanningTask) -> ExactOutcome:
         s_dim, s_off = 2 * w + 1, w
         u_values = list(range(-w, w + 1))
 
+    s_mod = base_circular or not up_any
     dp = np.full((g_dim, s_dim), INF)
     dp[0, s_off] = 0.0
-    trace: list[tuple[int, _Choices | _TwoStage, npt.NDArray[np.int64], bool]] = []
+    trace: list[tuple[int, Choices | Kernel | CircularRecord, npt.NDArray[np.int64], bool]] = []
+    fixed: dict[int, int] = {}  # joints whose steps do not depend on the others: k -> d_k
+    none = np.zeros((1, 1), dtype=np.int64)
     gi = np.arange(g_dim)[:, None]
     si = np.arange(s_dim)[:, None]
+    u_all = np.array(u_values)
+    src_u = (si - u_all[None, :]) % s_dim if s_mod else np.clip(si - u_all[None, :], 0, s_dim - 1)
+    ok_u = (
+        np.ones_like(src_u, dtype=bool)
+        if s_mod
+        else (si - u_all[None, :] >= 0) & (si - u_all[None, :] < s_dim)
+    )
     for k in range(n, 1, -1):
         rng = obj.ranges[k - 1]
         tgt = rel_target[k - 1]
-        finals = [tgt] if tgt is not None else list(rng.positions)
         us = u_values if k in moves.upstream else [0]
         in_group = group_of[k - 1] >= 0
-        record: _Choices | _TwoStage
-        if in_group and rng.circular:
-            dp, record = _two_stage(
-                dp, rel[k - 1], us, k in moves.downstream, m, base_circular or not up_any
-            )
-            best = np.zeros((1, 1), dtype=np.int64)
-            dp, reset = _reset(dp, k, group_of, group_start, group_target)
-            trace.append((k, record, best, reset))
+        may = k in moves.downstream
+        record: Choices | Kernel | CircularRecord
+        if len(us) == 1 and not in_group:  # no coupling: the joint's own cheapest move
+            d_k = own_steps(rng, rel[k - 1], tgt, may, m)
+            if d_k is None:
+                return ExactOutcome(None, _diagnose(task))
+            dp = dp + abs(d_k)
+            fixed[k] = d_k
             continue
-        choices = _choices(rng, rel[k - 1], finals, us, k in moves.downstream, in_group, m)
+        if in_group and rng.circular:
+            before = dp.astype(np.float32)
+            folded = fold_upstream(dp, s_mod) if len(us) > 1 else dp
+            dp = fold_downstream(folded, rel[k - 1], may)
+            record = CircularRecord(
+                before, folded.astype(np.float32), rel[k - 1], np.array(us), may
+            )
+            dp, reset = _reset(dp, k, group_of, group_start, group_target)
+            trace.append((k, record, none, reset))
+            continue
+        if not in_group:  # an upstream joint whose final angle is its own affair
+            d_arr, cost = kernel(rng, rel[k - 1], tgt, us, may, m)
+            cand = np.where(ok_u[None], dp[:, src_u] + cost[None, None, :], INF)
+            best = np.argmin(cand, axis=2)
+            dp = np.take_along_axis(cand, best[:, :, None], axis=2)[:, :, 0]
+            trace.append((k, Kernel(u_all, d_arr, best), best, False))
+            continue
+        finals = [tgt] if tgt is not None else list(rng.positions)
+        choices = joint_choices(rng, rel[k - 1], finals, us, may, in_group, m)
         if len(choices.cost) == 0:
             return ExactOutcome(None, _diagnose(task))
         g_add, u_arr = choices.g_add, choices.u
         cost = choices.cost.astype(float)
         src_g = (gi - g_add[None, :]) % g_dim
-        if base_circular or not up_any:
+        if s_mod:
             src_s = (si - u_arr[None, :]) % s_dim
             ok = np.ones_like(src_s, dtype=bool)
         else:
@@ -221,43 +163,76 @@ def plan_exact(task: PlanningTask) -> ExactOutcome:
         dp, reset = _reset(dp, k, group_of, group_start, group_target)
         trace.append((k, choices, best, reset))
 
-    # The base joint j1: r_1' = r_1 + d_1 + s.
-    best_total, best_state, best_d1 = INF, (0, 0), 0
-    for g in range(g_dim):
-        for s in range(s_dim):
-            if dp[g, s] == INF:
-                continue
-            d1 = _base_steps(task, g, s - s_off, rel_target[0], group_of, group_target)
-            if d1 is None:
-                continue
-            total = dp[g, s] + abs(d1)
-            if total < best_total:
-                best_total, best_state, best_d1 = total, (g, s), d1
-    if best_total == INF:
+    found = _best_base(task, dp, s_off, rel_target[0], group_of, group_target)
+    if found is None:
         return ExactOutcome(None, _diagnose(task))
+    best_state, best_d1 = found
 
     # Backtrack j2..jn.
     counts: dict[int, tuple[int, int]] = {1: (best_d1, 0)}
+    counts.update((k, (d_k, 0)) for k, d_k in fixed.items())
     g, s = best_state
     for k, rec, best, reset in reversed(trace):
         if reset:
             g = group_target[group_of[k - 1]]
-        if isinstance(rec, _TwoStage):
-            d_res = int(rec.arg_d[g, s])
+        if isinstance(rec, CircularRecord):
+            d_res, u = backtrack_circular(rec, g, s, s_mod, m)
             h = (g - rec.current - d_res) % g_dim
-            u = int(rec.u_values[rec.arg_u[h, s]])
-            counts[k] = (_signed_min(d_res, m), u)
+            counts[k] = (signed_min(d_res, m), u)
             g = (h + u) % g_dim
-            s = (s - u) % s_dim if (base_circular or not up_any) else s - u
-            continue
-        choices = rec
-        i = int(best[g, s])
-        cd, cu, cg = int(choices.d[i]), int(choices.u[i]), int(choices.g_add[i])
-        counts[k] = (cd, cu)
-        g = (g - cg) % g_dim
-        s = (s - cu) % s_dim if (base_circular or not up_any) else s - cu
+        elif isinstance(rec, Kernel):
+            i = int(rec.best[g, s])
+            u = int(rec.u[i])
+            counts[k] = (int(rec.d[i]), u)
+        else:
+            i = int(best[g, s])
+            u, cg = int(rec.u[i]), int(rec.g_add[i])
+            counts[k] = (int(rec.d[i]), u)
+            g = (g - cg) % g_dim
+        s = (s - u) % s_dim if s_mod else s - u
     _normalize(counts, task)
     return ExactOutcome(_schedule(task, counts))
+
+
+def _best_base(
+    task: PlanningTask,
+    dp: npt.NDArray[np.float64],
+    s_off: int,
+    rel_target: int | None,
+    group_of: list[int],
+    group_target: list[int],
+) -> tuple[tuple[int, int], int] | None:
+    """The cheapest final table cell once j1's own steps are added, and those steps (or None)."""
+    rng, m = task.object.ranges[0], task.object.orientations.size
+    g_dim, s_dim = dp.shape
+    if rng.circular:
+        gg, ss = np.meshgrid(np.arange(g_dim), np.arange(s_dim), indexing="ij")
+        here = (task.initial_relative.indices[0] + ss - s_off) % m
+        if group_of[0] >= 0:
+            target = (group_target[0] - gg) % m
+        elif rel_target is not None:
+            target = np.full_like(gg, rel_target)
+        else:
+            target = here
+        x = (target - here) % m
+        d1 = np.where(x <= m // 2, x, x - m)
+        total = dp + np.abs(d1)
+        if 1 not in task.moves.downstream:
+            total = np.where(d1 == 0, total, INF)
+        i = int(np.argmin(total))
+        if total.flat[i] == INF:
+            return None
+        g, s = divmod(i, s_dim)
+        return (g, s), int(d1[g, s])
+    best_total, best = INF, None
+    for g in range(g_dim):
+        for s in range(s_dim):
+            if dp[g, s] == INF:
+                continue
+            steps = _base_steps(task, g, s - s_off, rel_target, group_of, group_target)
+            if steps is not None and dp[g, s] + abs(steps) < best_total:
+                best_total, best = dp[g, s] + abs(steps), ((g, s), steps)
+    return best
 
 
 def _reset(
@@ -297,7 +272,7 @@ def _base_steps(
         here = (c1 + s) % m
         if target is None:
             return 0
-        d = _signed_min(target - here, m)
+        d = signed_min(target - here, m)
         return d if (d == 0 or may) else None
     pos = rng.position(c1) + s
     if target is None:
@@ -327,13 +302,16 @@ def _normalize(counts: dict[int, tuple[int, int]], task: PlanningTask) -> None:
             d, u = counts[k]
             d, u = d + sign * t, u + sign * t
             if obj.ranges[k - 1].circular:
-                d = _signed_min(d, m)
+                d = signed_min(d, m)
             counts[k] = (d, u)
 
 
 def _schedule(task: PlanningTask, counts: dict[int, tuple[int, int]]) -> tuple[Rotation, ...]:
-    """Steps joint by joint from the base outward, ordered within a joint to respect its limits."""
-    state = task.initial_relative
+    """Steps joint by joint from the base outward, ordered within a joint to respect its limits.
+
+    The state is followed one joint at a time (:class:`ChainState`): linear in the plan's length.
+    """
+    state = ChainState(task.initial_relative)
     plan: list[Rotation] = []
     pending: dict[int, list[list[Rotation | int]]] = {}
     for k in sorted(counts):
@@ -355,13 +333,12 @@ def _schedule(task: PlanningTask, counts: dict[int, tuple[int, int]]) -> tuple[R
                 for entry in kinds:
                     rot, left = entry
                     assert isinstance(rot, Rotation) and isinstance(left, int)
-                    while left:
-                        try:
-                            state = apply_rotation(state, rot)
-                        except ValueError:
-                            break
-                        left -= 1
-                        plan.append(rot)
+                    room = state.room(rot)
+                    run = left if room is None else min(left, room)
+                    if run:
+                        state.apply_many(rot, run)
+                        plan.extend([rot] * run)
+                        left -= run
                         moved = progressed = True
                     entry[1] = left
             if not any(entry[1] for entry in kinds):

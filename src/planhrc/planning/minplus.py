@@ -1,0 +1,199 @@
+"""Min-plus steps of the exact planner: one joint's options and L1 distance transforms.
+
+A distance transform out[i] = min_j a[j] + dist(i, j) is the min-plus convolution of ``a`` with
+the step-count kernel |u| (or the circular min(u, m − u)); two cumulative minima compute it,
+instead of the size² table a direct minimisation would build.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from planhrc.model.orientations import JointRange
+
+Array = npt.NDArray[np.float64]
+INF = np.inf
+
+
+def distance_transform(a: Array, axis: int = -1) -> Array:
+    """out[..., i, ...] = min_j a[..., j, ...] + |i − j| along one axis."""
+    x = np.moveaxis(a, axis, -1)
+    idx = np.arange(x.shape[-1], dtype=np.float64)
+    forward = np.minimum.accumulate(x - idx, axis=-1) + idx
+    backward = (np.minimum.accumulate((x + idx)[..., ::-1], axis=-1))[..., ::-1] - idx
+    return np.moveaxis(np.minimum(forward, backward), -1, axis)
+
+
+def circular_distance_transform(a: Array, axis: int = -1) -> Array:
+    """out[i] = min_j a[j] + min(|i − j| mod m, m − |i − j| mod m) along one axis of length m."""
+    x = np.moveaxis(a, axis, -1)
+    m = x.shape[-1]
+    tiled = np.concatenate([x, x, x], axis=-1)
+    out = distance_transform(tiled)[..., m : 2 * m]
+    return np.moveaxis(out, -1, axis)
+
+
+def gather_antidiagonals(a: Array) -> Array:
+    """d[q, s] = a[(q − s) mod G, s]: each row of the result is one anti-diagonal of ``a``."""
+    g_dim, s_dim = a.shape
+    q = np.arange(g_dim)[:, None]
+    s = np.arange(s_dim)[None, :]
+    out: Array = a[(q - s) % g_dim, s]
+    return out
+
+
+def scatter_antidiagonals(d: Array) -> Array:
+    """The inverse view: a[h, s] = d[(h + s) mod G, s]."""
+    g_dim, s_dim = d.shape
+    h = np.arange(g_dim)[:, None]
+    s = np.arange(s_dim)[None, :]
+    out: Array = d[(h + s) % g_dim, s]
+    return out
+
+
+@dataclass(frozen=True)
+class Choices:
+    """One joint's options as parallel arrays: group-sum increment, upstream count, steps, cost."""
+
+    g_add: npt.NDArray[np.int64]
+    u: npt.NDArray[np.int64]
+    d: npt.NDArray[np.int64]
+    cost: npt.NDArray[np.int64]
+
+
+def signed_min(delta: int, m: int) -> int:
+    """The representative of delta mod m with the smallest magnitude (ties: clockwise)."""
+    r = delta % m
+    return r if r <= m // 2 else r - m
+
+
+def joint_choices(
+    rng: JointRange,
+    current: int,
+    finals: list[int],
+    us: list[int],
+    may_down: bool,
+    track: bool,
+    m: int,
+) -> Choices:
+    """Every (final angle, upstream count) of one joint with its cost; dominated ones dropped."""
+    f_arr = np.array(finals)[:, None]
+    u_arr = np.array(us)[None, :]
+    if rng.circular:
+        d = (f_arr - current + u_arr) % m
+        d = np.where(d <= m // 2, d, d - m)
+    else:
+        pos = np.array([rng.position(f) for f in finals])[:, None]
+        d = pos - rng.position(current) + u_arr
+    cost = np.abs(d) + np.abs(u_arr)
+    if not may_down:
+        cost = np.where(d == 0, cost, 10**9)
+    if not track:  # the final angle is free: keep the cheapest per upstream count
+        best = np.argmin(cost, axis=0)
+        cols = np.arange(len(us))
+        c, dd = cost[best, cols], d[best, cols]
+        keep = c < 10**9
+        return Choices(
+            np.zeros(int(keep.sum()), dtype=np.int64), np.array(us)[keep], dd[keep], c[keep]
+        )
+    g = np.broadcast_to(f_arr % m, cost.shape).ravel()
+    u = np.broadcast_to(u_arr, cost.shape).ravel()
+    keep = cost.ravel() < 10**9
+    return Choices(g[keep], u[keep], d.ravel()[keep], cost.ravel()[keep])
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """Backtracking record of an upstream joint outside a group: steps per upstream count."""
+
+    u: npt.NDArray[np.int64]
+    d: npt.NDArray[np.int64]
+    best: npt.NDArray[np.int64]  # best[g, s]: index into u and d
+
+
+@dataclass(frozen=True)
+class CircularRecord:
+    """Backtracking record of a circular joint inside an absolute group (two transforms)."""
+
+    before: npt.NDArray[np.float32]  # the table the joint started from
+    folded: npt.NDArray[np.float32]  # after folding its upstream count
+    current: int
+    u_values: npt.NDArray[np.int64]
+    may_down: bool
+
+
+def kernel(
+    rng: JointRange, current: int, target: int | None, u_values: list[int], may: bool, m: int
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+    """Per upstream count u: the downstream steps d and the cost |d| + |u| (inf: impossible)."""
+    u = np.array(u_values)
+    if rng.circular:
+        if target is None:
+            d = np.zeros_like(u)
+        else:
+            x = (target - current + u) % m
+            d = np.where(x <= m // 2, x, x - m)
+        cost = (np.abs(d) + np.abs(u)).astype(float)
+    else:
+        finals = [target] if target is not None else list(rng.positions)
+        ch = joint_choices(rng, current, finals, u_values, may, False, m)
+        d = np.zeros_like(u)
+        cost = np.full(len(u), INF)
+        where = np.searchsorted(u, ch.u)
+        d[where], cost[where] = ch.d, ch.cost
+    if not may:
+        cost = np.where(d == 0, cost, INF)
+    return d, cost
+
+
+def fold_upstream(dp: npt.NDArray[np.float64], s_mod: bool) -> npt.NDArray[np.float64]:
+    """B[h, s] = min_u dp[h + u, s − u] + |u|: a distance transform along each anti-diagonal."""
+    diag = gather_antidiagonals(dp)
+    diag = circular_distance_transform(diag) if s_mod else distance_transform(diag)
+    return scatter_antidiagonals(diag)
+
+
+def fold_downstream(
+    folded: npt.NDArray[np.float64], current: int, may_down: bool
+) -> npt.NDArray[np.float64]:
+    """new[g, s] = min_d B[g − c − d, s] + min(d, m − d): a circular transform along g."""
+    out = circular_distance_transform(folded, axis=0) if may_down else folded
+    return np.roll(out, current, axis=0)
+
+
+def backtrack_circular(rec: CircularRecord, g: int, s: int, s_mod: bool, m: int) -> tuple[int, int]:
+    """The (downstream residue, upstream count) of a circular group joint that reaches (g, s)."""
+    g_dim, s_dim = rec.before.shape
+    d_res = 0
+    if rec.may_down:
+        ds = np.arange(m)
+        vals = rec.folded[(g - rec.current - ds) % g_dim, s] + np.minimum(ds, m - ds)
+        d_res = int(np.argmin(vals))
+    h = (g - rec.current - d_res) % g_dim
+    if len(rec.u_values) == 1:
+        return d_res, 0
+    span = m - 1 if s_mod else s_dim - 1
+    us = np.arange(-span, span + 1)
+    src = s - us
+    if s_mod:
+        src = src % s_dim
+        ok = np.ones(len(us), dtype=bool)
+    else:
+        ok = (src >= 0) & (src < s_dim)
+        src = np.clip(src, 0, s_dim - 1)
+    vals = np.where(ok, rec.before[(h + us) % g_dim, src] + np.abs(us), np.inf)
+    return d_res, int(us[int(np.argmin(vals))])
+
+
+def own_steps(rng: JointRange, current: int, target: int | None, may: bool, m: int) -> int | None:
+    """The fewest signed steps taking one uncoupled joint to its target (0 if free), or None."""
+    if target is None:
+        return 0
+    if rng.circular:
+        d = signed_min(target - current, m)
+    else:
+        d = rng.position(target) - rng.position(current)
+    return d if (d == 0 or may) else None
