@@ -81,7 +81,9 @@ def geometry_from_args(args: argparse.Namespace, n: int) -> Geometry | None:
 
 def _run(encoding: Encoding, args: argparse.Namespace, console: Console) -> int:
     backend = get_planner(args.planner)
-    result = plan_and_validate(encoding, backend, args.timeout, validate=not args.no_validate)
+    result = plan_and_validate(
+        encoding, backend, args.timeout, not args.no_validate, args.val_timeout
+    )
     if args.out is not None:
         write_outputs(args.out, result, encoding)
     picture = getattr(args, "picture", None)

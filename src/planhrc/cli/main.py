@@ -41,6 +41,9 @@ def _add_plan(sub: argparse._SubParsersAction[ArgumentParser]) -> None:
     p.add_argument("--out", type=Path, help="write domain.pddl, problem.pddl, plan.txt here")
     p.add_argument("--picture", type=Path, help="write a storyboard PNG/SVG of the plan")
     p.add_argument("--no-validate", action="store_true", help="skip VAL")
+    p.add_argument(
+        "--val-timeout", type=float, default=60.0, help="seconds for VAL (no verdict after it)"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -52,6 +55,7 @@ def _add_solve(sub: argparse._SubParsersAction[ArgumentParser]) -> None:
     p.add_argument("--timeout", type=float, default=300.0)
     p.add_argument("--out", type=Path, help="write the plan (IPC) and result.json here")
     p.add_argument("--no-validate", action="store_true")
+    p.add_argument("--val-timeout", type=float, default=60.0, help="seconds for VAL")
     p.add_argument("--json", action="store_true")
 
 

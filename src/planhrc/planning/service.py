@@ -14,9 +14,13 @@ from planhrc.planning.val import validate_plan
 
 
 def plan_and_validate(
-    encoding: Encoding, backend: PlannerBackend, timeout_s: float = 300.0, validate: bool = True
+    encoding: Encoding,
+    backend: PlannerBackend,
+    timeout_s: float = 300.0,
+    validate: bool = True,
+    val_timeout_s: float = 60.0,
 ) -> PlanResult:
-    """The backend's result, with every returned plan checked by VAL."""
+    """The backend's result, with every returned plan checked by VAL (within ``val_timeout_s``)."""
     result = backend.solve(encoding, timeout_s)
     if not result.has_plan:
         return result
@@ -24,7 +28,7 @@ def plan_and_validate(
     if not validate:
         return result
     try:
-        verdict = validate_plan(encoding.domain, encoding.problem, result.actions)
+        verdict = validate_plan(encoding.domain, encoding.problem, result.actions, val_timeout_s)
     except ExternalToolError as exc:
         verdict = Validation(None, "", str(exc))
     return dataclasses.replace(result, validation=verdict)
