@@ -19,6 +19,10 @@ class Encoding:
     vocabulary: Vocabulary
     kind: str = "native"
 
+    def goal_holds_initially(self) -> bool:
+        """True when the empty plan solves the task."""
+        return self.task.goal.satisfied_by(self.task.initial)
+
     @classmethod
     def native(cls, task: PlanningTask) -> Encoding:
         """The generated PDDL of SPEC §3 for a task."""

@@ -1,16 +1,28 @@
 """Any external PDDL planner as an argv template with {domain} {problem} {plan}; Probe, Madagascar.
 
-The paper's planners are presets: Probe (``probe -d {domain} -i {problem} -o {plan}``, an anytime
-planner writing plan.1, plan.2, …, the last the best) and Madagascar (``MpC``, ``Mp``, ``M`` or
-``nplan`` with ``{domain} {problem} -o {plan}``). Their binaries are looked up on PATH, or given by
-path in ``PLANHRC_PROBE`` / ``PLANHRC_MADAGASCAR``.
+The paper's planners are presets, called as their real binaries want:
+
+- Probe (``probe -d {domain} -i {problem} -o {plan}``): an anytime planner; the paper's build
+  writes ``PLAN.1``, ``PLAN.2``, … (the last the best), the IPC-2014 build writes ``PLAN``; both
+  are read.
+- Madagascar (``MpC``, ``Mp``, ``M`` or ``nplan``): called ``-Q`` (as the IPC-2014 run scripts and
+  the paper's scripts do) and with ``-m`` set below planhrc's memory limit (its own default is
+  8192 MB, above planhrc's 4 GB address-space limit, so it would die instead of stopping). Its plan
+  is read in both of its formats: ``STEP 0: act(a,b) act(c,d)`` (without ``-Q``) and
+  ``0 : (act a b)`` (with ``-Q``).
+
+Both run in their own temporary directory, so the ``*.stats`` files they drop in the working
+directory go with it. Binaries are looked up on PATH, or given by path in ``PLANHRC_PROBE`` /
+``PLANHRC_MADAGASCAR``.
 """
 
 from __future__ import annotations
 
 import os
+import re
 import shlex
 import shutil
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
@@ -26,6 +38,7 @@ from planhrc.planners.external import (
     run_external,
 )
 from planhrc.planning.backend import Capabilities
+from planhrc.planning.process import ProcessResult
 from planhrc.planning.result import PlanResult
 
 PLACEHOLDERS = ("{domain}", "{problem}", "{plan}")
@@ -62,6 +75,7 @@ class CommandPlanner:
     plan_rule: PlanRule = PlanRule.FILE
     memory_mb: int | None = DEFAULT_MEMORY_MB
     capabilities: Capabilities = field(default_factory=Capabilities)
+    translate: Callable[[str], str] | None = None  # the planner's plan format to IPC lines
 
     def __post_init__(self) -> None:
         if not self.template:
@@ -106,7 +120,13 @@ class CommandPlanner:
         refused = refuse(self.name, self.missing(), self.capabilities, encoding)
         if refused is not None:
             return refused
-        reader = read_numbered_plans if self.plan_rule is PlanRule.NUMBERED else read_plan_file
+        base = read_numbered_plans if self.plan_rule is PlanRule.NUMBERED else read_plan_file
+        translate = self.translate
+
+        def reader(files: RunFiles, proc: ProcessResult) -> str | None:
+            text = base(files, proc)
+            return text if text is None or translate is None else translate(text)
+
         return run_external(
             self.name,
             encoding,
@@ -123,7 +143,7 @@ def _with_env(var: str, names: tuple[str, ...]) -> tuple[str, ...]:
 
 
 def probe() -> CommandPlanner:
-    """Probe (Lipovetzky & Geffner), the paper's first planner."""
+    """Probe (Lipovetzky & Geffner), the paper's first planner: PLAN.1, PLAN.2, … or PLAN."""
     return CommandPlanner(
         "probe",
         ("probe", "-d", "{domain}", "-i", "{problem}", "-o", "{plan}"),
@@ -132,10 +152,43 @@ def probe() -> CommandPlanner:
     )
 
 
-def madagascar() -> CommandPlanner:
-    """Madagascar (Rintanen), the paper's second planner: MpC, Mp, M or nplan."""
+#: Address space Madagascar needs besides its ``-m`` pool (code, stack, the parser's structures).
+MADAGASCAR_HEADROOM_MB = 512
+
+
+def madagascar(memory_mb: int = DEFAULT_MEMORY_MB) -> CommandPlanner:
+    """Madagascar (Rintanen), the paper's second planner: MpC, Mp, M or nplan, with -Q and -m."""
+    pool = max(64, memory_mb - MADAGASCAR_HEADROOM_MB)
     return CommandPlanner(
         "madagascar",
-        ("M", "{domain}", "{problem}", "-o", "{plan}"),
+        ("M", "-Q", "-m", str(pool), "{domain}", "{problem}", "-o", "{plan}"),
         _with_env("PLANHRC_MADAGASCAR", ("MpC", "Mp", "M", "nplan")),
+        memory_mb=memory_mb,
+        translate=madagascar_plan,
     )
+
+
+_STEP_LINE = re.compile(r"^\s*STEP\s+(\d+)\s*:(.*)$", re.IGNORECASE)
+_CALL = re.compile(r"([^\s(),]+)\(([^()]*)\)")
+
+
+def madagascar_plan(text: str) -> str:
+    """Madagascar's plan as IPC lines: ``STEP 0: a(x,y) b(z)`` → ``(a x y)`` ``(b z)``.
+
+    Lines already in the ``-Q`` format (``0 : (a x y)``) and comments pass through unchanged.
+    """
+    out = []
+    for line in text.splitlines():
+        m = _STEP_LINE.match(line)
+        if m is None:
+            out.append(line)
+            continue
+        rest = m.group(2).strip()
+        calls = _CALL.findall(rest)
+        if _CALL.sub("", rest).strip():
+            out.append(line)  # not Madagascar's format after all: let the plan reader name it
+            continue
+        for name, args in calls:
+            parts = [a.strip() for a in args.split(",") if a.strip()]
+            out.append(f"{m.group(1)} : (" + " ".join([name, *parts]) + ")")
+    return "\n".join(out) + "\n"

@@ -176,6 +176,11 @@ def interpret_run(
         return PlanResult(
             Status.ERROR, name, reason=reason, log=proc.log, time_s=proc.wall_s, cpu_s=proc.cpu_s
         )
+    if not actions and not encoding.goal_holds_initially():
+        reason = "the planner returned an empty plan, but the goal does not hold initially"
+        return PlanResult(
+            Status.ERROR, name, reason=reason, log=proc.log, time_s=proc.wall_s, cpu_s=proc.cpu_s
+        )
     status = solved_status
     if proc.exit is not Exit.EXITED or proc.returncode not in (0, None):
         status = Status.SOLVED  # a plan found before a limit hit: not proven optimal
