@@ -13,11 +13,8 @@ quiet = "-Q" in argv
 out = argv[argv.index("-o") + 1]
 with open(os.environ["PLANHRC_FAKE_ARGV"], "w") as fh:
     fh.write("\n".join(argv))
-steps = [
-    line.strip().strip("()").split()
-    for line in open(os.environ["PLANHRC_FAKE_PLAN"])
-    if line.strip() and not line.startswith(";")
-]
+with open(os.environ["PLANHRC_FAKE_PLAN"]) as fh:
+    steps = [line.strip().strip("()").split() for line in fh if line.strip() and line[0] != ";"]
 with open("M.stats", "w") as fh:
     fh.write("time 0.01\n")
 with open(out, "w") as fh:
