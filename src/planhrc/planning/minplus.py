@@ -64,12 +64,6 @@ class Choices:
     cost: npt.NDArray[np.int64]
 
 
-def signed_min(delta: int, m: int) -> int:
-    """The representative of delta mod m with the smallest magnitude (ties: clockwise)."""
-    r = delta % m
-    return r if r <= m // 2 else r - m
-
-
 def joint_choices(
     rng: JointRange,
     current: int,
@@ -186,14 +180,3 @@ def backtrack_circular(rec: CircularRecord, g: int, s: int, s_mod: bool, m: int)
         src = np.clip(src, 0, s_dim - 1)
     vals = np.where(ok, rec.before[(h + us) % g_dim, src] + np.abs(us), np.inf)
     return d_res, int(us[int(np.argmin(vals))])
-
-
-def own_steps(rng: JointRange, current: int, target: int | None, may: bool, m: int) -> int | None:
-    """The fewest signed steps taking one uncoupled joint to its target (0 if free), or None."""
-    if target is None:
-        return 0
-    if rng.circular:
-        d = signed_min(target - current, m)
-    else:
-        d = rng.position(target) - rng.position(current)
-    return d if (d == 0 or may) else None
