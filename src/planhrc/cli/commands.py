@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import argparse
-
-from rich.console import Console
+from typing import TYPE_CHECKING
 
 from planhrc.cli.output import print_human, print_json, result_json, write_outputs
 from planhrc.errors import InvalidValueError
@@ -17,6 +16,9 @@ from planhrc.pddl.encoding import Encoding
 from planhrc.planning.backend import get_planner
 from planhrc.planning.service import plan_and_validate
 from planhrc.planning.task import Formulation, PlanningTask
+
+if TYPE_CHECKING:
+    from rich.console import Console
 
 
 def parse_limits(specs: list[str], n: int) -> list[JointLimits | None] | None:

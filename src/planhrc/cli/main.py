@@ -4,16 +4,33 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
-
-from rich.console import Console
+from typing import TYPE_CHECKING, Any, cast
 
 from planhrc.cli.parsing import ArgumentParser, add_geometry_options, csv_values
 from planhrc.errors import PlanhrcError
+
+if TYPE_CHECKING:
+    from rich.console import Console
+
+#: The subcommands each ``planhrc.cli.cmd_*`` module registers: only the chosen command's module
+#: is imported (``plan`` must not pay for OpenCV, ROS or the ontology). A test checks this table.
+COMMAND_MODULES = {
+    "bench": "cmd_bench",
+    "planners": "cmd_bench",
+    "ontology": "cmd_ontology",
+    "perceive": "cmd_perceive",
+    "perceive-render": "cmd_perceive",
+    "perceive-bench": "cmd_perceive",
+    "ros": "cmd_ros",
+    "run": "cmd_run",
+    "demo": "cmd_run",
+    "soak": "cmd_run",
+}
 
 
 def _add_plan(sub: argparse._SubParsersAction[ArgumentParser]) -> None:
@@ -59,8 +76,8 @@ def _add_solve(sub: argparse._SubParsersAction[ArgumentParser]) -> None:
     p.add_argument("--json", action="store_true")
 
 
-def build_parser() -> ArgumentParser:
-    """The top-level parser."""
+def build_parser(argv: Sequence[str] | None = None) -> ArgumentParser:
+    """The top-level parser (with only the chosen subcommand's module, when argv names one)."""
     parser = ArgumentParser(prog="planhrc", description=__doc__)
     from planhrc import __version__
 
@@ -68,24 +85,59 @@ def build_parser() -> ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
     _add_plan(sub)
     _add_solve(sub)
-    for module in _command_modules():
+    for module in _command_modules(_chosen(argv)):
         module.register(sub)
     return parser
 
 
-def _command_modules() -> list[Any]:
+def _chosen(argv: Sequence[str] | None) -> str | None:
+    """The subcommand argv names (its first word that is not an option), if any."""
+    return next((a for a in argv or () if not a.startswith("-")), None)
+
+
+def _command_modules(chosen: str | None = None) -> list[Any]:
     """Subcommands contributed by ``planhrc.cli.cmd_*`` modules (each: register(sub), run(args, console))."""
     import planhrc.cli as pkg
 
-    names = sorted(m.name for m in pkgutil.iter_modules(pkg.__path__) if m.name.startswith("cmd_"))
+    if chosen in ("plan", "solve"):
+        return []
+    if chosen in COMMAND_MODULES:
+        names = [COMMAND_MODULES[chosen]]
+    else:
+        names = sorted(
+            m.name for m in pkgutil.iter_modules(pkg.__path__) if m.name.startswith("cmd_")
+        )
     return [importlib.import_module(f"planhrc.cli.{name}") for name in names]
+
+
+class _LazyConsole:
+    """A rich Console made on first use: ``plan --json`` never pays for importing rich."""
+
+    def __init__(self) -> None:
+        self._console: Console | None = None
+
+    def __getattr__(self, name: str) -> Any:
+        if self._console is None:
+            from rich.console import Console
+
+            self._console = Console(stderr=False)
+        return getattr(self._console, name)
+
+
+def _console(command: str) -> Console:
+    if command in ("plan", "solve"):
+        return cast("Console", _LazyConsole())
+    from rich.console import Console
+
+    return Console(stderr=False)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point: every bad input ends in one line on stderr and exit code 2."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else argv
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
-    console = Console(stderr=False)
+    console = _console(args.command)
     try:
         from planhrc.cli import commands
 
@@ -98,6 +150,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("planhrc: interrupted\n")
         return 130
+    except BrokenPipeError:
+        # The reader went away (`planhrc plan --json | head -c 100`): stop quietly, as Unix tools
+        # do; stdout goes to /dev/null so that the interpreter's final flush cannot fail again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE
 
 
 if __name__ == "__main__":

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
-
-from rich.console import Console
-from rich.table import Table
+from typing import TYPE_CHECKING, Any
 
 from planhrc.pddl.encoding import Encoding
 from planhrc.pddl.plans import format_plan
 from planhrc.planning.quality import plan_quality
 from planhrc.planning.result import PlanResult, Status
+
+if TYPE_CHECKING:
+    from rich.console import Console
 
 
 def result_json(result: PlanResult, encoding: Encoding) -> dict[str, Any]:
@@ -71,6 +71,8 @@ def print_human(result: PlanResult, encoding: Encoding, console: Console) -> Non
         f"{encoding.kind}, initial {task.initial.describe()} → goal {task.goal.describe()}"
     )
     if result.has_plan:
+        from rich.table import Table
+
         table = Table(show_header=True, header_style="bold")
         for col in ("#", "joint", "direction", "moving", "PDDL"):
             table.add_column(col)

@@ -10,6 +10,9 @@ from functools import cached_property
 from planhrc.errors import InvalidValueError, OrientationError
 
 FULL_TURN = Fraction(360)
+#: A typed angle this close (degrees) to a value of O is that value: 0.01°, twice the rounding of
+#: the two decimals planhrc prints (never more than a quarter of the gap between two values).
+MATCH_TOLERANCE = 0.01
 
 
 def to_angle(value: float | int | str | Fraction) -> Fraction:
@@ -110,15 +113,32 @@ class OrientationSet:
         return "{" + ", ".join(format_angle(a) for a in self.angles) + "}"
 
     def index(self, value: float | int | str | Fraction) -> int:
-        """Position of an angle in O; raises naming the valid values."""
+        """Position of an angle in O, or of the one within :data:`MATCH_TOLERANCE`; else raises.
+
+        Angles such as 360/7 print rounded (``51.43``), so a value typed back from planhrc's
+        output must name the exact orientation it was printed from.
+        """
         angle = normalize(to_angle(value))
-        for i, a in enumerate(self.angles):
-            if a == angle:
-                return i
+        exact = self._exact.get(angle)
+        if exact is not None:
+            return exact
+        i, d = self.nearest(float(angle))
+        if d <= self.tolerance:
+            return i
         raise OrientationError(
             f"angle {format_angle(to_angle(value))} is not in the orientation set O = "
-            f"{self.describe()}"
+            f"{self.describe()} (nor within {self.tolerance:g}° of a value of it)"
         )
+
+    @cached_property
+    def _exact(self) -> dict[Fraction, int]:
+        return {a: i for i, a in enumerate(self.angles)}
+
+    @property
+    def tolerance(self) -> float:
+        """How far (degrees) a typed angle may be from a value of O and still name it."""
+        gaps = [float(b - a) for a, b in zip(self.angles, self.angles[1:], strict=False)]
+        return min(MATCH_TOLERANCE, min(gaps) / 4)
 
     def nearest(self, value: float) -> tuple[int, float]:
         """The index of the value of O nearest to a (continuous) angle and the distance in degrees."""

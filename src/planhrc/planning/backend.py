@@ -167,6 +167,8 @@ def available_planners() -> dict[str, str]:
 
 def get_planner(name: str) -> PlannerBackend:
     """The backend of a name, a portfolio ``a,b`` or a ``command:`` template (see the registry)."""
+    if name.strip() == "builtin":  # without importing every external backend
+        return BuiltinPlanner()
     from planhrc.planners.registry import get_planner as lookup
 
     return lookup(name)
