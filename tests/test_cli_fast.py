@@ -80,7 +80,7 @@ def test_a_closed_pipe_ends_quietly() -> None:
 def test_an_angle_typed_as_printed_is_the_orientation_it_was_printed_from() -> None:
     o = OrientationSet.uniform(7)
     assert o.index("51.43") == 1 and o.index("102.857") == 2 and o.index("-51.43") == 6
-    with pytest.raises(OrientationError, match="nor within 0.01°"):
+    with pytest.raises(OrientationError, match=r"nor within 0\.01°"):
         o.index("51.4")
     fine = OrientationSet.uniform(72000)  # 0.005° apart: a quarter gap is the bound
     assert fine.tolerance == pytest.approx(0.00125)
