@@ -156,6 +156,8 @@ def physical_verdict(encoding: Encoding, res: PlanResult) -> PlanResult:
     if not res.has_plan or res.physical is not None:
         return res
     task = encoding.task
+    if task is None:
+        return res
     if task.geometry is None:
         if task.object.anchored and task.moves.has_upstream:
             return dataclasses.replace(res, physical=Physical(False))

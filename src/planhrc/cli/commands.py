@@ -89,16 +89,17 @@ def _run(encoding: Encoding, args: argparse.Namespace, console: Console) -> int:
     if args.out is not None:
         write_outputs(args.out, result, encoding)
     picture = getattr(args, "picture", None)
-    if picture is not None and result.has_plan:
+    task = encoding.task
+    if picture is not None and result.has_plan and task is not None:
         from planhrc.viz.storyboard import draw_storyboard
 
-        states = replay(encoding.task.initial, result.plan)
+        states = replay(task.initial, result.plan)
         draw_storyboard(
             states,
             [None, *result.plan],
             picture,
-            title=encoding.task.goal.describe(),
-            geometry=encoding.task.geometry,
+            title=task.goal.describe(),
+            geometry=task.geometry,
         )
     if args.json:
         print_json(result_json(result, encoding))
@@ -116,6 +117,6 @@ def cmd_plan(args: argparse.Namespace, console: Console) -> int:
 
 def cmd_solve(args: argparse.Namespace, console: Console) -> int:
     """``planhrc solve DOMAIN PROBLEM``."""
-    from planhrc.pddl.published import load_encoding
+    from planhrc.pddl.reading import load_any
 
-    return _run(load_encoding(args.domain, args.problem), args, console)
+    return _run(load_any(args.domain, args.problem), args, console)

@@ -17,7 +17,7 @@ if TYPE_CHECKING:
 
 def result_json(result: PlanResult, encoding: Encoding) -> dict[str, Any]:
     """The JSON object of ``plan --json`` and ``solve --json``."""
-    steps = [
+    steps: list[dict[str, Any]] = [
         {
             "joint": r.joint,
             "direction": r.direction.value,
@@ -26,6 +26,8 @@ def result_json(result: PlanResult, encoding: Encoding) -> dict[str, Any]:
         }
         for r, a in zip(result.plan, result.actions, strict=True)
     ]
+    if encoding.task is None:  # any PDDL: the plan in the file's own actions
+        steps = [{"pddl": str(a)} for a in result.actions]
     return {
         "status": result.status.value,
         "planner": result.planner,
@@ -38,7 +40,9 @@ def result_json(result: PlanResult, encoding: Encoding) -> dict[str, Any]:
         "cpu_s": round(result.cpu_s, 6),
         "reason": result.reason,
         "encoding": encoding.kind,
-        "quality": plan_quality(result.plan).as_dict() if result.has_plan else None,
+        "quality": plan_quality(result.plan).as_dict()
+        if result.has_plan and encoding.task is not None
+        else None,
         "plan": steps,
     }
 
@@ -66,6 +70,9 @@ def print_json(data: dict[str, Any]) -> None:
 def print_human(result: PlanResult, encoding: Encoding, console: Console) -> None:
     """A table of steps and a one-line summary."""
     task = encoding.task
+    if task is None:
+        _print_pddl(result, encoding, console)
+        return
     console.print(
         f"[bold]{task.name}[/]: {task.object.n} links, |O| = {task.object.orientations.size}, "
         f"{encoding.kind}, initial {task.initial.describe()} → goal {task.goal.describe()}"
@@ -101,6 +108,26 @@ def _physical_text(result: PlanResult) -> str:
     if ph.feasible:
         return "; [green]physically feasible[/]"
     return f"; [red]physically INFEASIBLE[/] ({ph.describe()})"
+
+
+_VERDICT = {True: "[green]VAL: valid[/]", False: "[red]VAL: INVALID[/]", None: "VAL: no verdict"}
+
+
+def _print_pddl(result: PlanResult, encoding: Encoding, console: Console) -> None:
+    """A plan for PDDL that states no articulated object: its steps as the file writes them."""
+    from rich.markup import escape
+
+    console.print(f"[bold]{encoding.kind}[/]: {escape(encoding.unsupported)}")
+    if not result.has_plan:
+        console.print(f"[yellow]{result.status.value}[/] ({result.planner}): {result.reason}")
+        return
+    for i, a in enumerate(result.actions, start=1):
+        console.print(f"{i:>4} {escape(str(a))}")
+    console.print(
+        f"{result.status.value} by {result.planner}: {result.length} steps, "
+        f"{result.time_s * 1000:.2f} ms; {_VERDICT[result.valid]}"
+        + (f" ({escape(result.validation.note)})" if result.validation.note else "")
+    )
 
 
 def write_outputs(out: Path, result: PlanResult, encoding: Encoding) -> None:

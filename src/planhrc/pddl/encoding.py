@@ -11,17 +11,26 @@ from planhrc.planning.task import PlanningTask
 
 @dataclass(frozen=True)
 class Encoding:
-    """What a planner is given (domain, problem) and how its plan maps back to rotations."""
+    """What a planner is given (domain, problem) and how its plan maps back to rotations.
 
-    task: PlanningTask
+    Any PDDL pair is an encoding; ``task`` and ``vocabulary`` are None when the files do not
+    state an articulated-object task (``unsupported`` then says why), and plans stay ground
+    actions in the file's own names.
+    """
+
+    task: PlanningTask | None
     domain: str
     problem: str
-    vocabulary: Vocabulary
+    vocabulary: Vocabulary | None
     kind: str = "native"
+    unsupported: str = ""
+    trivial: bool | None = None  # does the goal hold initially (None: ask the task)
 
     def goal_holds_initially(self) -> bool:
-        """True when the empty plan solves the task."""
-        return self.task.goal.satisfied_by(self.task.initial)
+        """True when the empty plan solves the task (or that cannot be decided from the files)."""
+        if self.task is not None:
+            return self.task.goal.satisfied_by(self.task.initial)
+        return self.trivial is not False
 
     @classmethod
     def native(cls, task: PlanningTask) -> Encoding:

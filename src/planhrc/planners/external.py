@@ -170,7 +170,8 @@ def interpret_run(
     try:
         parsed = parse_plan(text, source=f"{name} plan")
         actions = tuple(GroundAction((rename or {}).get(a.name, a.name), a.args) for a in parsed)
-        plan = tuple(encoding.vocabulary.interpret(a) for a in actions)
+        vocabulary = encoding.vocabulary
+        plan = () if vocabulary is None else tuple(vocabulary.interpret(a) for a in actions)
     except PlanhrcError as exc:  # not a plan of this domain: bad syntax, action or joint
         reason = f"unreadable plan: {exc}"
         return PlanResult(

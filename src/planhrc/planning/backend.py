@@ -46,9 +46,8 @@ class Capabilities:
 
     def unsupported(self, encoding: Encoding) -> str | None:
         """Why the backend cannot take this encoding, or None when it can."""
-        formulation = encoding.task.formulation
-        if formulation not in self.formulations:
-            return f"the {formulation.value} formulation is not supported"
+        if encoding.task is not None and encoding.task.formulation not in self.formulations:
+            return f"the {encoding.task.formulation.value} formulation is not supported"
         if not self.published and encoding.kind.startswith("published"):
             return "published PDDL vocabularies are not supported"
         match = _REQUIREMENTS.search(encoding.domain)
@@ -89,10 +88,13 @@ class BuiltinPlanner:
     def solve(self, encoding: Encoding, timeout_s: float) -> PlanResult:
         """The optimal plan written in the encoding's vocabulary (feasible when the task is
         physical: the shortest plan whose every state and motion is free of contacts)."""
-        if encoding.task.geometry is not None:
+        task, vocabulary = encoding.task, encoding.vocabulary
+        if task is None or vocabulary is None:  # PDDL that does not state an articulated object
+            return PlanResult(Status.UNSUPPORTED, self.name, reason=encoding.unsupported)
+        if task.geometry is not None:
             return _solve_feasible(self.name, encoding, timeout_s)
         start, cpu0 = time.perf_counter(), time.process_time()
-        outcome = plan_exact(encoding.task)
+        outcome = plan_exact(task)
         elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu0
         if outcome.plan is None:
             return PlanResult(
@@ -103,7 +105,7 @@ class BuiltinPlanner:
                 cpu_s=cpu,
                 reason=outcome.reason,
             )
-        actions = render_plan(encoding.vocabulary, encoding.task.initial, outcome.plan)
+        actions = render_plan(vocabulary, task.initial, outcome.plan)
         return PlanResult(
             Status.SOLVED_OPTIMALLY,
             self.name,
@@ -117,8 +119,8 @@ class BuiltinPlanner:
 
 def _solve_feasible(name: str, encoding: Encoding, timeout_s: float) -> PlanResult:
     """The built-in planner on a physical task: :func:`planhrc.planning.feasible.plan_feasible`."""
-    task = encoding.task
-    assert task.geometry is not None
+    task, vocabulary = encoding.task, encoding.vocabulary
+    assert task is not None and vocabulary is not None and task.geometry is not None
     start, cpu0 = time.perf_counter(), time.process_time()
     out = plan_feasible(task, Feasibility(task.object, task.geometry), timeout_s)
     elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu0
@@ -136,7 +138,7 @@ def _solve_feasible(name: str, encoding: Encoding, timeout_s: float) -> PlanResu
         out.relaxed_feasible,
     )
     plan = out.plan or ()
-    actions = render_plan(encoding.vocabulary, task.initial, plan) if out.plan else ()
+    actions = render_plan(vocabulary, task.initial, plan) if out.plan else ()
     return PlanResult(
         status,
         name,

@@ -80,8 +80,8 @@ class PlanResult:
 
     @property
     def length(self) -> int | None:
-        """Number of steps, or None without a plan."""
-        return len(self.plan) if self.has_plan else None
+        """Number of steps (ground actions for PDDL that states no object), or None without a plan."""
+        return max(len(self.plan), len(self.actions)) if self.has_plan else None
 
     @property
     def feasible(self) -> bool | None:

@@ -38,7 +38,7 @@ def judge_physically(encoding: Encoding, result: PlanResult) -> PlanResult:
     """Attach the physical verdict to a plan of a physical task: every planner's plan is replayed
     through the contact tests, since PDDL cannot express the geometry (SPEC §8)."""
     task = encoding.task
-    if task.geometry is None or result.physical is not None:
+    if task is None or task.geometry is None or result.physical is not None:
         return result
     try:
         check = check_plan(Feasibility(task.object, task.geometry), task.initial, result.plan)
