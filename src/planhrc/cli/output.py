@@ -17,17 +17,19 @@ if TYPE_CHECKING:
 
 def result_json(result: PlanResult, encoding: Encoding) -> dict[str, Any]:
     """The JSON object of ``plan --json`` and ``solve --json``."""
-    steps: list[dict[str, Any]] = [
-        {
-            "joint": r.joint,
-            "direction": r.direction.value,
-            "moving": r.moving.value,
-            "pddl": str(a),
-        }
-        for r, a in zip(result.plan, result.actions, strict=True)
-    ]
+    steps: list[dict[str, Any]]
     if encoding.task is None:  # any PDDL: the plan in the file's own actions
         steps = [{"pddl": str(a)} for a in result.actions]
+    else:
+        steps = [
+            {
+                "joint": r.joint,
+                "direction": r.direction.value,
+                "moving": r.moving.value,
+                "pddl": str(a),
+            }
+            for r, a in zip(result.plan, result.actions, strict=True)
+        ]
     return {
         "status": result.status.value,
         "planner": result.planner,

@@ -92,8 +92,8 @@ def check_pddl(
     domain_text: str, domain_path: str, problem_text: str, problem_path: str
 ) -> CheckedPDDL:
     """Parse and check a domain and problem; raises PDDLError naming the file and line."""
-    dom = parse_sexpr(domain_text, domain_path)
-    prob = parse_sexpr(problem_text, problem_path)
+    dom = parse_sexpr(domain_text, domain_path, "domain")
+    prob = parse_sexpr(problem_text, problem_path, "problem")
     name = _name_of(dom, "domain", domain_path)
     _name_of(prob, "problem", problem_path)
     for root, path in ((dom, domain_path), (prob, problem_path)):

@@ -53,8 +53,9 @@ class SList:
 Node = Atom | SList
 
 
-def parse_sexpr(text: str, source: str) -> SList:
+def parse_sexpr(text: str, source: str, what: str = "file") -> SList:
     """The one top-level list of a PDDL file; raises PDDLError naming the file and line."""
+    bad = f"malformed PDDL {what}"
     stack: list[tuple[list[Node], int, int]] = []
     top: list[SList] = []
     line, i, n = 1, 0, len(text)
@@ -70,7 +71,7 @@ def parse_sexpr(text: str, source: str) -> SList:
             stack.append(([], line, i))
         elif c == ")":
             if not stack:
-                raise PDDLError(f"{source}:{line}: unbalanced ')'")
+                raise PDDLError(f"{source}:{line}: {bad}: unbalanced ')'")
             items, first, start = stack.pop()
             node = SList(tuple(items), first, start, i + 1)
             if stack:
@@ -82,15 +83,15 @@ def parse_sexpr(text: str, source: str) -> SList:
             while j < n and not text[j].isspace() and text[j] not in "();":
                 j += 1
             if not stack:
-                raise PDDLError(f"{source}:{line}: {text[i:j]!r} outside the (define ...)")
+                raise PDDLError(f"{source}:{line}: {bad}: {text[i:j]!r} outside the (define ...)")
             stack[-1][0].append(Atom(text[i:j].lower(), line))
             i = j
             continue
         i += 1
     if stack:
-        raise PDDLError(f"{source}:{stack[-1][1]}: '(' is never closed")
+        raise PDDLError(f"{source}:{stack[-1][1]}: {bad}: '(' is never closed")
     if len(top) != 1 or top[0].head != "define":
-        raise PDDLError(f"{source}: expected one (define ...), found {len(top)} top-level lists")
+        raise PDDLError(f"{source}: {bad}: expected one (define ...), found {len(top)} lists")
     return top[0]
 
 
