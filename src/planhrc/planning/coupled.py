@@ -12,13 +12,17 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from planhrc.model.orientations import JointRange
 from planhrc.planning.exact import Targets, own_steps, signed_min
 from planhrc.planning.minplus import (
     INF,
+    BoundedRecord,
     Choices,
     CircularRecord,
     Kernel,
+    backtrack_bounded,
     backtrack_circular,
+    fold_bounded,
     fold_downstream,
     fold_upstream,
     joint_choices,
@@ -50,7 +54,9 @@ def solve_coupled(task: PlanningTask, targets: Targets) -> dict[int, tuple[int, 
     s_mod = base_circular or not up_any
     dp = np.full((g_dim, s_dim), INF)
     dp[0, s_off] = 0.0
-    trace: list[tuple[int, Choices | Kernel | CircularRecord, npt.NDArray[np.int64], bool]] = []
+    trace: list[
+        tuple[int, Choices | Kernel | CircularRecord | BoundedRecord, npt.NDArray[np.int64], bool]
+    ] = []
     fixed: dict[int, int] = {}  # joints whose steps do not depend on the others: k -> d_k
     none = np.zeros((1, 1), dtype=np.int64)
     gi = np.arange(g_dim)[:, None]
@@ -86,11 +92,26 @@ def solve_coupled(task: PlanningTask, targets: Targets) -> dict[int, tuple[int, 
             dp, reset = _reset(dp, k, targets)
             trace.append((k, record, none, reset))
             continue
+        if in_group and _is_arc(rng, m):
+            arc = BoundedRecord(
+                dp.astype(np.float32),
+                rng.positions[0],
+                rng.size,
+                rng.position(rel[k - 1]),
+                len(us) > 1,
+                may,
+            )
+            dp = fold_bounded(dp, arc, s_mod)
+            dp, reset = _reset(dp, k, targets)
+            trace.append((k, arc, none, reset))
+            continue
         if not in_group:  # an upstream joint whose final angle is its own affair
             d_arr, cost = kernel(rng, rel[k - 1], tgt, us, may, m)
-            cand = np.where(ok_u[None], dp[:, src_u] + cost[None, None, :], INF)
-            best = np.argmin(cand, axis=2)
-            dp = np.take_along_axis(cand, best[:, :, None], axis=2)[:, :, 0]
+            cand = dp[:, src_u] + cost
+            if not s_mod:
+                cand[:, ~ok_u] = INF
+            best = cand.argmin(axis=2)
+            dp = cand.min(axis=2)
             trace.append((k, Kernel(u_all, d_arr, best), best, False))
             continue
         finals = [tgt] if tgt is not None else list(rng.positions)
@@ -109,8 +130,8 @@ def solve_coupled(task: PlanningTask, targets: Targets) -> dict[int, tuple[int, 
             src_s = np.clip(src_s, 0, s_dim - 1)
         cand = dp[src_g[:, None, :], src_s[None, :, :]] + cost[None, None, :]
         cand = np.where(ok[None, :, :], cand, INF)
-        best = np.argmin(cand, axis=2)
-        dp = np.take_along_axis(cand, best[:, :, None], axis=2)[:, :, 0]
+        best = cand.argmin(axis=2)
+        dp = cand.min(axis=2)
         dp, reset = _reset(dp, k, targets)
         trace.append((k, choices, best, reset))
 
@@ -126,7 +147,11 @@ def solve_coupled(task: PlanningTask, targets: Targets) -> dict[int, tuple[int, 
     for k, rec, best, reset in reversed(trace):
         if reset:
             g = targets.group_target[targets.group_of[k - 1]]
-        if isinstance(rec, CircularRecord):
+        if isinstance(rec, BoundedRecord):
+            d_k, u, reached = backtrack_bounded(rec, g, s, s_mod)
+            counts[k] = (d_k, u)
+            g = (g - reached) % g_dim
+        elif isinstance(rec, CircularRecord):
             d_res, u = backtrack_circular(rec, g, s, s_mod, m)
             h = (g - rec.current - d_res) % g_dim
             counts[k] = (signed_min(d_res, m), u)
@@ -181,6 +206,13 @@ def _best_base(
             if steps is not None and dp[g, s] + abs(steps) < best_total:
                 best_total, best = dp[g, s] + abs(steps), ((g, s), steps)
     return best
+
+
+def _is_arc(rng: JointRange, m: int) -> bool:
+    """True when a bounded range is an arc of the ring O: position x is (first + x) mod |O|."""
+    return not rng.circular and all(
+        p == (rng.positions[0] + x) % m for x, p in enumerate(rng.positions)
+    )
 
 
 def _reset(

@@ -8,6 +8,7 @@ instead of the size² table a direct minimisation would build.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import numpy.typing as npt
@@ -18,39 +19,55 @@ Array = npt.NDArray[np.float64]
 INF = np.inf
 
 
+def _ramp(n: int, ndim: int, axis: int) -> Array:
+    shape = [1] * ndim
+    shape[axis] = n
+    return np.arange(n, dtype=np.float64).reshape(shape)
+
+
 def distance_transform(a: Array, axis: int = -1) -> Array:
     """out[..., i, ...] = min_j a[..., j, ...] + |i − j| along one axis."""
-    x = np.moveaxis(a, axis, -1)
-    idx = np.arange(x.shape[-1], dtype=np.float64)
-    forward = np.minimum.accumulate(x - idx, axis=-1) + idx
-    backward = (np.minimum.accumulate((x + idx)[..., ::-1], axis=-1))[..., ::-1] - idx
-    return np.moveaxis(np.minimum(forward, backward), -1, axis)
+    idx = _ramp(a.shape[axis], a.ndim, axis)
+    forward = np.minimum.accumulate(a - idx, axis=axis) + idx
+    backward = np.flip(np.minimum.accumulate(np.flip(a + idx, axis), axis=axis), axis) - idx
+    out: Array = np.minimum(forward, backward)
+    return out
 
 
 def circular_distance_transform(a: Array, axis: int = -1) -> Array:
-    """out[i] = min_j a[j] + min(|i − j| mod m, m − |i − j| mod m) along one axis of length m."""
-    x = np.moveaxis(a, axis, -1)
-    m = x.shape[-1]
-    tiled = np.concatenate([x, x, x], axis=-1)
-    out = distance_transform(tiled)[..., m : 2 * m]
-    return np.moveaxis(out, -1, axis)
+    """out[i] = min_j a[j] + min(|i − j| mod m, m − |i − j| mod m) along one axis of length m.
+
+    On the axis laid out twice, a forward pass ending in the second copy and a backward pass
+    starting in the first each see every cell at every distance below m.
+    """
+    m = a.shape[axis]
+    twice = np.concatenate([a, a], axis=axis)
+    idx = _ramp(2 * m, a.ndim, axis)
+    forward = np.minimum.accumulate(twice - idx, axis=axis) + idx
+    backward = np.flip(np.minimum.accumulate(np.flip(twice + idx, axis), axis=axis), axis) - idx
+    late = np.take(forward, np.arange(m, 2 * m), axis=axis)
+    early = np.take(backward, np.arange(m), axis=axis)
+    out: Array = np.minimum(late, early)
+    return out
+
+
+@lru_cache(maxsize=8)
+def _diagonal_index(g_dim: int, s_dim: int, inverse: bool) -> npt.NDArray[np.intp]:
+    rows = np.arange(g_dim)[:, None]
+    cols = np.arange(s_dim)[None, :]
+    src = (rows + cols) % g_dim if inverse else (rows - cols) % g_dim
+    return src * s_dim + cols
 
 
 def gather_antidiagonals(a: Array) -> Array:
     """d[q, s] = a[(q − s) mod G, s]: each row of the result is one anti-diagonal of ``a``."""
-    g_dim, s_dim = a.shape
-    q = np.arange(g_dim)[:, None]
-    s = np.arange(s_dim)[None, :]
-    out: Array = a[(q - s) % g_dim, s]
+    out: Array = a.ravel()[_diagonal_index(*a.shape, False)]
     return out
 
 
 def scatter_antidiagonals(d: Array) -> Array:
     """The inverse view: a[h, s] = d[(h + s) mod G, s]."""
-    g_dim, s_dim = d.shape
-    h = np.arange(g_dim)[:, None]
-    s = np.arange(s_dim)[None, :]
-    out: Array = d[(h + s) % g_dim, s]
+    out: Array = d.ravel()[_diagonal_index(*d.shape, True)]
     return out
 
 
@@ -180,3 +197,77 @@ def backtrack_circular(rec: CircularRecord, g: int, s: int, s_mod: bool, m: int)
         src = np.clip(src, 0, s_dim - 1)
     vals = np.where(ok, rec.before[(h + us) % g_dim, src] + np.abs(us), np.inf)
     return d_res, int(us[int(np.argmin(vals))])
+
+
+@dataclass(frozen=True)
+class BoundedRecord:
+    """Backtracking record of a bounded joint inside an absolute group: its arc and table."""
+
+    before: npt.NDArray[np.float32]
+    lo: int  # the arc's first orientation index: position x is (lo + x) mod |O|
+    size: int
+    place: int  # the joint's current position x_c on the arc
+    upstream: bool
+    may_down: bool
+
+
+def _shift(a: Array, by: int, s_mod: bool) -> Array:
+    """out[:, s] = a[:, s + by] (circular, or inf beyond the window)."""
+    if s_mod:
+        return np.roll(a, -by, axis=1)
+    out = np.full_like(a, INF)
+    n = a.shape[1]
+    if abs(by) >= n:
+        return out
+    if by >= 0:
+        out[:, : n - by] = a[:, by:]
+    else:
+        out[:, -by:] = a[:, : n + by]
+    return out
+
+
+def fold_bounded(dp: Array, rec: BoundedRecord, s_mod: bool) -> Array:
+    """new[g, s] = min_{x, u} dp[g − (lo + x), s − u] + |x − x_c + u| + |u| over the arc.
+
+    For a = x − x_c the kernel |u| + |u + a| is |a| plus twice the distance of u from the
+    interval between 0 and −a: a window minimum (grown by one cell per x) then a slope-2
+    distance transform, instead of the |arc| × |u| table per cell.
+    """
+    m = dp.shape[0]
+    dt = circular_distance_transform if s_mod else distance_transform
+    best = np.full_like(dp, INF)
+    for direction in (1, -1):
+        window = dp.copy()
+        for step in range(0 if direction > 0 else 1, rec.size):
+            x = rec.place + direction * step
+            if not 0 <= x < rec.size:
+                break
+            a = x - rec.place
+            if step:
+                window = np.minimum(window, _shift(dp, a, s_mod))  # u = −a joins the interval
+            if not rec.upstream:
+                if a and not rec.may_down:
+                    continue
+                here = dp + abs(a)
+            elif not rec.may_down:
+                here = _shift(dp, a, s_mod) + abs(a)  # d = 0: u = −a exactly
+            else:
+                here = 2 * dt(window / 2, axis=1) + abs(a)
+            best = np.minimum(best, np.roll(here, (rec.lo + x) % m, axis=0))
+    return best
+
+
+def backtrack_bounded(rec: BoundedRecord, g: int, s: int, s_mod: bool) -> tuple[int, int, int]:
+    """The (downstream steps, upstream count, orientation reached) that give cell (g, s)."""
+    g_dim, s_dim = rec.before.shape
+    xs = np.arange(rec.size)[:, None]
+    span = (g_dim - 1 if s_mod else s_dim - 1) if rec.upstream else 0
+    us = np.arange(-span, span + 1)[None, :]
+    d = xs - rec.place + us
+    src = s - us
+    ok = np.ones(src.shape, dtype=bool) if s_mod else (src >= 0) & (src < s_dim)
+    src = src % s_dim if s_mod else np.clip(src, 0, s_dim - 1)
+    cost = rec.before[(g - rec.lo - xs) % g_dim, src] + np.abs(d) + np.abs(us)
+    cost = np.where(ok & ((d == 0) | rec.may_down), cost, INF)
+    i, j = np.unravel_index(int(np.argmin(cost)), cost.shape)
+    return int(d[i, j]), int(us[0, j]), (rec.lo + int(i)) % g_dim
