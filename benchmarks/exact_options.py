@@ -1,6 +1,9 @@
-"""Time the exact planner at 20 links × 12 orientations for every option (prints a table).
+"""Time the exact planner for every option at one size (prints a table of medians).
 
-Run: .venv/bin/python benchmarks/exact_options.py [--tasks 30] [--seed 1]
+Run: .venv/bin/python benchmarks/exact_options.py [--links 200] [--orientations 72] [--tasks 30]
+
+``plan`` is ``plan_exact`` alone (the ``time_s`` that ``planhrc plan`` reports); ``+actions``
+adds writing every step as a ground action of the generated domain.
 """
 
 from __future__ import annotations
@@ -11,66 +14,40 @@ import random
 import statistics
 import time
 
-from planhrc.model.articulated import ArticulatedObject
-from planhrc.model.configuration import Configuration, Frame, Goal
-from planhrc.model.orientations import JointLimits, OrientationSet
-from planhrc.model.rotation import MotionModel
+from planhrc.bench.scale import OPTIONS, random_task
+from planhrc.pddl.actions import render_plan
+from planhrc.pddl.native import NativeVocabulary
 from planhrc.planning.exact import plan_exact
-from planhrc.planning.task import Formulation, PlanningTask
-
-CASES = [
-    # upstream, frame, partial, anchored, bounded
-    (False, Frame.RELATIVE, False, False, False),
-    (True, Frame.RELATIVE, False, False, False),
-    (True, Frame.RELATIVE, True, False, False),
-    (False, Frame.ABSOLUTE, False, False, False),
-    (True, Frame.ABSOLUTE, False, False, False),
-    (True, Frame.ABSOLUTE, True, False, False),
-    (True, Frame.ABSOLUTE, True, True, True),
-    (False, Frame.RELATIVE, True, True, True),
-]
-
-
-def _task(
-    rng: random.Random, up: bool, frame: Frame, partial: bool, anchored: bool, bounded: bool
-) -> PlanningTask:
-    o = OrientationSet.uniform(12)
-    limits = [None] + [JointLimits.parse("-90:90")] * 19 if bounded else None
-    obj = ArticulatedObject.chain(20, o, anchored=anchored, limits=limits)
-    init = [rng.choice(r.positions) for r in obj.ranges]
-    goal = [rng.choice(r.positions) for r in obj.ranges]
-    if not up and not anchored:
-        goal[0] = init[0]
-    c = Configuration(obj, Frame.RELATIVE, tuple(init))
-    g = Goal(obj, Frame.RELATIVE, tuple(goal))
-    if frame is Frame.ABSOLUTE:
-        c, g = c.to(Frame.ABSOLUTE), g.to(Frame.ABSOLUTE)
-    if partial:
-        g = Goal(obj, g.frame, tuple(t if k % 3 == 0 else None for k, t in enumerate(g.targets)))
-    f = Formulation.ABSOLUTE if frame is Frame.ABSOLUTE else Formulation.RELATIVE
-    return PlanningTask(obj, c, g, f, MotionModel.for_object(obj, upstream=up))
 
 
 def main() -> None:
     """Print median and max milliseconds per option combination."""
     ap = argparse.ArgumentParser()
+    ap.add_argument("--links", type=int, default=20)
+    ap.add_argument("--orientations", type=int, default=12)
     ap.add_argument("--tasks", type=int, default=30)
     ap.add_argument("--seed", type=int, default=1)
     args = ap.parse_args()
     rng = random.Random(args.seed)
     print(f"{platform.processor() or platform.machine()}, Python {platform.python_version()}")
-    print("upstream frame    partial anchored bounded | median ms   max ms")
-    for case in CASES:
-        times = []
+    print(f"{args.links} links x {args.orientations} orientations, {args.tasks} random tasks")
+    print(f"{'option':32} | plan median ms   max ms | +actions median ms | steps")
+    plan_exact(random_task(rng, 3, args.orientations, OPTIONS[-3]))  # imports numpy once
+    for opt in OPTIONS:
+        plan_ms, total_ms, steps = [], [], []
         for _ in range(args.tasks):
-            task = _task(rng, *case)
+            task = random_task(rng, args.links, args.orientations, opt)
             t0 = time.perf_counter()
-            plan_exact(task)
-            times.append((time.perf_counter() - t0) * 1000)
-        up, frame, partial, anchored, bounded = case
+            out = plan_exact(task)
+            t1 = time.perf_counter()
+            render_plan(NativeVocabulary(task), task.initial, out.plan or ())
+            t2 = time.perf_counter()
+            plan_ms.append((t1 - t0) * 1000)
+            total_ms.append((t2 - t0) * 1000)
+            steps.append(len(out.plan or ()))
         print(
-            f"{up!s:8} {frame.value:9} {partial!s:7} {anchored!s:8} {bounded!s:7} | "
-            f"{statistics.median(times):9.2f} {max(times):8.2f}"
+            f"{opt.label:32} | {statistics.median(plan_ms):11.2f} {max(plan_ms):8.2f} | "
+            f"{statistics.median(total_ms):18.2f} | {statistics.median(steps):5.0f}"
         )
 
 

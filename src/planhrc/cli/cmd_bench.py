@@ -17,6 +17,8 @@ from planhrc.errors import InvalidValueError
 from planhrc.planning.backend import PlannerBackend, get_planner
 from planhrc.planning.task import Formulation
 
+DEFAULT_SCALE = (10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000)
+
 
 def register(sub: Any) -> None:
     """Add the ``bench`` and ``planners`` subcommands."""
@@ -48,6 +50,17 @@ def register(sub: Any) -> None:
     p.add_argument("--plots", type=Path, help="chart directory (default: next to the CSV)")
     p.add_argument("--no-plots", action="store_true", help="do not draw charts")
     p.add_argument("--markdown", type=Path, help="also write the summary as a Markdown table")
+    p.add_argument(
+        "--scale",
+        nargs="?",
+        type=int_range,
+        const=list(DEFAULT_SCALE),
+        metavar="LINKS",
+        help="instead: the built-in planner's time against links, every option, log-log chart "
+        "(default 10,20,50,...,10000)",
+    )
+    p.add_argument("--scale-orientations", type=int, default=72, help="|O| of --scale (72)")
+    p.add_argument("--scale-tasks", type=int, default=5, help="random tasks per size (5)")
     p.set_defaults(run=cmd_bench)
     q = sub.add_parser("planners", help="list planner backends and whether they are available")
     q.set_defaults(run=cmd_planners)
@@ -88,6 +101,8 @@ def _backends(names: list[str], console: Console) -> dict[str, PlannerBackend]:
 
 def cmd_bench(args: argparse.Namespace, console: Console) -> int:
     """``planhrc bench``: run (or resume) the protocol, then summarise and chart it."""
+    if args.scale is not None:
+        return _cmd_scale(args, console)
     from planhrc.bench.runner import BenchConfig, Job, Row, run_bench
     from planhrc.bench.summary import markdown_table, summaries
 
@@ -145,6 +160,45 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
         out = args.plots if args.plots is not None else args.csv.parent
         paths = draw_all(rows, items, out)
         console.print(f"charts: {out} ({len(paths)} PNG)")
+    return 0
+
+
+def _cmd_scale(args: argparse.Namespace, console: Console) -> int:
+    """``planhrc bench --scale``: time and memory of the built-in planner as links grow."""
+    import csv
+    import dataclasses
+    import platform
+
+    from planhrc.bench.scale import ScaleRow, scale_chart, scale_series
+
+    if args.scale_orientations < 3 or args.scale_tasks < 1 or not args.scale:
+        raise InvalidValueError(
+            "--scale needs links, --scale-orientations >= 3, --scale-tasks >= 1"
+        )
+    table = Table("option", "links", "plan ms", "plan+actions ms", "steps", "peak MB")
+
+    def show(r: ScaleRow) -> None:
+        cells = ["skipped (over budget)"] if r.skipped else [
+            f"{r.plan_ms:.2f}", f"{r.total_ms:.2f}", f"{r.steps:.0f}", f"{r.peak_mb:.1f}"
+        ]  # fmt: skip
+        console.print(f"{r.option:28} {r.links:6} " + "  ".join(cells))
+        table.add_row(r.option, str(r.links), *cells)
+
+    console.print(
+        f"{platform.processor() or platform.machine()}, Python {platform.python_version()}, "
+        f"|O| = {args.scale_orientations}, median of {args.scale_tasks} tasks"
+    )
+    rows = scale_series(args.scale, args.scale_orientations, args.scale_tasks, args.seed,
+                        progress=show)  # fmt: skip
+    out = args.plots if args.plots is not None else args.csv.parent
+    out.mkdir(parents=True, exist_ok=True)
+    with (out / "scale.csv").open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=[f.name for f in dataclasses.fields(ScaleRow)])
+        writer.writeheader()
+        writer.writerows(dataclasses.asdict(r) for r in rows)
+    console.print(f"rows: {out / 'scale.csv'}")
+    if not args.no_plots:
+        console.print(f"chart: {scale_chart(rows, args.scale_orientations, out)}")
     return 0
 
 
