@@ -121,10 +121,22 @@ def can_apply(config: Configuration, rotation: Rotation) -> bool:
 
 
 def replay(config: Configuration, plan: Iterable[Rotation]) -> list[Configuration]:
-    """Every configuration along a plan, the initial one first (the expected states)."""
+    """Every configuration along a plan, the initial one first (the expected states).
+
+    Followed one joint at a time (:class:`planhrc.model.chain.ChainState`); for long plans on
+    long chains, :class:`planhrc.model.chain.ExpectedStates` keeps them in memory linear in
+    the plan instead.
+    """
+    from planhrc.model.chain import ChainState
+
+    cursor = ChainState(config)
     states = [config]
-    for r in plan:
-        states.append(apply_rotation(states[-1], r))
+    for i, r in enumerate(plan, start=1):
+        if not cursor.can_apply(r):
+            apply_rotation(states[-1], r)  # raises, naming the joint and its limit
+            raise AssertionError(f"step {i}: the cursor and apply_rotation disagree")
+        cursor.apply(r)
+        states.append(cursor.configuration(config.frame))
     return states
 
 

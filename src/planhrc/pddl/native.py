@@ -294,6 +294,10 @@ class NativeVocabulary:
         return [orientation_name(a) for a in self.task.object.orientations.angles]
 
     @cached_property
+    def _bounded(self) -> bool:
+        return self.task.object.bounded
+
+    @cached_property
     def _links(self) -> list[str]:
         return [link_name(k) for k in range(self.task.object.n + 1)]
 
@@ -328,12 +332,12 @@ class NativeVocabulary:
         if down:
             ak = state.absolute(k)
             args = [moving, held, jk, names[ak], names[(ak + sign) % m]]
-            if obj.bounded:
+            if self._bounded:
                 prev = names[state.absolute(k - 1)] if k >= 2 else names[0]
                 args += [joint_name(k - 1), prev]
             return GroundAction(name, tuple(args))
         args = [moving, held, jk]
-        if obj.bounded:
+        if self._bounded:
             am, a1 = state.absolute(k - 1), state.absolute(1)
             args += [joint_name(k - 1), "j1", "j0"]
             args += [names[am], names[(am + sign) % m], names[state.absolute(k)]]
