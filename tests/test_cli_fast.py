@@ -38,14 +38,18 @@ def test_the_subcommand_table_matches_what_the_modules_register() -> None:
     assert registered == cli.COMMAND_MODULES
 
 
-def test_plan_json_loads_neither_rich_nor_numpy_nor_the_other_subcommands() -> None:
+@pytest.mark.parametrize("physical", [False, True])
+def test_plan_json_loads_neither_rich_nor_numpy_nor_the_other_subcommands(physical: bool) -> None:
+    """The abstract model needs no numpy; the physical one (the default) needs it for geometry."""
+    extra = "" if physical else ", '--ignore-collisions'"
+    heavy = "'rich', 'cv2'" if physical else "'rich', 'numpy', 'cv2'"
     code = (
         "import sys, io, contextlib\n"
         "from planhrc.cli.main import main\n"
         "with contextlib.redirect_stdout(io.StringIO()):\n"
         "    main(['plan', '--links', '20', '--orientations', '12', '--init', ','.join(['0'] * 20),"
-        " '--goal', ','.join(['0'] + ['90'] * 19), '--no-validate', '--json'])\n"
-        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rich', 'numpy', 'cv2',"
+        f" '--goal', ','.join(['0'] + ['30'] * 19), '--no-validate', '--json'{extra}])\n"
+        f"print(sorted(m for m in sys.modules if m.split('.')[0] in ({heavy},"
         " 'owlready2', 'rclpy', 'jsonschema', 'matplotlib') or m.startswith('planhrc.cli.cmd_')"
         " or m.startswith('planhrc.execution') or m.startswith('planhrc.planners')))\n"
     )
@@ -64,6 +68,7 @@ def test_help_still_lists_every_subcommand(capsys: pytest.CaptureFixture[str]) -
 
 def test_a_closed_pipe_ends_quietly() -> None:
     argv = ["plan", "--links", "300", "--orientations", "72", "--no-validate", "--json"]
+    argv.append("--ignore-collisions")  # a half-turn of every joint folds flat back
     cmd = [sys.executable, "-m", "planhrc.cli.main", *argv, "--init", ZEROS_300]
     cmd += ["--goal", HALF_300]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)

@@ -9,7 +9,6 @@ from planhrc.cli.output import print_human, print_json, result_json, write_outpu
 from planhrc.errors import InvalidValueError
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
-from planhrc.model.geometry import Geometry
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel, replay
 from planhrc.pddl.encoding import Encoding
@@ -19,6 +18,8 @@ from planhrc.planning.task import Formulation, PlanningTask
 
 if TYPE_CHECKING:
     from rich.console import Console
+
+    from planhrc.model.geometry import Geometry
 
 
 def parse_limits(specs: list[str], n: int) -> list[JointLimits | None] | None:
@@ -75,6 +76,8 @@ def geometry_from_args(args: argparse.Namespace, n: int) -> Geometry | None:
     """The physical model the options ask for, or None with ``--ignore-collisions``."""
     if args.ignore_collisions:
         return None
+    from planhrc.model.geometry import Geometry
+
     fold = args.max_fold
     if fold is not None and not 0 <= fold < 180:
         raise InvalidValueError(f"--max-fold must be in [0, 180) degrees, got {fold}")

@@ -7,11 +7,9 @@ import time
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from planhrc.model.geometry import Feasibility
 from planhrc.pddl.actions import render_plan
 from planhrc.pddl.encoding import Encoding
 from planhrc.planning.exact import plan_exact
-from planhrc.planning.feasible import SearchStatus, plan_feasible
 from planhrc.planning.result import Physical, PlanResult, Status
 from planhrc.planning.task import Formulation
 
@@ -119,6 +117,9 @@ class BuiltinPlanner:
 
 def _solve_feasible(name: str, encoding: Encoding, timeout_s: float) -> PlanResult:
     """The built-in planner on a physical task: :func:`planhrc.planning.feasible.plan_feasible`."""
+    from planhrc.model.geometry import Feasibility
+    from planhrc.planning.feasible import SearchStatus, plan_feasible
+
     task, vocabulary = encoding.task, encoding.vocabulary
     assert task is not None and vocabulary is not None and task.geometry is not None
     start, cpu0 = time.perf_counter(), time.process_time()

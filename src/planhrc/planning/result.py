@@ -4,10 +4,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import TYPE_CHECKING
 
-from planhrc.model.geometry import Contact
 from planhrc.model.rotation import Rotation
 from planhrc.pddl.actions import GroundAction
+
+if TYPE_CHECKING:  # geometry needs numpy; the abstract model's command line must not pay for it
+    from planhrc.model.geometry import Contact
 
 
 class Status(StrEnum):

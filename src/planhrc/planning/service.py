@@ -5,10 +5,8 @@ from __future__ import annotations
 import dataclasses
 
 from planhrc.errors import ExternalToolError
-from planhrc.model.geometry import Feasibility
 from planhrc.pddl.encoding import Encoding
 from planhrc.planning.backend import PlannerBackend
-from planhrc.planning.feasible import check_plan
 from planhrc.planning.result import Physical, PlanResult, Validation
 from planhrc.planning.val import validate_plan
 
@@ -40,6 +38,9 @@ def judge_physically(encoding: Encoding, result: PlanResult) -> PlanResult:
     task = encoding.task
     if task is None or task.geometry is None or result.physical is not None:
         return result
+    from planhrc.model.geometry import Feasibility  # numpy: physical tasks only
+    from planhrc.planning.feasible import check_plan
+
     try:
         check = check_plan(Feasibility(task.object, task.geometry), task.initial, result.plan)
     except ValueError as exc:

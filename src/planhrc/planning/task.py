@@ -4,12 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import StrEnum
+from typing import TYPE_CHECKING
 
 from planhrc.errors import InvalidValueError, UnsupportedError
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal, require_group
-from planhrc.model.geometry import Geometry, require_physical
 from planhrc.model.rotation import MotionModel
+
+if TYPE_CHECKING:  # geometry needs numpy; the abstract model's command line must not pay for it
+    from planhrc.model.geometry import Geometry
 
 
 class Formulation(StrEnum):
@@ -47,6 +50,8 @@ class PlanningTask:
         if self.motion is None:
             object.__setattr__(self, "motion", MotionModel.for_object(self.object))
         if self.geometry is not None:
+            from planhrc.model.geometry import require_physical
+
             require_physical(self.object, self.moves)
         if self.formulation is Formulation.ABSOLUTE:
             require_group(self.object, "the absolute formulation")
