@@ -124,6 +124,7 @@ class CommandPlanner:
         translate = self.translate
 
         def reader(files: RunFiles, proc: ProcessResult) -> str | None:
+            """The plan the rule finds, in IPC lines."""
             text = base(files, proc)
             return text if text is None or translate is None else translate(text)
 
