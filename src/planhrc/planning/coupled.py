@@ -58,6 +58,7 @@ def solve_coupled(task: PlanningTask, targets: Targets) -> dict[int, tuple[int, 
         tuple[int, Choices | Kernel | CircularRecord | BoundedRecord, npt.NDArray[np.int64], bool]
     ] = []
     fixed: dict[int, int] = {}  # joints whose steps do not depend on the others: k -> d_k
+    kernels: dict[tuple[object, ...], tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]] = {}
     none = np.zeros((1, 1), dtype=np.int64)
     gi = np.arange(g_dim)[:, None]
     si = np.arange(s_dim)[:, None]
@@ -106,7 +107,14 @@ def solve_coupled(task: PlanningTask, targets: Targets) -> dict[int, tuple[int, 
             trace.append((k, arc, none, reset))
             continue
         if not in_group:  # an upstream joint whose final angle is its own affair
-            d_arr, cost = kernel(rng, rel[k - 1], tgt, us, may, m)
+            key = (
+                ("ring", None if tgt is None else (tgt - rel[k - 1]) % m, may)
+                if rng.circular
+                else ("arc", rng.positions, rel[k - 1], tgt, may)
+            )
+            if key not in kernels:  # circular joints share one kernel per target offset
+                kernels[key] = kernel(rng, rel[k - 1], tgt, us, may, m)
+            d_arr, cost = kernels[key]
             cand = dp[:, src_u] + cost
             if not s_mod:
                 cand[:, ~ok_u] = INF
