@@ -143,6 +143,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         handler = getattr(args, "run", None) or getattr(commands, f"cmd_{args.command}")
         code: int = handler(args, console)
+        sys.stdout.flush()  # a closed pipe shows here, inside the handler below, not at exit
         return code
     except PlanhrcError as exc:
         sys.stderr.write(f"planhrc {args.command}: error: {exc}\n")
