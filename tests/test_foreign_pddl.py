@@ -167,3 +167,30 @@ def test_front_end_refuses_with_file_and_line(
         capture_output=True, text=True, timeout=60, check=False,
     )  # fmt: skip
     assert res.returncode == 2 and message in res.stderr and res.stderr.count("\n") == 1
+
+
+def _snake_variant(
+    tmp_path: Path, domain_edit: tuple[str, str], problem_edit: tuple[str, str]
+) -> Encoding:
+    d = (FOREIGN / "snake-domain.pddl").read_text().replace(*domain_edit)
+    p = (FOREIGN / "snake-problem.pddl").read_text().replace(*problem_edit)
+    (tmp_path / "d.pddl").write_text(d)
+    (tmp_path / "p.pddl").write_text(p)
+    return load_any(tmp_path / "d.pddl", tmp_path / "p.pddl")
+
+
+def test_orientations_ordered_as_a_chain_bound_every_joint(tmp_path: Path) -> None:
+    enc = _snake_variant(tmp_path, ("", ""), ("(Next west north)", ""))
+    assert enc.task is not None and not enc.task.object.orientations.circular
+    res = plan_and_validate(enc, BuiltinPlanner())
+    assert res.status is Status.SOLVED_OPTIMALLY and res.valid is True and res.length == 4
+
+
+def test_a_parameter_that_plays_no_part_is_not_figure_6(tmp_path: Path) -> None:
+    edit = (":parameters (?from ?to - Ang ?h - Hinge ?b ?a - Seg)",
+            ":parameters (?from ?to ?spare - Ang ?h - Hinge ?b ?a - Seg)")  # fmt: skip
+    enc = _snake_variant(tmp_path, edit, ("", ""))
+    assert enc.task is None
+    res = BuiltinPlanner().solve(enc, 10)
+    assert res.status is Status.UNSUPPORTED
+    assert "action turn-left: parameter(s) ?spare play no part in it" in res.reason

@@ -183,6 +183,9 @@ def _schema(action: SList, statics: set[str]) -> tuple[RotationSchema, Layout, s
             )
         guard = g
     held = lb if moving == la else la
+    extra = sorted(set(params) - {joint, moving, held, o1, o2})
+    if extra or len(params) != len(set(params)):
+        raise NotRecognised(f"action {name}: parameter(s) {', '.join(extra)} play no part in it")
     schema = RotationSchema(name, params, sign, joint, moving, held, o1, o2, guard, affected)
     return schema, layout, q, conn[0].pred, at
 
