@@ -194,3 +194,20 @@ def test_a_parameter_that_plays_no_part_is_not_figure_6(tmp_path: Path) -> None:
     res = BuiltinPlanner().solve(enc, 10)
     assert res.status is Status.UNSUPPORTED
     assert "action turn-left: parameter(s) ?spare play no part in it" in res.reason
+
+
+def test_front_end_knows_the_predicate_at_from_timed_literals_and_preferences(
+    tmp_path: Path,
+) -> None:
+    domain = """(define (domain log) (:requirements :strips :typing :preferences :numeric-fluents)
+      (:types truck loc) (:predicates (at ?t - truck ?l - loc)) (:functions (total-cost))
+      (:action drive :parameters (?t - truck ?a ?b - loc) :precondition (at ?t ?a)
+        :effect (and (at ?t ?b) (not (at ?t ?a)))))"""
+    problem = """(define (problem p) (:domain log) (:objects t1 - truck l1 l2 - loc)
+      (:init (at t1 l1) (= (total-cost) 0))
+      (:goal (and (preference near (at t1 l2)) (at t1 l2))))"""
+    d, p = _write(tmp_path, domain, problem)
+    assert load_any(d, p).kind == "pddl"
+    d, p = _write(tmp_path, domain, problem.replace("(at t1 l1)", "(at t9 l1)"))
+    with pytest.raises(PDDLError, match="problem.pddl:2: object 't9' is not declared"):
+        load_any(d, p)

@@ -154,10 +154,10 @@ def _check_formula(
         for sub in node.items[2:]:
             _check_formula(sub, objects, predicates, variables | bound, path)
         return
-    if head in _LOGIC or head in _COMPARE or head == "at":
+    if head in _LOGIC or head in _COMPARE or (head == "at" and _timed(node)):
         for sub in node.items[1:]:
-            if head == "at" and isinstance(sub, Atom):
-                continue  # (at 10 (fact)): a time
+            if head in ("at", "preference") and isinstance(sub, Atom):
+                continue  # (at 10 (fact)): a time; (preference p (fact)): a name
             _check_formula(sub, objects, predicates, variables, path)
         return
     if predicates is not None and head and head not in predicates:
@@ -167,6 +167,11 @@ def _check_formula(
             _check_formula(arg, objects, predicates, variables, path)
         else:
             _check_term(arg, objects, variables, path)
+
+
+def _timed(node: SList) -> bool:
+    """True for a timed initial literal ``(at 10 (fact))``, not the common predicate ``at``."""
+    return len(node.items) == 3 and isinstance(node.items[2], SList)
 
 
 def _check_term(term: Atom, objects: set[str], variables: set[str], path: str) -> None:
