@@ -209,5 +209,5 @@ def test_front_end_knows_the_predicate_at_from_timed_literals_and_preferences(
     d, p = _write(tmp_path, domain, problem)
     assert load_any(d, p).kind == "pddl"
     d, p = _write(tmp_path, domain, problem.replace("(at t1 l1)", "(at t9 l1)"))
-    with pytest.raises(PDDLError, match="problem.pddl:2: object 't9' is not declared"):
+    with pytest.raises(PDDLError, match=r"problem\.pddl:2: object 't9' is not declared"):
         load_any(d, p)
