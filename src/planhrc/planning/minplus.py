@@ -230,27 +230,32 @@ def fold_bounded(dp: Array, rec: BoundedRecord, s_mod: bool) -> Array:
     """new[g, s] = min_{x, u} dp[g − (lo + x), s − u] + |x − x_c + u| + |u| over the arc.
 
     For a = x − x_c the kernel |u| + |u + a| is |a| plus twice the distance of u from the
-    interval between 0 and −a: a window minimum (grown by one cell per x) then a slope-2
+    interval between 0 and −a: a window minimum (grown by one cell per x) and a slope-2
     distance transform, instead of the |arc| × |u| table per cell.
     """
     m = dp.shape[0]
     dt = circular_distance_transform if s_mod else distance_transform
+    # On a ring of s the transform commutes with the shifts: transform once, then take window
+    # minima of the transformed table (on a window of s, transform each window instead).
+    base = 2 * dt(dp / 2, axis=1) if s_mod and rec.upstream and rec.may_down else dp
     best = np.full_like(dp, INF)
     for direction in (1, -1):
-        window = dp.copy()
+        window = base.copy()
         for step in range(0 if direction > 0 else 1, rec.size):
             x = rec.place + direction * step
             if not 0 <= x < rec.size:
                 break
             a = x - rec.place
             if step:
-                window = np.minimum(window, _shift(dp, a, s_mod))  # u = −a joins the interval
+                window = np.minimum(window, _shift(base, a, s_mod))  # u = −a joins the interval
             if not rec.upstream:
                 if a and not rec.may_down:
                     continue
                 here = dp + abs(a)
             elif not rec.may_down:
                 here = _shift(dp, a, s_mod) + abs(a)  # d = 0: u = −a exactly
+            elif s_mod:
+                here = window + abs(a)
             else:
                 here = 2 * dt(window / 2, axis=1) + abs(a)
             best = np.minimum(best, np.roll(here, (rec.lo + x) % m, axis=0))
