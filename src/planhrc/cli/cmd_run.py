@@ -13,6 +13,7 @@ from rich.live import Live
 from rich.progress import Progress
 from rich.table import Table
 
+from planhrc.cli.cmd_dashboard import add_live_options, run_live
 from planhrc.errors import UnsupportedError
 from planhrc.execution.episode import (
     Episode,
@@ -57,12 +58,14 @@ def register(sub: Any) -> None:
         "scenario", help="a scenario YAML file or a shipped name: " + ", ".join(shipped_scenarios())
     )
     _episode_options(p, out=True)
+    add_live_options(p)
     p.set_defaults(run=cmd_run)
     demo = sub.choices.get("demo")
     if demo is None:
         demo = sub.add_parser("demo", help="the 5-link wooden object with a human intervention")
         demo.add_argument("--out", type=Path, default=Path("planhrc-demo"))
     _episode_options(demo, out=False)
+    add_live_options(demo)
     demo.set_defaults(run=cmd_demo)
     s = sub.add_parser("soak", help="many random episodes with faults and interventions")
     s.add_argument("--episodes", type=int, default=100)
@@ -110,14 +113,17 @@ def _run_scenario(scenario: Scenario, out: Path, args: argparse.Namespace, conso
     kb, kb_label = _knowledge(args, scenario)
     out.mkdir(parents=True, exist_ok=True)
     with (out / "trace.jsonl").open("w") as stream:
-        episode = build_episode(scenario, kb, stream=stream, knowledge_label=kb_label)
-        if not args.quiet and not args.json:
-            console.print(
-                f"[bold]{scenario.name}[/]: {scenario.task.initial.describe()} → "
-                f"{scenario.task.goal.describe()}; knowledge: {kb_label}; "
-                f"perception: {episode.perceiver_label}"
-            )
-        summary = _drive(episode, console, live=not args.quiet and not args.json)
+        if args.dashboard:  # the page shows the run; Ctrl-C ends it
+            episode, summary = run_live(scenario, kb, kb_label, stream, out, args, console)
+        else:
+            episode = build_episode(scenario, kb, stream=stream, knowledge_label=kb_label)
+            if not args.quiet and not args.json:
+                console.print(
+                    f"[bold]{scenario.name}[/]: {scenario.task.initial.describe()} → "
+                    f"{scenario.task.goal.describe()}; knowledge: {kb_label}; "
+                    f"perception: {episode.perceiver_label}"
+                )
+            summary = _drive(episode, console, live=not args.quiet and not args.json)
         stream.write(json.dumps({"event": "summary", **summary.as_dict()}) + "\n")
     picture = _storyboard(episode, out / "storyboard.png")
     (out / "summary.json").write_text(json.dumps(summary.as_dict(), indent=2) + "\n")

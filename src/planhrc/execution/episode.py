@@ -16,7 +16,14 @@ from planhrc.execution.monitor import Monitor, MonitorSettings
 from planhrc.execution.perceiver import SimulatedPerceiver
 from planhrc.execution.scenario import Scenario
 from planhrc.execution.simrobot import SimulatedRobot
-from planhrc.execution.trace import Decision, DecisionKind, Trace, world_json
+from planhrc.execution.trace import (
+    Decision,
+    DecisionKind,
+    Trace,
+    goal_json,
+    object_json,
+    world_json,
+)
 from planhrc.execution.world import EventKind, Human, World
 from planhrc.knowledge.base import KnowledgeBase, MemoryKnowledgeBase
 from planhrc.model.configuration import Configuration
@@ -156,8 +163,12 @@ class Episode:
     frames: list[StoryFrame] = field(default_factory=list)
     _causes: list[tuple[float, str, Rotation | None]] = field(default_factory=list)
 
-    def run(self, on_step: Callable[[Decision], None] | None = None) -> EpisodeSummary:
-        """Step the monitor until the goal holds and the human is done, or a limit is hit."""
+    def run(
+        self,
+        on_step: Callable[[Decision], None] | None = None,
+        stop: Callable[[], bool] | None = None,
+    ) -> EpisodeSummary:
+        """Step the monitor until the goal holds and the human is done, a limit, or ``stop()``."""
         t0 = time.perf_counter()
         timing = self.scenario.timing
         seen = [0, 0, 0]  # world events, motions, perceptions already looked at
@@ -169,6 +180,9 @@ class Episode:
                 end = "decision limit"
                 break
             if self.world.now() >= timing.time_limit_s:
+                break
+            if stop is not None and stop():
+                end = "stopped"
                 break
             quiet = self.world.quiet()
             events_before = len(self.world.events)
@@ -314,6 +328,8 @@ def build_episode(
             "seed": scenario.seed,
             "initial": task.initial.describe(),
             "goal": task.goal.describe(),
+            "object": object_json(obj, base),
+            "goal_targets": goal_json(task.goal),
             "formulation": task.formulation.value,
             "planner": scenario.planner,
             "physical": geometry is not None,

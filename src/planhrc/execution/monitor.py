@@ -33,6 +33,9 @@ from planhrc.planning.result import PlanResult
 from planhrc.planning.service import plan_and_validate
 from planhrc.planning.task import Formulation, PlanningTask
 
+#: The reason of the decisions taken while the operator holds the robot.
+PAUSED = "paused by the operator; no motion starts until resumed"
+
 
 class Clock(Protocol):
     """The monitor's time: a simulator's clock, or a wall clock at the edge."""
@@ -55,6 +58,14 @@ class HelpChannel(Protocol):
 
     def withdraw(self, time: float) -> None:
         """Help is no longer needed."""
+        ...
+
+
+class PauseGate(Protocol):
+    """The operator's hold on the robot, checked between motions (never during one)."""
+
+    def paused(self) -> bool:
+        """True while no new motion may start."""
         ...
 
 
@@ -87,6 +98,7 @@ class Monitor:
         observer: Observer,
         help_channel: HelpChannel | None = None,
         timer: Callable[[], float] = _time.perf_counter,
+        gate: PauseGate | None = None,
     ):
         self.goal = goal
         self.kb = knowledge
@@ -97,6 +109,7 @@ class Monitor:
         self.observer = observer
         self.help = help_channel
         self.timer = timer
+        self.gate = gate
         self.motion = settings.motion or MotionModel.for_object(goal.object)
         self.at_goal = False
         self.plan: tuple[Rotation, ...] | None = None
@@ -111,6 +124,13 @@ class Monitor:
         self.feasible_plans: list[bool | None] = []  # the physical verdict of every plan made
         knowledge.set_goal(goal, settings.formulation)
 
+    def set_goal(self, goal: Goal) -> None:
+        """A new goal enters the knowledge base; the next pass plans for it (Section 4.1)."""
+        self.goal = goal
+        self.kb.set_goal(goal, self.settings.formulation)
+        self.request_replan()
+        self.planned_once = False
+
     def request_replan(self) -> None:
         """Drop the current plan: the next pass plans afresh from the perceived state."""
         self.plan = None
@@ -123,6 +143,10 @@ class Monitor:
         now = self.clock.now()
         p = self.perceiver.perceive(now)
         self.observer.on_perception(p)
+        if self.gate is not None and self.gate.paused():
+            d = self._decide(DecisionKind.WAIT, PAUSED, p.configuration if p.certain else None, t0)
+            self.clock.wait(self.settings.wait_s)
+            return (d,)
         if p.configuration is None or not p.certain:
             reason = f"perception uncertain ({p.describe()}); re-perceiving, asking the human"
             return (self._wait(reason, None, t0),)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
@@ -10,7 +11,8 @@ from typing import IO, Any, Protocol
 
 from planhrc.execution.robot import MotionOutcome
 from planhrc.execution.world import WorldEvent
-from planhrc.model.configuration import Configuration
+from planhrc.model.articulated import ArticulatedObject
+from planhrc.model.configuration import Configuration, Goal
 from planhrc.model.rotation import Rotation
 from planhrc.perception.types import Perception
 
@@ -130,6 +132,25 @@ def motion_json(o: MotionOutcome) -> dict[str, Any]:
     }
 
 
+def object_json(obj: ArticulatedObject, base: tuple[float, float]) -> dict[str, Any]:
+    """An object's geometry and orientation set, so that a trace can be drawn on its own."""
+    return {
+        "lengths": [link.length for link in obj.links],
+        "widths": [link.width for link in obj.links],
+        "markers": [link.marker_id for link in obj.links],
+        "orientations": [float(a) for a in obj.orientations.angles],
+        "anchored": obj.anchored,
+        "base": [round(v, 6) for v in base],
+    }
+
+
+def goal_json(goal: Goal) -> dict[str, Any]:
+    """A goal as targets in its frame (degrees, None = any joint or link) and its text."""
+    o = goal.object.orientations
+    targets = [None if t is None else float(o.angle(t)) for t in goal.targets]
+    return {"frame": goal.frame.value, "targets": targets, "text": goal.describe()}
+
+
 def world_json(e: WorldEvent) -> dict[str, Any]:
     """A ground-truth world event (not seen by the monitor) as a JSON object."""
     return {
@@ -144,6 +165,10 @@ def world_json(e: WorldEvent) -> dict[str, Any]:
     }
 
 
+#: A listener for every event the trace records (a dashboard's event bus), called in order.
+EventSink = Callable[[dict[str, Any]], None]
+
+
 class Trace:
     """Collects events in order and optionally streams them as JSON lines to a file."""
 
@@ -152,13 +177,16 @@ class Trace:
         self.decisions: list[Decision] = []
         self.perceptions: list[Perception] = []
         self.motions: list[MotionOutcome] = []
+        self.sinks: list[EventSink] = []
         self._stream = stream
 
     def add(self, event: dict[str, Any]) -> None:
-        """Append a JSON-able event."""
+        """Append a JSON-able event and hand it to every sink."""
         self.events.append(event)
         if self._stream is not None:
             self._stream.write(json.dumps(event) + "\n")
+        for sink in self.sinks:
+            sink(event)
 
     def on_perception(self, perception: Perception) -> None:
         """Record a reading."""

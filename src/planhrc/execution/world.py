@@ -120,6 +120,11 @@ class World:
         self._note_goal()
         self._note_contact(actor)
 
+    def set_goal(self, goal: Goal) -> None:
+        """The goal changed (the operator's): ground truth follows it."""
+        self.goal = goal
+        self._note_goal()
+
     def move_robot_link(self, pose: ObjectPose, degrees: float = 0.0) -> None:
         """A robot increment of ``degrees`` (not logged as an event; the motion outcome is)."""
         self._pose = pose

@@ -1,0 +1,1 @@
+"""The operator dashboard: a local web page that shows and steers the cooperation (extra ``dashboard``)."""

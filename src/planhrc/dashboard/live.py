@@ -1,0 +1,229 @@
+"""A simulated episode run for the dashboard: paced to the wall clock, observed, steerable."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import IO, Any
+
+from planhrc.dashboard.bus import EventBus
+from planhrc.dashboard.camera import CameraTap
+from planhrc.dashboard.control import OperatorControls, take_all
+from planhrc.execution.episode import Episode, EpisodeSummary, build_episode
+from planhrc.execution.scenario import Scenario
+from planhrc.execution.simrobot import SimulatedRobot
+from planhrc.execution.trace import goal_json
+from planhrc.execution.world import World
+from planhrc.knowledge.base import KnowledgeBase
+
+
+@dataclass(frozen=True)
+class LiveOptions:
+    """Simulated seconds per wall second, live samples per second, and whether the run goes on."""
+
+    speed: float = 1.0
+    tick_hz: float = 20.0
+    keep_monitoring: bool = True
+
+    def __post_init__(self) -> None:
+        if not self.speed > 0 or not self.tick_hz > 0:
+            raise ValueError("speed and tick_hz must be positive")
+
+
+class WallClockPacer:
+    """A per-tick hook on the simulated world that holds simulated time to wall time × speed."""
+
+    def __init__(
+        self,
+        speed: float,
+        wall: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+        max_lag_s: float = 0.5,
+    ) -> None:
+        self.speed = speed
+        self.wall = wall
+        self.sleep = sleep
+        self.max_lag_s = max_lag_s
+        self._anchor: tuple[float, float] | None = None
+
+    def act(self, world: World) -> None:
+        """Sleep until the wall clock catches up; after a long computation, start afresh."""
+        if math.isinf(self.speed):
+            return
+        now, sim = self.wall(), world.now()
+        if self._anchor is None:
+            self._anchor = (now, sim)
+            return
+        ahead = self._anchor[0] + (sim - self._anchor[1]) / self.speed - now
+        if ahead > 0:
+            self.sleep(ahead)
+        elif -ahead > self.max_lag_s:  # planning took long: do not rush to make up for it
+            self._anchor = (now, sim)
+
+    def pending(self, world: World) -> bool:
+        """The pacer never keeps an episode open."""
+        return False
+
+
+class OperatorHand:
+    """The page's hand on the simulated table, applied at each tick of the world's clock."""
+
+    def __init__(self, session: LiveSession, wall: Callable[[], float] = time.monotonic) -> None:
+        self.session = session
+        self.wall = wall
+        self._last_tick = -math.inf
+        self._arms: dict[int, tuple[str | None, str]] = {}
+
+    def act(self, world: World) -> None:
+        """Record the operator's notes, apply their drags, and sample the pose for the viewers."""
+        s = self.session
+        for note in take_all(s.controls.notes):
+            s.episode.trace.add({**note, "t": round(world.now(), 6)})
+        for drag in take_all(s.controls.drags):
+            world.rotate_joint(drag.joint, drag.degrees, actor="human (dashboard)")
+        now = self.wall()
+        if now - self._last_tick >= 1.0 / s.options.tick_hz:
+            self._last_tick = now
+            s.bus.tick(self.sample(world))
+
+    def sample(self, world: World) -> dict[str, Any]:
+        """The live tick: true pose, the motion in progress and its arms, help, pause, camera."""
+        pose = world.pose
+        activity = None
+        a = world.activity
+        if a is not None:
+            hold, move = self._arms_of(a.ordinal, a.command.held_link, a.command.moving_link)
+            activity = {
+                "ordinal": a.ordinal,
+                "joint": a.command.rotation.joint,
+                "held": a.command.held_link,
+                "moving": a.command.moving_link,
+                "hold_arm": hold,
+                "move_arm": move,
+                "progress": round(min(1.0, (world.now() - a.start) / a.duration), 3)
+                if a.duration > 0
+                else 1.0,
+            }
+        tap = self.session.camera
+        return {
+            "t": round(world.now(), 3),
+            "angles": [round(v, 3) for v in pose.angles],
+            "base": [round(v, 5) for v in pose.base],
+            "activity": activity,
+            "help": world.help_reason,
+            "paused": self.session.controls.paused(),
+            "camera": tap.count if tap is not None else None,
+        }
+
+    def _arms_of(self, ordinal: int, held: int, moving: int) -> tuple[str | None, str]:
+        if ordinal not in self._arms:
+            robot = self.session.episode.monitor.robot
+            if isinstance(robot, SimulatedRobot):
+                h, m = robot.assign_arms(held, moving)
+                self._arms = {ordinal: (None if h is None else h.value, m.value)}
+            else:
+                return None, ""
+        return self._arms[ordinal]
+
+    def pending(self, world: World) -> bool:
+        """The page's hand never keeps an episode open."""
+        return False
+
+
+class LiveSession:
+    """One episode wired to an event bus, the operator's controls, a pacer and the camera tap."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        knowledge: KnowledgeBase | None = None,
+        knowledge_label: str | None = None,
+        stream: IO[str] | None = None,
+        options: LiveOptions | None = None,
+    ) -> None:
+        self.options = options or LiveOptions()
+        if self.options.keep_monitoring:  # the goal reached does not end monitoring (§5.6)
+            timing = dataclasses.replace(
+                scenario.timing, settle_s=math.inf, time_limit_s=math.inf, max_decisions=2**62
+            )
+            scenario = dataclasses.replace(scenario, timing=timing)
+        self.scenario = scenario
+        self.bus = EventBus()
+        self.controls = OperatorControls()
+        self.camera: CameraTap | None = None
+        self.pacer = WallClockPacer(self.options.speed)
+        self.hand = OperatorHand(self)
+        self.episode: Episode = build_episode(
+            scenario,
+            knowledge,
+            stream=stream,
+            extra_humans=(self.hand, self.pacer),
+            knowledge_label=knowledge_label,
+        )
+        monitor = self.episode.monitor
+        monitor.gate = self.controls
+        if CameraTap.fits(monitor.perceiver):
+            self.camera = CameraTap(monitor.perceiver)
+            monitor.perceiver = self.camera
+        for event in self.episode.trace.events:  # what build_episode recorded before the bus
+            self.bus.publish(event)
+        self.episode.trace.sinks.append(self.bus.record)
+        self.summary: EpisodeSummary | None = None
+        self.error: str | None = None
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    @property
+    def world(self) -> World:
+        """The simulated table."""
+        return self.episode.world
+
+    def start(self) -> None:
+        """Run the episode in its own thread."""
+        self._thread = threading.Thread(target=self._run, name="planhrc-episode", daemon=True)
+        self._thread.start()
+
+    def stop(self, timeout: float = 10.0) -> None:
+        """End the episode between two passes of the monitor and wait for it."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
+
+    @property
+    def running(self) -> bool:
+        """True while the episode's thread is alive."""
+        return self._thread is not None and self._thread.is_alive()
+
+    def _run(self) -> None:
+        try:
+            self.summary = self.episode.run(stop=self._between_passes)
+            self.episode.trace.add({"event": "end", "reason": self.summary.end_reason})
+        except Exception as exc:  # shown on the page and re-raised by wait(), never swallowed
+            self.error = f"{type(exc).__name__}: {exc}"
+            self.bus.publish({"event": "error", "reason": self.error})
+            raise
+
+    def _between_passes(self) -> bool:
+        """Apply new goals between two passes of the monitor; True once asked to stop."""
+        for goal in take_all(self.controls.goals):
+            self.episode.monitor.set_goal(goal)
+            self.world.set_goal(goal)
+            self.episode.trace.add(
+                {
+                    "event": "goal",
+                    "t": round(self.world.now(), 6),
+                    "by": "operator",
+                    **goal_json(goal),
+                }
+            )
+        return self._stop.is_set()
+
+    def wait(self, timeout: float | None = None) -> EpisodeSummary | None:
+        """Wait for the episode to end (by itself or by ``stop``); its summary."""
+        if self._thread is not None:
+            self._thread.join(timeout)
+        return self.summary
