@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 from typing import IO, Any
 
@@ -118,6 +119,8 @@ def cmd_dashboard(args: argparse.Namespace, console: Console) -> int:
     server = serve.DashboardServer(config, args.host, args.port)
     try:
         server.run(lambda url: _announce(console, url, args.host))
+    except KeyboardInterrupt:
+        pass
     finally:
         if attached is not None:
             attached.close()
@@ -152,8 +155,13 @@ def run_live(
 
     try:
         server.run(started)
+    except KeyboardInterrupt:  # Ctrl-C is how a live run ends: uvicorn passes it on once closed
+        pass
     finally:
         session.stop()
-    if session.summary is None:
+    summary = session.summary
+    if summary is None:
         raise DashboardError(f"the live run failed: {session.error or 'it did not end'}")
-    return session.episode, session.summary
+    if summary.end_reason == "stopped" and session.world.goal_since is not None:
+        summary = dataclasses.replace(summary, reached=True, end_reason="stopped with the goal held")
+    return session.episode, summary

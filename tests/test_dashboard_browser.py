@@ -1,0 +1,299 @@
+"""The dashboard as an operator uses it: Debian's Chromium driven by Playwright (no browser
+download) against a live simulated run on loopback; screenshots are kept as test artefacts."""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+pytest.importorskip("starlette", reason="the dashboard extra (pip install planhrc[dashboard])")
+pytest.importorskip("cv2", reason="the camera extra: the run perceives through rendered images")
+sync_api = pytest.importorskip("playwright.sync_api", reason="playwright (the dev extra)")
+CHROMIUM = Path("/usr/bin/chromium")
+if not CHROMIUM.exists():
+    pytest.skip(
+        "Debian's chromium is not installed (scripts/system-deps.sh)", allow_module_level=True
+    )
+
+from planhrc.dashboard.backend import LiveBackend
+from planhrc.dashboard.live import LiveOptions, LiveSession
+from planhrc.dashboard.serve import DashboardServer
+from planhrc.dashboard.server import DashboardConfig
+from planhrc.execution.scenario import parse_scenario
+
+SCENARIO = """
+name: browser
+description: four links, camera perception, no scripted human
+object: {links: 4, orientations: 8}
+initial: [0, 45, 315, 90]
+goal: [0, 0, 90, 270]
+perception: {mode: camera}
+"""
+TOKEN = "browser-test-token-abcdef"
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"]
+ARTEFACTS = Path(os.environ.get("PLANHRC_ARTIFACTS", "test-artifacts")) / "dashboard"
+
+
+@dataclass
+class Cell:
+    """The live run, its server, the browser and the page an operator has open."""
+
+    session: LiveSession
+    server: DashboardServer
+    url: str
+    root: Path
+    stream: Any
+    browser: Any
+    page: Any
+    requests: list[str] = field(default_factory=list)
+
+    def shot(self, name: str, page: Any = None) -> Path:
+        """Save a screenshot artefact."""
+        ARTEFACTS.mkdir(parents=True, exist_ok=True)
+        path = ARTEFACTS / f"{name}.png"
+        (page or self.page).screenshot(path=str(path))
+        return path
+
+
+def ready(page: Any, extra: str = "") -> None:
+    """Wait until the page's script has started (evaluated outside the page's CSP)."""
+    until(
+        lambda: page.evaluate(f"Boolean(window.planhrc && window.planhrc.ready{extra})"),
+        30,
+        "the page",
+    )
+
+
+def until(check: Callable[[], Any], timeout: float = 60.0, what: str = "condition") -> Any:
+    """Poll until ``check()`` is truthy; its value."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = check()
+        if value:
+            return value
+        time.sleep(0.1)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def cell(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Cell]:
+    root = tmp_path_factory.mktemp("run")
+    stream = (root / "trace.jsonl").open("w")
+    session = LiveSession(
+        parse_scenario(SCENARIO, "browser.yaml"), stream=stream, options=LiveOptions(speed=6)
+    )
+    server = DashboardServer(DashboardConfig(TOKEN, LiveBackend(session), root), port=0)
+    url = server.start_in_thread()
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+        page = browser.new_page(viewport={"width": 1400, "height": 1000})
+        c = Cell(session, server, url, root, stream, browser, page)
+        page.on("request", lambda r: c.requests.append(r.url))
+        session.start()
+        page.goto(url)
+        ready(page)
+        yield c
+        browser.close()
+    session.stop()
+    server.stop()
+    stream.close()
+
+
+def drawn(page: Any) -> list[float]:
+    """θa of every link as the page draws it."""
+    angles: list[float] = page.eval_on_selector_all(
+        "#scene svg g.object polygon.link", "els => els.map(e => Number(e.dataset.angle))"
+    )
+    return angles
+
+
+def off(a: float, b: float) -> float:
+    """Circular distance in degrees."""
+    return abs((a - b + 180) % 360 - 180)
+
+
+def log_kinds(page: Any) -> list[str]:
+    """The kinds in the decision log, newest first."""
+    kinds: list[str] = page.eval_on_selector_all("#log li", "els => els.map(e => e.dataset.kind)")
+    return kinds
+
+
+def test_page_loads_and_draws_the_object(cell: Cell) -> None:
+    page = cell.page
+    until(lambda: len(drawn(page)) == 4, what="four links drawn")
+    assert page.inner_text("#mode") == "live" and page.inner_text("#access") == "control"
+    assert page.locator("#scene svg g.goal polygon.ghost").count() == 4
+    assert page.locator("#scene svg g.marker").count() == 4
+    until(
+        lambda: page.evaluate("document.getElementById('camera').naturalWidth") > 0,
+        what="a camera frame",
+    )
+    cell.shot("live")
+    assert cell.requests and all(u.startswith(cell.url.split("#")[0]) for u in cell.requests), (
+        cell.requests
+    )
+
+
+def test_decision_log_grows(cell: Cell) -> None:
+    page = cell.page
+    first = (
+        until(lambda: page.locator("#log li").count() >= 2, what="two log entries")
+        and page.locator("#log li").count()
+    )
+    until(lambda: page.locator("#log li").count() > first, what="the log to grow")
+    assert "plan" in log_kinds(cell.page) and "execute" in log_kinds(cell.page)
+    assert page.evaluate("window.planhrc.lost") == 0
+
+
+def test_pause_stops_the_robot_and_the_drawing_matches_the_simulator(cell: Cell) -> None:
+    page, s = cell.page, cell.session
+    o = [float(a) for a in s.scenario.task.object.orientations.angles]
+    for round_ in range(3):
+        page.click("#pause")
+        until(
+            lambda: (
+                s.world.activity is None
+                and s.episode.trace.decisions[-1].reason.startswith("paused")
+            ),
+            what="the robot to hold",
+        )
+        until(lambda: page.inner_text("#status") == "paused", what="the page to show the pause")
+        motions, pose = s.world.motions, s.world.pose.angles
+        time.sleep(1.5)  # 9 s of simulated time
+        assert s.world.motions == motions and s.world.pose.angles == pose, (
+            "the robot moved while paused"
+        )
+        shown = drawn(page)
+        assert all(off(a, b) < 3.0 for a, b in zip(shown, pose, strict=True)), (shown, pose)
+        true = s.world.true_configuration()
+        assert true is not None
+        snapped = [min(o, key=lambda v, a=a: off(v, a)) for a in shown]
+        assert all(off(a, b) < 1e-6 for a, b in zip(snapped, true.absolute_degrees(), strict=True))
+        if round_ == 0:
+            cell.shot("paused")
+        page.click("#resume")
+        until(lambda: page.inner_text("#status") != "paused", what="the page to resume")
+        until(
+            lambda: s.world.motions > motions or s.world.goal_since is not None,
+            what="the robot to go on",
+        )
+    assert page.evaluate("window.planhrc.lost") == 0
+
+
+def _drag(page: Any, link: int, degrees: float) -> None:
+    """Drag link k's far-end handle about its joint jk by an angle on the screen."""
+    handles = page.locator("#scene svg circle.handle")
+    end = handles.nth(link - 1).bounding_box()
+    pivot = handles.nth(link - 2).bounding_box()
+    ex, ey = end["x"] + end["width"] / 2, end["y"] + end["height"] / 2
+    px, py = pivot["x"] + pivot["width"] / 2, pivot["y"] + pivot["height"] / 2
+    page.mouse.move(ex, ey)
+    page.mouse.down()
+    r, a0 = math.hypot(ex - px, ey - py), math.atan2(ey - py, ex - px)
+    for i in range(1, 11):  # screen y points down: anticlockwise on the table is negative here
+        a = a0 - math.radians(degrees) * i / 10
+        page.mouse.move(px + r * math.cos(a), py + r * math.sin(a))
+    page.mouse.up()
+
+
+def test_a_dragged_link_is_a_human_event_and_the_robot_restores_the_goal(cell: Cell) -> None:
+    page, s = cell.page, cell.session
+    until(
+        lambda: s.world.goal_since is not None and "goal_reached" in log_kinds(page),
+        120,
+        "the goal",
+    )
+    humans = len(s.world.events)
+    _drag(page, 4, 90)
+    event = until(lambda: s.world.events[humans:], 10, "the drag to reach the world")[0]
+    assert event.actor == "human (dashboard)" and event.what == "rotate j4 by +90.0 deg"
+    until(
+        lambda: page.locator("#log li[data-kind=human]").count() >= 1,
+        what="a human event in the log",
+    )
+    assert "human (dashboard): rotate j4 by +90.0 deg" in page.inner_text("#log")
+    until(lambda: "restore" in log_kinds(page), 60, "a restore decision")
+    cell.shot("restoring")
+    until(
+        lambda: (
+            s.world.goal_since is not None and log_kinds(page)[0] in ("goal_reached", "monitor")
+        ),
+        120,
+        "the goal restored",
+    )
+    counters = page.inner_text("#counters")
+    assert "restores\t1" in counters and "human events\t1" in counters, counters
+
+
+def test_a_bad_goal_shows_an_error_and_changes_nothing(cell: Cell) -> None:
+    page, s = cell.page, cell.session
+    goal = s.episode.monitor.goal
+    page.fill("#goal-input", "0,0,99,270")
+    page.click("#goal-form button[type=submit]")
+    until(lambda: page.inner_text("#goal-error"), 10, "the inline error")
+    assert "99" in page.inner_text("#goal-error")
+    cell.shot("bad-goal")
+    time.sleep(0.5)
+    assert s.episode.monitor.goal == goal and s.controls.goals.empty()
+    assert not any(e["event"] == "goal" for e in s.bus.events())
+
+
+def test_a_new_goal_is_planned_for_and_reached(cell: Cell) -> None:
+    page, s = cell.page, cell.session
+    page.fill("#goal-input", "0,0,90,*")
+    page.click("#goal-form button[type=submit]")
+    until(lambda: "goal queued" in page.inner_text("#control-msg"), 10, "the goal accepted")
+    assert page.inner_text("#goal-error") == ""
+    until(lambda: s.episode.monitor.goal.describe() == "relative(0,0,90,*)", 30, "the new goal")
+    until(lambda: page.locator("#log li[data-kind=goal]").count() == 1, 10, "the goal in the log")
+
+
+def test_control_without_the_token_is_refused(cell: Cell) -> None:
+    viewer = cell.browser.new_page()
+    viewer.goto(cell.url.split("#")[0])
+    ready(viewer)
+    assert viewer.inner_text("#access") == "view only"
+    assert (
+        viewer.is_visible("#view-only")
+        and viewer.is_disabled("#pause")
+        and viewer.is_disabled("#goal-input")
+    )
+    status = viewer.evaluate(
+        "fetch('/api/pause', {method: 'POST', headers: {'Content-Type': 'application/json'}, body: '{}'}).then(r => r.status)"
+    )
+    assert status == 401 and not cell.session.controls.paused()
+    until(lambda: len(drawn(viewer)) == 4, what="the viewer's drawing")
+    cell.shot("view-only", viewer)
+    viewer.close()
+
+
+def test_replay_shows_the_same_frames_as_live(cell: Cell) -> None:
+    live_frames: dict[str, str] = cell.page.evaluate("Object.fromEntries(window.planhrc.frames)")
+    assert len(live_frames) > 10
+    cell.stream.flush()
+    replay = DashboardServer(DashboardConfig(TOKEN, None, cell.root, "trace.jsonl"), port=0)
+    url = replay.start_in_thread()
+    try:
+        page = cell.browser.new_page(viewport={"width": 1400, "height": 1000})
+        page.goto(url)
+        ready(page, " && window.planhrc.replay")
+        assert page.inner_text("#mode") == "replay"
+        total = page.evaluate("window.planhrc.replay.events.length")
+        seqs = sorted(int(k) for k in live_frames if int(k) <= total)
+        assert len(seqs) > 10
+        picks = seqs[:: max(1, len(seqs) // 12)] + [seqs[-1]]
+        for seq in picks:
+            assert page.evaluate(f"window.planhrc.renderAt({seq})") == live_frames[str(seq)], seq
+        page.fill("#scrub", str(picks[len(picks) // 2]))
+        assert f"event {picks[len(picks) // 2]}/" in page.inner_text("#scrub-label")
+        cell.shot("replay", page)
+        page.close()
+    finally:
+        replay.stop()
