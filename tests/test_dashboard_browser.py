@@ -15,18 +15,19 @@ import pytest
 
 pytest.importorskip("starlette", reason="the dashboard extra (pip install planhrc[dashboard])")
 pytest.importorskip("cv2", reason="the camera extra: the run perceives through rendered images")
-sync_api = pytest.importorskip("playwright.sync_api", reason="playwright (the dev extra)")
-CHROMIUM = Path("/usr/bin/chromium")
-if not CHROMIUM.exists():
-    pytest.skip(
-        "Debian's chromium is not installed (scripts/system-deps.sh)", allow_module_level=True
-    )
 
 from planhrc.dashboard.backend import LiveBackend
 from planhrc.dashboard.live import LiveOptions, LiveSession
 from planhrc.dashboard.serve import DashboardServer
 from planhrc.dashboard.server import DashboardConfig
 from planhrc.execution.scenario import parse_scenario
+
+sync_api = pytest.importorskip("playwright.sync_api", reason="playwright (the dev extra)")
+CHROMIUM = Path("/usr/bin/chromium")
+if not CHROMIUM.exists():
+    pytest.skip(
+        "Debian's chromium is not installed (scripts/system-deps.sh)", allow_module_level=True
+    )
 
 SCENARIO = """
 name: browser
@@ -181,7 +182,7 @@ def test_pause_stops_the_robot_and_the_drawing_matches_the_simulator(cell: Cell)
         page.click("#resume")
         until(lambda: page.inner_text("#status") != "paused", what="the page to resume")
         until(
-            lambda: s.world.motions > motions or s.world.goal_since is not None,
+            lambda m=motions: s.world.motions > m or s.world.goal_since is not None,
             what="the robot to go on",
         )
     assert page.evaluate("window.planhrc.lost") == 0
@@ -288,7 +289,7 @@ def test_replay_shows_the_same_frames_as_live(cell: Cell) -> None:
         total = page.evaluate("window.planhrc.replay.events.length")
         seqs = sorted(int(k) for k in live_frames if int(k) <= total)
         assert len(seqs) > 10
-        picks = seqs[:: max(1, len(seqs) // 12)] + [seqs[-1]]
+        picks = [*seqs[:: max(1, len(seqs) // 12)], seqs[-1]]
         for seq in picks:
             assert page.evaluate(f"window.planhrc.renderAt({seq})") == live_frames[str(seq)], seq
         page.fill("#scrub", str(picks[len(picks) // 2]))

@@ -163,5 +163,7 @@ def run_live(
     if summary is None:
         raise DashboardError(f"the live run failed: {session.error or 'it did not end'}")
     if summary.end_reason == "stopped" and session.world.goal_since is not None:
-        summary = dataclasses.replace(summary, reached=True, end_reason="stopped with the goal held")
+        summary = dataclasses.replace(
+            summary, reached=True, end_reason="stopped with the goal held"
+        )
     return session.episode, summary

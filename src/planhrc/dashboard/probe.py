@@ -108,3 +108,30 @@ def _take(block: str, report: ViewerReport) -> None:
 async def watch_many(url: str, viewers: int, seconds: float) -> list[ViewerReport]:
     """``viewers`` concurrent viewers for ``seconds``."""
     return list(await asyncio.gather(*(watch(url, seconds) for _ in range(viewers))))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m planhrc.dashboard.probe URL VIEWERS SECONDS``: one JSON line per viewer."""
+    import sys
+
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 3:
+        sys.stderr.write("usage: python -m planhrc.dashboard.probe URL VIEWERS SECONDS\n")
+        return 2
+    url, viewers, seconds = args[0], int(args[1]), float(args[2])
+    if urlsplit(url).hostname not in ("127.0.0.1", "localhost", "::1"):
+        sys.stderr.write("the probe only watches a dashboard on this machine (loopback)\n")
+        return 2
+    for r in asyncio.run(watch_many(url, viewers, seconds)):
+        row = {
+            "events": r.events,
+            "decisions": r.decisions,
+            "ticks": r.ticks,
+            "last_seq": r.last_seq,
+        }
+        print(json.dumps({**row, "lost": r.lost, "duplicates": r.duplicates, "error": r.error}))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
