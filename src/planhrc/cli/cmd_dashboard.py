@@ -56,7 +56,17 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--ros", action="store_true", help="attach to a running `planhrc ros run` as one more node"
     )
-    p.add_argument("--namespace", default="/planhrc", help="with --ros: the system's namespace")
+    p.add_argument("--namespace", default="planhrc", help="with --ros: the system's namespace")
+    p.add_argument(
+        "--scenario",
+        default="paper-fig16",
+        help="with --ros: the scenario the system runs (its object and goal), file or shipped name",
+    )
+    p.add_argument(
+        "--domain-id",
+        type=int,
+        help="with --ros: ROS_DOMAIN_ID (default: the environment's, else 0)",
+    )
     add_server_options(p)
     p.set_defaults(run=cmd_dashboard)
 
@@ -111,9 +121,7 @@ def cmd_dashboard(args: argparse.Namespace, console: Console) -> int:
     backend = None
     attached = None
     if args.ros:
-        from planhrc.dashboard.ros import attach
-
-        attached = attach(args.namespace)
+        attached = _attach_ros(args)
         backend = attached.backend
     config = DashboardConfig(new_token(), backend, root, replay_name)
     server = serve.DashboardServer(config, args.host, args.port)
@@ -125,6 +133,31 @@ def cmd_dashboard(args: argparse.Namespace, console: Console) -> int:
         if attached is not None:
             attached.close()
     return 0
+
+
+def _attach_ros(args: argparse.Namespace) -> Any:
+    """Join the ROS 2 graph (loopback DDS, as ``planhrc ros run``) as the dashboard node."""
+    import os
+
+    from planhrc.errors import InvalidValueError
+    from planhrc.execution.scenario import load_scenario
+    from planhrc.ros.network import NetworkSettings, configure
+
+    scenario = load_scenario(args.scenario)
+    domain = args.domain_id
+    if domain is None:
+        text = os.environ.get("ROS_DOMAIN_ID", "0") or "0"
+        if not text.isdigit():
+            raise InvalidValueError(f"ROS_DOMAIN_ID={text!r} is not a number; pass --domain-id")
+        domain = int(text)
+    configure(os.environ, NetworkSettings(domain))  # before rclpy loads
+    try:
+        from planhrc.dashboard.ros import attach
+    except ImportError as exc:
+        raise UnsupportedError(
+            f"--ros needs the ros extra (pip install 'planhrc[ros]'): {exc}"
+        ) from None
+    return attach(scenario, args.namespace, domain)
 
 
 def run_live(

@@ -15,11 +15,11 @@ class Backend(Protocol):
     bus: EventBus
     simulation: bool
 
-    def pause(self) -> bool:
+    def pause(self) -> bool | Refusal:
         """Hold the robot after its current motion; False if it was held already."""
         ...
 
-    def resume(self) -> bool:
+    def resume(self) -> bool | Refusal:
         """Let the robot go on; False if it was not held."""
         ...
 
@@ -45,11 +45,11 @@ class LiveBackend:
         self.session = session
         self.bus = session.bus
 
-    def pause(self) -> bool:
+    def pause(self) -> bool | Refusal:
         """Hold the robot after its current motion."""
         return self.session.controls.pause()
 
-    def resume(self) -> bool:
+    def resume(self) -> bool | Refusal:
         """Let the robot go on."""
         return self.session.controls.resume()
 

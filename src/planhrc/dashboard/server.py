@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import json
 from collections.abc import AsyncIterator, Awaitable, Callable
 from contextlib import asynccontextmanager
@@ -137,7 +138,7 @@ def build_app(config: DashboardConfig) -> ASGIApp:
                 data = json.loads(raw or b"{}")
             except (json.JSONDecodeError, UnicodeDecodeError) as exc:
                 return _error(400, f"the request body is not JSON: {exc}")
-            outcome = action(backend, data)
+            outcome = await asyncio.to_thread(action, backend, data)  # ROS calls may wait
             if isinstance(outcome, Refusal):
                 return _error(outcome.status, outcome.message)
             return JSONResponse({"ok": True, "result": outcome})
@@ -151,8 +152,6 @@ def build_app(config: DashboardConfig) -> ASGIApp:
 
     @asynccontextmanager
     async def lifespan(app: Starlette) -> AsyncIterator[None]:
-        import asyncio
-
         if backend is not None:
             backend.bus.attach(asyncio.get_running_loop())
         yield

@@ -140,9 +140,26 @@ class ExecutorNode:
         self.help = PublishedHelp(lambda doc: self.help_pub.publish(string_msg(doc)))
         n.create_subscription(String, graph.CONFIGURATION.name, self.on_configuration, READINGS)
         n.create_subscription(String, graph.FEEDBACK.name, self.on_feedback, EVENTS)
+        n.create_service(Trigger, "~/pause", self._hold(True))
+        n.create_service(Trigger, "~/resume", self._hold(False))
         self.loop: MonitorLoop | None = None
         self.thread: threading.Thread | None = None
         self.error: BaseException | None = None
+
+    def _hold(self, held: bool) -> Callable[[Any, Any], Any]:
+        """The pause and resume services: the monitor holds after its current motion."""
+
+        def serve(request: Any, response: Any) -> Any:
+            if self.loop is None:
+                response.success, response.message = False, "the executor has not started"
+                return response
+            changed = self.loop.hold.hold(held)
+            word = "paused" if held else "running"
+            response.success = True
+            response.message = word if changed else f"already {word}"
+            return response
+
+        return serve
 
     def _dispatch(self, d: Dispatch) -> None:
         self.node.get_logger().info(f"dispatch {d.name} #{d.action_id}: {dumps(d.parameters)}")

@@ -171,6 +171,23 @@ SET_GOAL = Endpoint(
     "set parameter goal = 'relative(0,*,90)' (string); rejected with a reason if invalid",
 )
 
+PAUSE = Endpoint(
+    "executor/pause",
+    Kind.SERVICE,
+    TRIGGER,
+    (Node.EXECUTOR,),
+    (),
+    "the operator's pause: the robot finishes its current motion, then starts none",
+)
+RESUME = Endpoint(
+    "executor/resume",
+    Kind.SERVICE,
+    TRIGGER,
+    (Node.EXECUTOR,),
+    (),
+    "end the operator's pause",
+)
+
 ENDPOINTS: tuple[Endpoint, ...] = (
     MARKERS,
     IMAGE,
@@ -186,4 +203,6 @@ ENDPOINTS: tuple[Endpoint, ...] = (
     GET_EXPECTED,
     PLAN,
     SET_GOAL,
+    PAUSE,
+    RESUME,
 )

@@ -32,6 +32,27 @@ class Snapshot:
     expected: Document = field(default_factory=dict)
 
 
+class Hold:
+    """The operator's pause, read by the monitor between motions (its PauseGate)."""
+
+    def __init__(self) -> None:
+        self._held = threading.Event()
+
+    def paused(self) -> bool:
+        """True while no new motion may start."""
+        return self._held.is_set()
+
+    def hold(self, held: bool) -> bool:
+        """Hold or release; False when that was already so."""
+        if held == self._held.is_set():
+            return False
+        if held:
+            self._held.set()
+        else:
+            self._held.clear()
+        return True
+
+
 class MonitorLoop:
     """One monitor on one goal at a time, fed by ROS; publishes every decision and snapshot."""
 
@@ -62,11 +83,20 @@ class MonitorLoop:
         self._lock = threading.Lock()
         self._pending_goal: Goal | None = None
         self._replan = False
+        self.hold = Hold()
         self.monitor = self._monitor(goal)
 
     def _monitor(self, goal: Goal) -> Monitor:
         m = Monitor(
-            goal, self.kb, self.perceiver, self.robot, self.clock, self.settings, self, self.help
+            goal,
+            self.kb,
+            self.perceiver,
+            self.robot,
+            self.clock,
+            self.settings,
+            self,
+            self.help,
+            gate=self.hold,
         )
         self.monitor = m
         self._publish_snapshot()

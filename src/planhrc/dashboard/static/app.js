@@ -170,8 +170,8 @@ function wireDrag() {
     const s = page.state;
     if (!handle || !s.meta || !s.angles) return;
     const k = Number(handle.dataset.link);
-    const angles = (s.live ? s.live.angles : s.angles).slice();
-    const base = (s.live ? s.live.base : s.base).slice();
+    const angles = (s.live && s.live.angles ? s.live.angles : s.angles).slice();
+    const base = (s.live && s.live.base ? s.live.base : s.base).slice();
     const o = s.meta.object.orientations;
     const step = Math.min(...o.map((a, i) => ((o[(i + 1) % o.length] - a) % 360 + 360) % 360 || 360));
     const pivot = linkCorners(s.meta.object, base, angles)[k - 1];

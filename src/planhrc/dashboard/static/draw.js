@@ -40,7 +40,7 @@ export function renderScene(s, { live = true, drag = null } = {}) {
   const meta = s.meta;
   if (!meta || !meta.object || !s.angles) return `<svg class="scene" viewBox="0 0 100 100"><text x="50" y="50" text-anchor="middle" class="empty">waiting for the first reading…</text></svg>`;
   const obj = meta.object;
-  const useLive = live && s.live;
+  const useLive = live && s.live && s.live.angles;
   const angles = useLive ? s.live.angles : s.angles;
   const base = useLive ? s.live.base : s.base;
   const vb = viewBox(obj, meta.object.base);
