@@ -12,7 +12,12 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 QUICK = {"plan", "solve", "planners", "perceive-render", "perceive", "ontology", "run"}
-SLOW = {"bench": "a grid benchmark", "soak": "500 episodes", "ros": "ROS 2 nodes"}
+SLOW = {
+    "bench": "a grid benchmark",
+    "soak": "500 episodes",
+    "ros": "ROS 2 nodes",
+    "dashboard": "a web server until Ctrl-C",
+}
 
 
 def _snippets() -> list[list[str]]:
