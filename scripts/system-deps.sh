@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
-# System packages planhrc's optional parts need (Debian): a JRE for HermiT (ontology), and
-# Chromium for the dashboard's browser tests (driven by Playwright; no browser is downloaded).
+# System packages planhrc's optional parts need (Debian): a JRE for HermiT (ontology), a C
+# compiler (owlready2 builds from source); with the argument `test`, also Chromium for the
+# dashboard's browser tests (driven by Playwright; no browser build is downloaded).
 # Installs only what is missing; quiet when everything is there.
 set -euo pipefail
 need=()
 command -v java >/dev/null 2>&1 || need+=(default-jre-headless)
 command -v gcc >/dev/null 2>&1 || need+=(gcc)
-[ -x /usr/bin/chromium ] || need+=(chromium)
+if [ "${1:-}" = test ]; then
+  [ -x /usr/bin/chromium ] || need+=(chromium)
+fi
 if [ "${#need[@]}" -gt 0 ]; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
     apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" >/dev/null
