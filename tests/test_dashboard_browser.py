@@ -298,3 +298,68 @@ def test_replay_shows_the_same_frames_as_live(cell: Cell) -> None:
         page.close()
     finally:
         replay.stop()
+
+
+def test_the_pages_model_agrees_with_the_core(cell: Cell) -> None:
+    """The page's expected states (eq. 6-7 replayed in JavaScript) are the core's ``replay``."""
+    import random
+
+    from planhrc.execution.trace import _config, _rotation
+    from planhrc.model.articulated import ArticulatedObject
+    from planhrc.model.configuration import Configuration, Frame
+    from planhrc.model.orientations import OrientationSet
+    from planhrc.model.rotation import Direction, MovingSide, Rotation, replay
+
+    rng = random.Random(13)
+    cases = []
+    for _ in range(40):
+        n, m = rng.randint(3, 6), rng.choice([4, 6, 8, 12])
+        obj = ArticulatedObject.chain(n, OrientationSet.uniform(m))
+        frame = rng.choice([Frame.RELATIVE, Frame.ABSOLUTE])
+        start = Configuration(obj, frame, tuple(rng.randrange(m) for _ in range(n)))
+        plan = [
+            Rotation(
+                rng.randint(2, n),
+                rng.choice(list(Direction)),
+                rng.choice([MovingSide.DOWNSTREAM, MovingSide.UPSTREAM]),
+            )
+            for _ in range(rng.randint(1, 8))
+        ]
+        want = [c.absolute_degrees() for c in replay(start, plan)]
+        meta = {"object": {"orientations": [float(a) for a in obj.orientations.angles]}}
+        cases.append((meta, _config(start), [_rotation(r) for r in plan], want))
+    got = cell.page.evaluate(
+        """async (cases) => {
+             const m = await import('/static/model.js');
+             return cases.map(([meta, c, plan]) => m.replayPlan(meta, c, plan));
+           }""",
+        [c[:3] for c in cases],
+    )
+    for (_, _, _, want), states in zip(cases, got, strict=True):
+        assert len(states) == len(want)
+        for a, b in zip(states, want, strict=True):
+            assert all(off(x, float(y)) < 1e-6 for x, y in zip(a, b, strict=True)), (a, b)
+
+
+def test_contacts_and_uncertain_links_are_marked(cell: Cell) -> None:
+    """Overlapping non-adjacent links get a contact mark; a link read with doubt is flagged."""
+    svg = cell.page.evaluate(
+        """async () => {
+             const m = await import('/static/model.js');
+             const d = await import('/static/draw.js');
+             const object = {lengths: [0.155, 0.155, 0.155, 0.155], widths: [0.03, 0.03, 0.03, 0.03],
+                             markers: [0, 1, 2, 3], orientations: [0, 45, 90, 135, 180, 225, 270, 315],
+                             anchored: false, base: [-0.3, 0]};
+             const s = m.initialState();
+             m.reduce(s, {seq: 1, event: 'episode', name: 't', object, goal_targets: null});
+             m.reduce(s, {seq: 2, event: 'perception', t: 1, measured: [0, 135, 270, null],
+                          issues: ['l4: marker 3 not visible'], state: null});
+             const folded = d.renderScene(s, {live: false});
+             m.reduce(s, {seq: 3, event: 'perception', t: 2, measured: [0, 0, 0, 0], issues: [], state: null});
+             return [folded, d.renderScene(s, {live: false}), m.contacts(object, [0, 0], [0, 0, 0, 0])];
+           }"""
+    )
+    folded, straight, none = svg
+    assert 'class="contact" data-links="1,3"' in folded
+    assert 'class="link uncertain" data-link="4"' in folded and 'class="doubt"' in folded
+    assert 'class="contact"' not in straight and "uncertain" not in straight and none == []
