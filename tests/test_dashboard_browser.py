@@ -295,6 +295,16 @@ def test_replay_shows_the_same_frames_as_live(cell: Cell) -> None:
         page.fill("#scrub", str(picks[len(picks) // 2]))
         assert f"event {picks[len(picks) // 2]}/" in page.inner_text("#scrub-label")
         cell.shot("replay", page)
+        # the same trace opened from the page: from the server's list, and as a local file
+        page.select_option("#traces", "trace.jsonl")
+        until(lambda: page.inner_text("#scrub-label").startswith(f"event {total}/"), 10, "list")
+        page.set_input_files("#trace-file", str(cell.root / "trace.jsonl"))
+        until(lambda: page.evaluate("window.planhrc.replay.name") == "trace.jsonl", 10, "file")
+        assert page.evaluate(f"window.planhrc.renderAt({seqs[-1]})") == live_frames[str(seqs[-1])]
+        bad = cell.root / "bad.jsonl"
+        bad.write_text('{"event": "episode"}\nnot json\n')
+        page.set_input_files("#trace-file", str(bad))
+        until(lambda: "line 2" in page.inner_text("#replay-error"), 10, "the file's error")
         page.close()
     finally:
         replay.stop()

@@ -190,6 +190,20 @@ def test_viewers_lose_no_event(live: Live) -> None:
     assert min(r.last_seq for r in reports) > 10
 
 
+def test_a_replay_only_dashboard_controls_nothing(tmp_path: Path) -> None:
+    (tmp_path / "a.jsonl").write_text('{"event": "episode", "name": "a"}\n')
+    server = DashboardServer(DashboardConfig(TOKEN, None, tmp_path), port=0)
+    base = server.start_in_thread().split("#")[0]
+    try:
+        status, session = call(base, "api/session")
+        assert status == 200 and isinstance(session, dict) and session["mode"] == "replay"
+        assert call(base, "api/events")[0] == 404 and call(base, "api/camera.png")[0] == 404
+        assert control(base, "api/pause", {})[0] == 404
+        assert call(base, "api/traces")[1] == {"traces": ["a.jsonl"]}
+    finally:
+        server.stop()
+
+
 def _listening(pid: int) -> list[tuple[str, int]]:
     """The TCP sockets the process listens on, read from /proc (address, port)."""
     inodes = set()

@@ -75,6 +75,8 @@ function openReplay(name, events) {
   page.replay = { name, events, checkpoints: new Map() };
   $("mode").textContent = "replay";
   $("replay-bar").hidden = false;
+  $("camera").hidden = true;
+  $("camera-note").textContent = "a trace keeps no camera frames";
   const scrub = $("scrub");
   scrub.max = String(events.length);
   scrub.value = String(events.length);
