@@ -373,3 +373,41 @@ def test_contacts_and_uncertain_links_are_marked(cell: Cell) -> None:
     assert 'class="contact" data-links="1,3"' in folded
     assert 'class="link uncertain" data-link="4"' in folded and 'class="doubt"' in folded
     assert 'class="contact"' not in straight and "uncertain" not in straight and none == []
+
+
+def test_the_pages_contacts_are_the_cores(cell: Cell) -> None:
+    """The page marks a contact exactly where the core's feasibility check finds one (SPEC §8)."""
+    import random
+
+    from planhrc.model.articulated import ArticulatedObject
+    from planhrc.model.geometry import ContactKind, Feasibility
+    from planhrc.model.orientations import OrientationSet
+
+    rng = random.Random(31)
+    obj = ArticulatedObject.chain(6, OrientationSet.uniform(8), length=0.1, width=0.03)
+    check = Feasibility(obj)
+    cases, want = [], []
+    while len(cases) < 150:
+        rel = [0.0] + [rng.choice([-135.0, -90.0, -45.0, 0.0, 45.0, 90.0, 135.0]) for _ in range(5)]
+        angles = [sum(rel[: k + 1]) % 360 for k in range(6)]
+        contact = check.state_contact(angles, (0.0, 0.0))
+        assert contact is None or contact.kind is ContactKind.LINKS
+        cases.append(angles)
+        want.append(None if contact is None else sorted(contact.links))
+    assert sum(w is not None for w in want) > 20  # the sample has contacts to find
+    obj_json = {"lengths": [0.1] * 6, "widths": [0.03] * 6}
+    got = cell.page.evaluate(
+        """async ([object, cases]) => {
+             const m = await import('/static/model.js');
+             return cases.map((a) => m.contacts(object, [0, 0], a).map(([i, j]) => [i, j]));
+           }""",
+        [obj_json, cases],
+    )
+    for angles, pairs, core in zip(cases, got, want, strict=True):
+        assert bool(pairs) == (core is not None), (angles, pairs, core)
+        if core is not None:
+            assert core in [sorted(p) for p in pairs], (angles, pairs, core)
+    folded = cell.page.evaluate(
+        """async () => (await import('/static/model.js')).folds({anchored: false}, [0, 180, 90])"""
+    )
+    assert folded == [2]

@@ -48,6 +48,7 @@ function accept(ev) {
     page.lost += Math.max(0, ev.seq - page.state.lastSeq - 1);
   }
   page.events.push(ev);
+  if (page.events.length > 5000) page.events.splice(0, 1000);  // the recent ones, for the console
   reduce(page.state, ev);
   if (ev.event === "decision") {
     page.frames.set(ev.seq, renderScene(page.state, { live: false }));

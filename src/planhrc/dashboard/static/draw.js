@@ -1,5 +1,5 @@
 // Drawing: the table and the object as SVG at true scale (1 unit = 1 mm), from the model alone.
-import { linkCorners, goalAngles, contacts } from "./model.js";
+import { linkCorners, goalAngles, contacts, folds } from "./model.js";
 
 const r1 = (v) => Math.round(v * 10) / 10;
 const pt = ([x, y]) => `${r1(x * 1000)},${r1(-y * 1000)}`;
@@ -84,6 +84,15 @@ export function renderScene(s, { live = true, drag = null } = {}) {
   out.push(`</g>`);
   for (const [i, j, x, y] of contacts(obj, base, angles)) {
     out.push(`<g class="contact" data-links="${i},${j}"><circle cx="${r1(x * 1000)}" cy="${r1(-y * 1000)}" r="14"/><text x="${r1(x * 1000)}" y="${r1(-y * 1000)}" dy="5" text-anchor="middle">!</text></g>`);
+  }
+  const joints = [base];
+  angles.forEach((a, i) => {
+    const [x, y] = joints[i];
+    joints.push([x + obj.lengths[i] * Math.cos((a * Math.PI) / 180), y + obj.lengths[i] * Math.sin((a * Math.PI) / 180)]);
+  });
+  for (const k of folds(obj, angles)) {
+    const [x, y] = joints[k - 1];
+    out.push(`<circle class="fold" data-joint="${k}" cx="${r1(x * 1000)}" cy="${r1(-y * 1000)}" r="16"/>`);
   }
   if (drag) out.push(`<g class="dragging">${chain(obj, drag.base, drag.angles, "preview")}</g>`);
   out.push(`</svg>`);

@@ -214,6 +214,17 @@ function separated(a, b) {
   return false;
 }
 
+// Joints folded flat back (|θr_k| = 180°, SPEC §8): j1 only for an anchored object. [k, ...].
+export function folds(object, angles) {
+  const out = [];
+  angles.forEach((a, i) => {
+    const rel = i ? a - angles[i - 1] : a;
+    const folded = Math.abs(mod(rel + 180, 360) - 180);
+    if ((i > 0 || object.anchored) && folded >= 180 - 1e-6) out.push(i + 1);
+  });
+  return out;
+}
+
 // Non-adjacent links that overlap (SPEC §8; touching within 1 mm is no contact): [[i, j, x, y]].
 export function contacts(object, base, angles) {
   const rects = linkCorners(object, base, angles), out = [];
