@@ -75,9 +75,11 @@ def build_app(config: DashboardConfig) -> ASGIApp:
     backend = config.backend
 
     async def index(request: Request) -> Response:
+        """The page."""
         return FileResponse(STATIC / "index.html", headers={"Cache-Control": "no-store"})
 
     async def session(request: Request) -> Response:
+        """What this server shows: live, ROS or replay, and whether traces can be opened."""
         return JSONResponse(
             {
                 "mode": "replay" if backend is None else ("live" if backend.simulation else "ros"),
@@ -89,6 +91,7 @@ def build_app(config: DashboardConfig) -> ASGIApp:
         )
 
     async def events(request: Request) -> Response:
+        """The numbered event stream (server-sent events), resumable from ``Last-Event-ID``."""
         if backend is None:
             return _error(404, "no live run here: this dashboard only replays traces")
         after = request.headers.get("last-event-id") or request.query_params.get("after") or "0"
@@ -103,17 +106,20 @@ def build_app(config: DashboardConfig) -> ASGIApp:
         return StreamingResponse(body(), media_type="text/event-stream", headers=headers)
 
     async def camera(request: Request) -> Response:
+        """The latest camera frame with its overlays."""
         shot = None if backend is None else backend.camera_png()
         if shot is None:
             return _error(404, "no camera frame (this run does not perceive through the camera)")
         return Response(shot[1], media_type="image/png", headers={"X-Frame": str(shot[0])})
 
     async def traces(request: Request) -> Response:
+        """The traces under the replay folder."""
         if config.replay_root is None:
             return _error(404, "no replay folder: start with --replay-dir or --replay")
         return JSONResponse({"traces": list_traces(config.replay_root)})
 
     async def trace(request: Request) -> Response:
+        """One trace's events, numbered as the live stream numbers them."""
         if config.replay_root is None:
             return _error(404, "no replay folder: start with --replay-dir or --replay")
         loaded = load_trace(config.replay_root, request.query_params.get("name", ""))
@@ -125,6 +131,7 @@ def build_app(config: DashboardConfig) -> ASGIApp:
         action: Callable[[Backend, Any], str | bool | Refusal],
     ) -> Callable[[Request], Awaitable[Response]]:
         async def endpoint(request: Request) -> Response:
+            """Token, content type, size and JSON checked, then the action (4xx otherwise)."""
             if backend is None:
                 return _error(404, "nothing to control: this dashboard only replays traces")
             if not token_matches(config.token, bearer(request.headers.get("authorization"))):
