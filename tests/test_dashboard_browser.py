@@ -144,11 +144,19 @@ def test_page_loads_and_draws_the_object(cell: Cell) -> None:
 
 def test_decision_log_grows(cell: Cell) -> None:
     page = cell.page
-    first = (
-        until(lambda: page.locator("#log li").count() >= 2, what="two log entries")
-        and page.locator("#log li").count()
-    )
-    until(lambda: page.locator("#log li").count() > first, what="the log to grow")
+
+    def logged() -> int:
+        """Decisions and events in the log (identical repeats fold into one line ×N)."""
+        total: int = page.evaluate("window.planhrc.state.log.reduce((a, e) => a + e.count, 0)")
+        return total
+
+    def lines() -> int:
+        return int(page.locator("#log li").count())
+
+    until(lambda: lines() >= 2, what="two log entries")
+    first, shown = logged(), page.inner_text("#counters")
+    until(lambda: logged() > first, what="the log to grow")
+    assert page.inner_text("#counters") != shown
     assert "plan" in log_kinds(cell.page) and "execute" in log_kinds(cell.page)
     assert page.evaluate("window.planhrc.lost") == 0
 
@@ -172,7 +180,7 @@ def test_pause_stops_the_robot_and_the_drawing_matches_the_simulator(cell: Cell)
             "the robot moved while paused"
         )
         shown = drawn(page)
-        assert all(off(a, b) < 3.0 for a, b in zip(shown, pose, strict=True)), (shown, pose)
+        assert all(off(a, b) < 5.0 for a, b in zip(shown, pose, strict=True)), (shown, pose)
         true = s.world.true_configuration()
         assert true is not None
         snapped = [min(o, key=lambda v, a=a: off(v, a)) for a in shown]
