@@ -221,6 +221,7 @@ def test_goal_parsing_accepts_what_the_cli_accepts() -> None:
         {"joint": True, "degrees": 90},
         {"joint": "2", "degrees": 90},
         {"joint": 2, "degrees": 0},
+        {"joint": 2, "degrees": 1e-320},
         {"joint": 2, "degrees": 1e9},
         {"joint": 2, "degrees": float("nan")},
         {"joint": 2, "degrees": "90"},

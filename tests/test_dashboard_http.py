@@ -161,6 +161,64 @@ def test_bad_input_is_a_4xx_and_changes_nothing(live: Live) -> None:
     assert not any(e["event"] == "goal" for e in s.bus.events())
 
 
+def test_no_input_makes_a_server_error(live: Live) -> None:
+    import random
+
+    rng = random.Random(5)
+    s = live.session
+    goal, events_before = s.episode.monitor.goal, len(s.world.events)
+    junk: list[bytes] = [
+        bytes(rng.randrange(256) for _ in range(rng.randrange(1, 60))) for _ in range(30)
+    ]
+    junk += [
+        json.dumps(v).encode()
+        for v in (
+            0,
+            -1,
+            1e308,
+            "x",
+            [],
+            {},
+            {"goal": None},
+            {"joint": 2**70, "degrees": 1},
+            {"joint": 2, "degrees": 1e-320},
+            {"goal": "*," * 5000},
+        )
+    ]
+    for path in ("api/goal", "api/human", "api/pause", "api/resume"):
+        for raw in junk:
+            status, _ = call(
+                live.base,
+                path,
+                raw,
+                {"Content-Type": "application/json", "Authorization": f"Bearer {TOKEN}"},
+            )
+            assert status < 500, (path, raw[:30], status)
+    control(live.base, "api/resume", {})
+    for query in ["after=x", "after=" + "9" * 5000, "after=-1", "after=%D9%A1%D9%A2"]:
+        assert 400 <= call(live.base, f"api/events?{query}")[0] < 500, query
+    for query in [
+        "name=" + "a" * 5000 + ".jsonl",
+        "name=%ff.jsonl",
+        "name=a&name=b",
+        "",
+        "name=.jsonl",
+    ]:
+        assert 400 <= call(live.base, f"api/trace?{query}")[0] < 500, query
+    time.sleep(0.3)
+    assert s.episode.monitor.goal == goal and not any(
+        e.actor == "human (dashboard)" for e in s.world.events[events_before:]
+    )
+
+
+def test_a_stale_event_number_starts_the_stream_afresh(live: Live) -> None:
+    """A number from an earlier run (larger than any here) gets this run's new events."""
+    with urllib.request.urlopen(live.base + "api/events?after=99999999", timeout=10) as r:
+        lines = [r.readline().decode() for _ in range(12)]
+    ids = [int(x[4:]) for x in lines if x.startswith("id: ")]
+    assert ids and all(i <= len(live.session.bus) for i in ids), lines
+
+
 def test_replay_traversal_is_refused(live: Live) -> None:
     status, listing = call(live.base, "api/traces")
     assert status == 200 and isinstance(listing, dict)

@@ -15,6 +15,10 @@ from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Frame, Goal
 
 
+#: The smallest turn of a joint a drag may ask for (degrees).
+MIN_TURN_DEG = 0.01
+
+
 @dataclass(frozen=True)
 class Refusal:
     """A control request that changes nothing: the HTTP status and a message naming the problem."""
@@ -57,8 +61,10 @@ def parse_drag(obj: ArticulatedObject, body: Any) -> Drag | Refusal:
         return Refusal(f"joint {joint!r} is not one of j1..j{obj.n} (an integer)")
     if not isinstance(degrees, int | float) or isinstance(degrees, bool):
         return Refusal(f"degrees {degrees!r} is not a number")
-    if not math.isfinite(degrees) or not 0 < abs(degrees) <= 360:
-        return Refusal(f"degrees {degrees!r} must be finite, non-zero and within ±360")
+    if not math.isfinite(degrees) or not MIN_TURN_DEG <= abs(degrees) <= 360:
+        return Refusal(
+            f"degrees {degrees!r} must be finite, within ±360 and at least {MIN_TURN_DEG}"
+        )
     return Drag(joint, float(degrees))
 
 

@@ -52,10 +52,13 @@ def is_loopback(host: str) -> bool:
 
 def inside(root: Path, name: str) -> Path | None:
     """``root/name`` when it is a file inside ``root`` (no ``..``, no absolute path, no link out)."""
-    if not name or "\x00" in name or Path(name).is_absolute():
+    if not name or len(name) > 1024 or "\x00" in name or Path(name).is_absolute():
         return None
-    base = root.resolve()
-    candidate = (base / name).resolve()
-    if candidate == base or base not in candidate.parents or not candidate.is_file():
+    try:
+        base = root.resolve()
+        candidate = (base / name).resolve()
+        if candidate == base or base not in candidate.parents or not candidate.is_file():
+            return None
+    except OSError:  # a name too long for the file system, a loop of links, no permission
         return None
     return candidate

@@ -95,11 +95,12 @@ def build_app(config: DashboardConfig) -> ASGIApp:
         if backend is None:
             return _error(404, "no live run here: this dashboard only replays traces")
         after = request.headers.get("last-event-id") or request.query_params.get("after") or "0"
-        if not after.isdigit():
-            return _error(400, f"after {after!r} is not an event number")
+        if not (after.isascii() and after.isdigit() and len(after) <= 18):
+            return _error(400, f"after {after[:40]!r} is not an event number")
+        start = min(int(after), len(backend.bus))  # a number from another run starts afresh
 
         async def body() -> AsyncIterator[bytes]:
-            async for frame in backend.bus.stream(int(after)):
+            async for frame in backend.bus.stream(start):
                 yield frame.encode()
 
         headers = {"Cache-Control": "no-store", "X-Accel-Buffering": "no"}
