@@ -14,7 +14,6 @@ from planhrc.errors import PlanhrcError
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Frame, Goal
 
-
 #: The smallest turn of a joint a drag may ask for (degrees).
 MIN_TURN_DEG = 0.01
 
