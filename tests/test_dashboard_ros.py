@@ -65,12 +65,29 @@ def until(check: Callable[[], Any], timeout: float, what: str) -> Any:
     raise AssertionError(f"timed out waiting for {what}")
 
 
-def test_dashboard_watches_and_steers_a_ros_system(tmp_path: Path) -> None:
+def start_system(tmp_path: Path, *extra: str) -> tuple[int, subprocess.Popen[bytes], Any]:
+    """``planhrc ros run paper-fig16`` on a domain of its own; domain, process and log."""
     domain = random.Random().randrange(101, 232)
     log = (tmp_path / "ros.log").open("w")
     cmd = [sys.executable, "-m", "planhrc.cli.main", "ros", "run", "paper-fig16"]
-    cmd += ["--domain-id", str(domain), "--speed", "10", "--forever", "--human", "topic"]
+    cmd += ["--domain-id", str(domain), "--speed", "10", "--forever", "--human", "topic", *extra]
     proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    return domain, proc, log
+
+
+def stop_system(proc: subprocess.Popen[bytes], log: Any) -> None:
+    """Interrupt the system and wait for it."""
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+    log.close()
+
+
+def test_dashboard_watches_and_steers_a_ros_system(tmp_path: Path) -> None:
+    domain, proc, log = start_system(tmp_path)
     attached = attach(load_scenario("paper-fig16"), "planhrc", domain)
     server = DashboardServer(DashboardConfig(TOKEN, attached.backend), port=0)
     base = server.start_in_thread().split("#")[0]
@@ -113,10 +130,30 @@ def test_dashboard_watches_and_steers_a_ros_system(tmp_path: Path) -> None:
     finally:
         server.stop()
         attached.close()
-        proc.send_signal(signal.SIGINT)
+        stop_system(proc, log)
+
+
+def test_dashboard_shows_the_ros_camera_frames(tmp_path: Path) -> None:
+    pytest.importorskip("cv2", reason="the camera extra reads the image topic")
+    domain, proc, log = start_system(tmp_path, "--camera", "image", "--camera-hz", "5")
+    attached = attach(load_scenario("paper-fig16"), "planhrc", domain)
+    server = DashboardServer(DashboardConfig(TOKEN, attached.backend), port=0)
+    base = server.start_in_thread().split("#")[0]
+
+    def frame() -> bytes | None:
         try:
-            proc.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(timeout=10)
-        log.close()
+            with urllib.request.urlopen(base + "api/camera.png", timeout=10) as r:
+                return bytes(r.read())
+        except urllib.error.HTTPError:
+            return None
+
+    try:
+        png = until(frame, 60, "a camera frame over ROS")
+        assert png.startswith(b"\x89PNG")
+        camera = attached.backend.camera
+        shot = None if camera is None else camera.latest
+        assert shot is not None and len(shot.markers) >= 3  # the object's markers, found
+    finally:
+        server.stop()
+        attached.close()
+        stop_system(proc, log)

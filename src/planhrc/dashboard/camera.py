@@ -23,12 +23,15 @@ class Snapshot:
 
 
 class CameraTap:
-    """A perceiver that delegates to a camera perceiver and keeps the last frame it read."""
+    """A perceiver that delegates to a camera perceiver and keeps the last frame it read.
+
+    Without an inner perceiver it keeps the frames it is given (the ROS image topic).
+    """
 
     # Duck-typed on ``planhrc.perception.camera.CameraPerceiver``: ``frames.last`` is the rendered
     # frame and ``last`` the reading of it. The PNG is encoded at most once per frame, on demand.
 
-    def __init__(self, inner: Perceiver) -> None:
+    def __init__(self, inner: Perceiver | None = None) -> None:
         self.inner = inner
         self.count = 0
         self._latest: Snapshot | None = None
@@ -42,19 +45,28 @@ class CameraTap:
 
     def perceive(self, time: float) -> Perception:
         """The inner perceiver's reading; its frame is kept for the page."""
+        if self.inner is None:
+            raise TypeError("this camera tap keeps frames it is given; it has no perceiver")
         p = self.inner.perceive(time)
         frame: Any = getattr(getattr(self.inner, "frames", None), "last", None)
         image = getattr(frame, "image", None)
         if isinstance(image, np.ndarray):
             reading: Any = getattr(self.inner, "last", None)
-            markers = tuple(
-                (int(m.marker_id), np.asarray(m.corners, dtype=np.float64))
-                for m in getattr(reading, "markers", ())
-            )
-            with self._lock:
-                self.count += 1
-                self._latest = Snapshot(self.count, image, markers, p)
+            self.keep(image, getattr(reading, "markers", ()), p)
         return p
+
+    def keep(self, image: npt.NDArray[np.uint8], markers: Any, perception: Perception) -> None:
+        """Keep a frame, the markers found in it (``marker_id``, ``corners``) and its reading."""
+        found = tuple((int(m.marker_id), np.asarray(m.corners, dtype=np.float64)) for m in markers)
+        with self._lock:
+            self.count += 1
+            self._latest = Snapshot(self.count, image, found, perception)
+
+    @property
+    def latest(self) -> Snapshot | None:
+        """The last frame kept."""
+        with self._lock:
+            return self._latest
 
     def png(self) -> tuple[int, bytes] | None:
         """The latest frame as PNG with its overlays, and its number; None before the first."""

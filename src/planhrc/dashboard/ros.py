@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import threading
 import time
 from collections.abc import Callable
@@ -21,10 +22,12 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+from sensor_msgs.msg import Image
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from planhrc.dashboard.bus import EventBus
+from planhrc.dashboard.camera import CameraTap
 from planhrc.dashboard.control import Refusal, parse_drag, parse_goal
 from planhrc.errors import PlanhrcError
 from planhrc.execution.scenario import Scenario
@@ -32,6 +35,10 @@ from planhrc.execution.trace import goal_json, motion_json, object_json, percept
 from planhrc.ros import graph
 from planhrc.ros.codec import dumps, goal_of, loads, outcome_of, perception_of
 from planhrc.ros.core import EVENTS, LATCHED, READINGS
+from planhrc.ros.messages import image_pixels
+
+#: Camera frames per second the dashboard reads from the image topic (each is an ArUco pass).
+CAMERA_HZ = 2.0
 
 
 class RosBackend:
@@ -80,6 +87,15 @@ class RosBackend:
                 String, endpoint.name, self._reader(endpoint, handler), qos
             )
         self.human = self.node.create_publisher(String, graph.HUMAN.name, EVENTS)
+        self.camera: CameraTap | None = None
+        self._frame_at = -1.0
+        self._scene: Any = None
+        if importlib.util.find_spec("cv2") is not None:  # the camera extra reads the image topic
+            from planhrc.perception.analysis import SceneReader
+
+            self._scene = SceneReader(self.object, tolerance_deg=scenario.noise.tolerance_deg)
+            self.camera = CameraTap()
+            self.node.create_subscription(Image, graph.IMAGE.name, self._on_image, READINGS)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._closed = threading.Event()
@@ -129,6 +145,21 @@ class RosBackend:
             self._activity = None
             self.bus.publish(motion_json(outcome_of(info)))
             self._tick()
+
+    def _on_image(self, msg: Any) -> None:
+        """At most ``CAMERA_HZ`` frames a second: detect the markers, keep the frame for the page."""
+        now = time.monotonic()
+        if self.camera is None or now - self._frame_at < 1.0 / CAMERA_HZ:
+            return
+        self._frame_at = now
+        try:
+            pixels = image_pixels(msg)
+        except PlanhrcError as exc:
+            self.bus.publish({"event": "error", "reason": f"bad image message: {exc}"})
+            return
+        reading = self._scene.read(pixels, self._t)
+        self.camera.keep(pixels, reading.markers, reading.perception)
+        self._tick()
 
     def _on_help(self, doc: dict[str, Any]) -> None:
         reason = doc.get("reason")
@@ -234,8 +265,8 @@ class RosBackend:
         return drag.describe()
 
     def camera_png(self) -> tuple[int, bytes] | None:
-        """No camera frames over ROS in this version (the image topic is not relayed)."""
-        return None
+        """The latest frame of the image topic with its markers (with ``--camera image``)."""
+        return None if self.camera is None else self.camera.png()
 
     def close(self) -> None:
         """Leave the graph."""
