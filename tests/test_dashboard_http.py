@@ -317,6 +317,12 @@ def test_the_cli_binds_loopback_only_and_prints_the_url(tmp_path: Path) -> None:
         assert "view only" in proc.stdout.readline()
         listening = _listening(proc.pid)
         assert listening == [("127.0.0.1", int(m.group(2)))]
+        children = [
+            c
+            for t in Path(f"/proc/{proc.pid}/task").iterdir()
+            for c in (t / "children").read_text().split()
+        ]
+        assert children == [], "the CLI started another program (a browser?)"
         assert call(m.group(1), "api/session")[0] == 200
         time.sleep(1.0)
     finally:
