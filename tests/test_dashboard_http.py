@@ -290,6 +290,23 @@ def _listening(pid: int) -> list[tuple[str, int]]:
 @pytest.mark.skipif(not Path("/proc/self/net/tcp").exists(), reason="needs Linux /proc")
 def test_the_cli_binds_loopback_only_and_prints_the_url(tmp_path: Path) -> None:
     planhrc = Path(sys.executable).with_name("planhrc")
+    # every way Python's webbrowser module could open a page leaves a mark instead
+    fake = tmp_path / "browsers"
+    fake.mkdir()
+    opened = tmp_path / "opened"
+    for name in (
+        "browser",
+        "xdg-open",
+        "x-www-browser",
+        "sensible-browser",
+        "www-browser",
+        "chromium",
+        "firefox",
+        "gio",
+    ):
+        (fake / name).write_text(f'#!/bin/sh\necho "$0 $*" >> {opened}\n')
+        (fake / name).chmod(0o755)
+    env = {**os.environ, "BROWSER": str(fake / "browser"), "PATH": f"{fake}:{os.environ['PATH']}"}
     proc = subprocess.Popen(
         [
             str(planhrc),
@@ -305,6 +322,7 @@ def test_the_cli_binds_loopback_only_and_prints_the_url(tmp_path: Path) -> None:
             "5",
         ],
         cwd=tmp_path,
+        env=env,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -317,18 +335,13 @@ def test_the_cli_binds_loopback_only_and_prints_the_url(tmp_path: Path) -> None:
         assert "view only" in proc.stdout.readline()
         listening = _listening(proc.pid)
         assert listening == [("127.0.0.1", int(m.group(2)))]
-        children = [
-            c
-            for t in Path(f"/proc/{proc.pid}/task").iterdir()
-            for c in (t / "children").read_text().split()
-        ]
-        assert children == [], "the CLI started another program (a browser?)"
         assert call(m.group(1), "api/session")[0] == 200
         time.sleep(1.0)
     finally:
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=30)
     assert "Traceback" not in err, err
+    assert not opened.exists(), opened.read_text()  # it printed the URL and opened nothing
     trace = tmp_path / "planhrc-demo" / "trace.jsonl"
     events = [json.loads(x) for x in trace.read_text().splitlines()]
     assert events[0]["event"] == "episode" and events[-1]["event"] == "summary"
