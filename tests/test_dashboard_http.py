@@ -213,10 +213,14 @@ def test_no_input_makes_a_server_error(live: Live) -> None:
 
 def test_a_stale_event_number_starts_the_stream_afresh(live: Live) -> None:
     """A number from an earlier run (larger than any here) gets this run's new events."""
+    ids: list[int] = []
     with urllib.request.urlopen(live.base + "api/events?after=99999999", timeout=10) as r:
-        lines = [r.readline().decode() for _ in range(12)]
-    ids = [int(x[4:]) for x in lines if x.startswith("id: ")]
-    assert ids and all(i <= len(live.session.bus) for i in ids), lines
+        for _ in range(3000):  # live ticks come between the events; the first event ends it
+            line = r.readline().decode()
+            if line.startswith("id: "):
+                ids.append(int(line[4:]))
+                break
+    assert ids and ids[0] <= len(live.session.bus), ids
 
 
 def test_replay_traversal_is_refused(live: Live) -> None:
