@@ -198,11 +198,15 @@ def test_pause_stops_the_robot_and_the_drawing_matches_the_simulator(cell: Cell)
 
 def _drag(page: Any, link: int, degrees: float) -> None:
     """Drag link k's far-end handle about its joint jk by an angle on the screen."""
-    handles = page.locator("#scene svg circle.handle")
-    end = handles.nth(link - 1).bounding_box()
-    pivot = handles.nth(link - 2).bounding_box()
-    ex, ey = end["x"] + end["width"] / 2, end["y"] + end["height"] / 2
-    px, py = pivot["x"] + pivot["width"] / 2, pivot["y"] + pivot["height"] / 2
+    # both handles measured in one go: the page redraws its SVG at every frame
+    (ex, ey), (px, py) = page.evaluate(
+        """(k) => [k, k - 1].map((i) => {
+             const r = document.querySelector(`#scene svg circle.handle[data-link="${i}"]`)
+               .getBoundingClientRect();
+             return [r.x + r.width / 2, r.y + r.height / 2];
+           })""",
+        link,
+    )
     page.mouse.move(ex, ey)
     page.mouse.down()
     r, a0 = math.hypot(ex - px, ey - py), math.atan2(ey - py, ex - px)

@@ -21,7 +21,8 @@ function paint() {
   $("plan").innerHTML = renderPlan(s);
   $("log").innerHTML = renderLog(s);
   $("counters").innerHTML = renderCounters(s, page.mode === "replay" ? null : page.lost);
-  $("clock").textContent = `t = ${s.t.toFixed(1)} s`;
+  const now = s.live && typeof s.live.t === "number" ? Math.max(s.t, s.live.t) : s.t;
+  $("clock").textContent = `t = ${now.toFixed(1)} s`;
   $("name").textContent = s.meta ? s.meta.name : "";
   const live = s.live;
   const paused = s.paused || (live && live.paused);

@@ -182,8 +182,7 @@ export function reduce(s, ev) {
 
 // Live-only samples (the pose during a motion); dropped as soon as a trace event moves the pose.
 export function overlay(s, tick) {
-  s.live = tick;
-  if (typeof tick.t === "number") s.t = Math.max(s.t, tick.t);
+  s.live = tick;  // its time is shown, but kept apart: a frame depends on trace events only
   return s;
 }
 
