@@ -59,7 +59,7 @@ class RosBackend:
             signal_handler_options=SignalHandlerOptions.NO,
         )
         self.node = Node("dashboard", context=self.context, namespace=self.namespace)
-        base = scenario.base or (-sum(link.length for link in self.object.links) / 2, 0.0)
+        base = scenario.start_base
         self.bus.publish(
             {
                 "event": "episode",

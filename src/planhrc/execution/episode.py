@@ -328,7 +328,7 @@ def build_episode(
             "seed": scenario.seed,
             "initial": task.initial.describe(),
             "goal": task.goal.describe(),
-            "object": object_json(obj, base),
+            "object": object_json(obj, scenario.start_base),
             "goal_targets": goal_json(task.goal),
             "formulation": task.formulation.value,
             "planner": scenario.planner,
