@@ -234,15 +234,15 @@ def test_bad_drags_are_refused(body: object) -> None:
 
 def test_a_drag_turns_the_joint_as_a_human_event() -> None:
     session = LiveSession(scenario(), options=LiveOptions(speed=float("inf")))
-    drag = parse_drag(session.scenario.task.object, {"joint": 3, "degrees": 90})
-    assert drag == Drag(3, 90.0)
+    drag = parse_drag(session.scenario.task.object, {"joint": 3, "degrees": -90})
+    assert drag == Drag(3, -90.0)
     session.controls.drags.put(drag)
     before = session.world.pose.angles
     session.world.wait(session.world.tick_s)
     (event,) = session.world.events
-    assert event.actor == "human (dashboard)" and "j3" in event.what
+    assert event.actor == "human (dashboard)" and event.what == "rotate j3 by -90.0 deg"
     assert session.world.pose.angles[:2] == before[:2]
-    assert session.world.pose.angles[2] == pytest.approx((before[2] + 90) % 360)
+    assert session.world.pose.angles[2] == pytest.approx((before[2] - 90) % 360)
 
 
 def test_live_session_publishes_what_the_trace_records(tmp_path: Path) -> None:

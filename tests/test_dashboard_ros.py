@@ -124,7 +124,7 @@ def test_dashboard_watches_and_steers_a_ros_system(tmp_path: Path) -> None:
         until(lambda: any(d["kind"] == "goal_reached" for d in decisions(held)), 90, "the goal")
 
         reached = len(bus)
-        status, body = post(base, "api/human", {"joint": 2, "degrees": 90})
+        status, body = post(base, "api/human", {"joint": 2, "degrees": -90})  # j2 to 0: no fold
         assert status == 200, body
         until(lambda: any(d["kind"] == "restore" for d in decisions(reached)), 60, "a restore")
     finally:
