@@ -171,13 +171,13 @@ def test_bus_close_ends_streams_and_ticks_are_not_numbered() -> None:
         bus = EventBus()
         bus.attach(asyncio.get_running_loop())
         bus.publish({"event": "a"})
+        bus.tick({"t": 1.0})  # a viewer gets the history, then the latest tick
         frames: list[Frame] = []
 
         async def viewer() -> None:
             async for frame in bus.stream():
                 frames.append(frame)
-                if frame.seq == 1:
-                    bus.tick({"t": 1.0})
+                if frame.seq == 0:
                     bus.close()
 
         await asyncio.wait_for(viewer(), 5)

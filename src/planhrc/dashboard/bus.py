@@ -114,42 +114,58 @@ class EventBus:
 
     async def stream(self, after: int = 0) -> AsyncIterator[Frame]:
         """Events numbered after ``after``, then every new one, in order, none twice or missing."""
+        async for batch in self.batches(after):
+            for frame in batch:
+                yield frame
+
+    async def batches(self, after: int = 0) -> AsyncIterator[list[Frame]]:
+        """``stream`` in batches: whatever is waiting goes out together (one write per viewer)."""
         sub = _Subscription(self._max_queue)
         with self._lock:
             self._subs.add(sub)
             backlog = self._events[after:]
         last = after
         try:
-            for text in backlog:
-                last += 1
-                yield Frame(last, text)
+            first = [Frame(after + i, text) for i, text in enumerate(backlog, start=1)]
+            last += len(backlog)
             if self._tick is not None:
-                yield Frame(0, self._tick)
+                first.append(Frame(0, self._tick))
+            if first:
+                yield first
             while not self.closed:
                 try:
-                    frame = await asyncio.wait_for(sub.queue.get(), KEEPALIVE_S)
+                    item = await asyncio.wait_for(sub.queue.get(), KEEPALIVE_S)
                 except TimeoutError:
-                    yield Frame(-1, "")
+                    yield [Frame(-1, "")]
                     continue
-                if frame is None:
-                    return
-                if sub.lagging:
-                    sub.lagging = False
-                    _drain(sub.queue)
-                    with self._lock:
-                        missed = self._events[last:]
-                    for text in missed:
-                        last += 1
-                        yield Frame(last, text)
-                    continue
-                if frame.seq == 0:
-                    yield frame
-                elif frame.seq > last:
-                    for text in self._since(last, frame.seq - 1):
-                        last += 1
-                        yield Frame(last, text)
-                    last = frame.seq
-                    yield frame
+                items = [item]
+                while not sub.queue.empty():
+                    items.append(sub.queue.get_nowait())
+                batch: list[Frame] = []
+                for frame in items:
+                    if frame is None:
+                        if batch:
+                            yield batch
+                        return
+                    if sub.lagging:
+                        sub.lagging = False
+                        _drain(sub.queue)
+                        with self._lock:
+                            missed = self._events[last:]
+                        for text in missed:
+                            last += 1
+                            batch.append(Frame(last, text))
+                        break
+                    if frame.seq == 0:
+                        batch.append(frame)
+                    elif frame.seq > last:
+                        for text in self._since(last, frame.seq - 1):
+                            last += 1
+                            batch.append(Frame(last, text))
+                        last = frame.seq
+                        batch.append(frame)
+                if batch:
+                    yield batch
         finally:
             self._subs.discard(sub)
 

@@ -26,7 +26,7 @@ class LiveOptions:
     """Simulated seconds per wall second, live samples per second, and whether the run goes on."""
 
     speed: float = 1.0
-    tick_hz: float = 20.0
+    tick_hz: float = 10.0
     keep_monitoring: bool = True
 
     def __post_init__(self) -> None:

@@ -100,8 +100,8 @@ def build_app(config: DashboardConfig) -> ASGIApp:
         start = min(int(after), len(backend.bus))  # a number from another run starts afresh
 
         async def body() -> AsyncIterator[bytes]:
-            async for frame in backend.bus.stream(start):
-                yield frame.encode()
+            async for batch in backend.bus.batches(start):
+                yield b"".join(frame.encode() for frame in batch)
 
         headers = {"Cache-Control": "no-store", "X-Accel-Buffering": "no"}
         return StreamingResponse(body(), media_type="text/event-stream", headers=headers)
