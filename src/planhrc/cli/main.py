@@ -22,6 +22,7 @@ if TYPE_CHECKING:
 COMMAND_MODULES = {
     "bench": "cmd_bench",
     "planners": "cmd_bench",
+    "dashboard": "cmd_dashboard",
     "ontology": "cmd_ontology",
     "perceive": "cmd_perceive",
     "perceive-render": "cmd_perceive",
