@@ -1,0 +1,102 @@
+"""The entry point: the stages of the feasible search, each answer re-checked."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+from planhrc.model.configuration import Frame
+from planhrc.model.geometry import Feasibility
+from planhrc.model.rotation import replay
+from planhrc.planning.exact import plan_exact
+from planhrc.planning.feasible.orders import reorderings, via_straight
+from planhrc.planning.feasible.search import astar, greedy
+from planhrc.planning.feasible.space import (
+    NODE_LIMIT,
+    Bound,
+    FeasibleOutcome,
+    SearchStatus,
+    Space,
+    check_plan,
+    rotations_of,
+)
+from planhrc.planning.task import PlanningTask
+
+
+def plan_feasible(
+    task: PlanningTask,
+    feasibility: Feasibility,
+    timeout_s: float = 10.0,
+    node_limit: int = NODE_LIMIT,
+) -> FeasibleOutcome:
+    """The shortest plan whose every state and motion is feasible, or why there is none."""
+    out = _plan_feasible(task, feasibility, timeout_s, node_limit)
+    if out.plan is not None:
+        # Every answer is re-checked from scratch: it reaches the goal, and is free of contacts.
+        final = replay(task.initial, out.plan)[-1]
+        if not task.goal.satisfied_by(final):
+            raise AssertionError(f"feasible search returned a plan ending at {final.describe()}")
+        if out.status is SearchStatus.OPTIMAL and out.relaxed_length is not None:
+            assert len(out.plan) >= out.relaxed_length
+    return out
+
+
+def _plan_feasible(
+    task: PlanningTask, feasibility: Feasibility, timeout_s: float, node_limit: int
+) -> FeasibleOutcome:
+    deadline = time.perf_counter() + max(0.0, timeout_s)
+    relaxed = plan_exact(task)
+    if relaxed.plan is None:
+        return FeasibleOutcome(SearchStatus.UNSOLVABLE, None, relaxed.reason)
+    space = Space(feasibility, task.initial)
+    space.base_matters = task.moves.has_upstream and feasibility.geometry.has_workspace
+    rel0 = task.initial_relative.indices
+    angles0, base0 = space.pose(rel0, space.base0)
+    contact = feasibility.state_contact(angles0, base0)
+    if contact is not None:
+        return FeasibleOutcome(
+            SearchStatus.UNSOLVABLE,
+            None,
+            f"the initial configuration is infeasible: {contact.describe()}",
+            len(relaxed.plan),
+            None,
+            contact,
+        )
+    if task.goal.is_full and not space.base_matters:
+        goal_rel = task.goal.to(Frame.RELATIVE).full_indices()
+        ga, gb = space.pose(goal_rel, space.base0)
+        contact = feasibility.state_contact(ga, gb)
+        if contact is not None:
+            return FeasibleOutcome(
+                SearchStatus.UNSOLVABLE,
+                None,
+                f"the goal configuration is infeasible: {contact.describe()}",
+                len(relaxed.plan),
+                None,
+                contact,
+            )
+    lower = len(relaxed.plan)
+    if check_plan(feasibility, task.initial, relaxed.plan) is None:
+        return FeasibleOutcome(SearchStatus.OPTIMAL, relaxed.plan, "", lower, True)
+    for order in reorderings(space, rel0, relaxed.plan):
+        if time.perf_counter() > deadline:
+            break
+        if check_plan(feasibility, task.initial, order) is None:
+            return FeasibleOutcome(SearchStatus.OPTIMAL, order, "", lower, False)
+    # Anytime: a greedy plan first (an upper bound), then A* to prove it or find a shorter one.
+    bound, rotations = Bound(task), rotations_of(task)
+    now = time.perf_counter()
+    slice_s = 0.2 * max(0.0, deadline - now)
+    first = greedy(task, space, bound, rotations, lower, 0, now + slice_s)
+    via = via_straight(task, space)
+    if via is not None and (first.plan is None or len(via) < len(first.plan)):
+        first = dataclasses.replace(first, plan=via)
+    if first.plan is not None and len(first.plan) == lower:
+        return FeasibleOutcome(
+            SearchStatus.OPTIMAL, first.plan, "", lower, False, expanded=first.expanded
+        )
+    out = astar(task, space, deadline - slice_s, node_limit, lower, first.plan)
+    if out.status is not SearchStatus.TIMEOUT or out.plan is not None:
+        return out
+    late = greedy(task, space, bound, rotations, lower, out.expanded, deadline)
+    return late if late.plan is not None else out

@@ -1,0 +1,262 @@
+"""The feasible search's ground: outcomes, plan checks, index arithmetic, the lower bound."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+
+from planhrc.model.configuration import Configuration, Frame
+from planhrc.model.geometry import Contact, Feasibility
+from planhrc.model.rotation import Direction, MovingSide, Rotation
+from planhrc.model.sweep import Array
+from planhrc.planning.task import PlanningTask
+
+#: Default cap on configurations A* takes off its open list (memory guard).
+NODE_LIMIT = 400_000
+
+
+class SearchStatus(StrEnum):
+    """How a feasibility search ended."""
+
+    OPTIMAL = "optimal"
+    FOUND = "found"
+    UNSOLVABLE = "unsolvable"
+    TIMEOUT = "timeout"
+
+
+@dataclass(frozen=True)
+class FeasibleOutcome:
+    """The result of a feasible search, with what it learnt about the collision-ignoring optimum."""
+
+    status: SearchStatus
+    plan: tuple[Rotation, ...] | None
+    reason: str = ""
+    relaxed_length: int | None = None
+    relaxed_feasible: bool | None = None
+    contact: Contact | None = None
+    expanded: int = 0
+
+    @property
+    def optimal(self) -> bool:
+        """True when the plan is proven shortest among feasible plans."""
+        return self.status is SearchStatus.OPTIMAL
+
+
+@dataclass(frozen=True)
+class StepCheck:
+    """The first infeasible step of a plan (index into the plan; -1 = the initial state)."""
+
+    index: int
+    contact: Contact
+
+
+def check_plan(
+    feasibility: Feasibility, initial: Configuration, plan: tuple[Rotation, ...]
+) -> StepCheck | None:
+    """The first state or motion along the plan that is infeasible, or None when all are."""
+    space = Space(feasibility, initial)
+    angles, base = space.pose(initial.to(Frame.RELATIVE).indices, space.base0)
+    contact = feasibility.state_contact(angles, base)
+    if contact is not None:
+        return StepCheck(-1, contact)
+    rel = initial.to(Frame.RELATIVE).indices
+    for i, rot in enumerate(plan):
+        nxt = space.apply(rel, rot)
+        if nxt is None:
+            raise ValueError(f"step {i + 1} ({rot.describe()}) leaves a joint's range")
+        degrees = space.degrees(rel, rot)
+        contact = feasibility.motion_contact(
+            angles, base, rot.joint, degrees, rot.moving is MovingSide.UPSTREAM, check_start=False
+        )
+        if contact is not None:
+            return StepCheck(i, contact)
+        angles, b = feasibility.rotated(
+            angles, base, rot.joint, degrees, rot.moving is MovingSide.UPSTREAM
+        )
+        base = (float(b[0]), float(b[1]))
+        rel = nxt
+    return None
+
+
+def check_plan_from(
+    feas: Feasibility,
+    space: Space,
+    rel: tuple[int, ...],
+    angles: Array,
+    base: tuple[float, float],
+    plan: tuple[Rotation, ...],
+) -> bool:
+    """True when every motion of the plan from a feasible state is free of contacts."""
+    for rot in plan:
+        nxt = space.apply(rel, rot)
+        if nxt is None:
+            return False
+        deg = space.degrees(rel, rot)
+        up = rot.moving is MovingSide.UPSTREAM
+        if feas.motion_contact(angles, base, rot.joint, deg, up, check_start=False) is not None:
+            return False
+        angles, b = feas.rotated(angles, base, rot.joint, deg, up)
+        base = (float(b[0]), float(b[1]))
+        rel = nxt
+    return True
+
+
+class Space:
+    """Index arithmetic of the task's configurations and the motions between them."""
+
+    def __init__(self, feasibility: Feasibility, initial: Configuration):
+        obj = feasibility.object
+        self.obj = obj
+        self.feasibility = feasibility
+        self.base0 = feasibility.geometry.base
+        o = obj.orientations
+        self.deg = np.array([float(a) for a in o.angles])
+        self.m = o.size
+        self.initial = initial
+        self.base_matters = False  # True when upstream turns move j1 within a workspace
+
+    def pose(
+        self, rel: tuple[int, ...], base: tuple[float, float]
+    ) -> tuple[Array, tuple[float, float]]:
+        """Absolute angles (degrees) of a relative configuration; the base as given."""
+        return np.mod(np.cumsum(self.deg[list(rel)]), 360.0), base
+
+    def apply(self, rel: tuple[int, ...], rot: Rotation) -> tuple[int, ...] | None:
+        """The relative indices after one step, or None when it leaves a range."""
+        out = list(rel)
+        for k, d in rot.relative_delta().items():
+            nxt = self.obj.ranges[k - 1].step(rel[k - 1], d)
+            if nxt is None:
+                return None
+            out[k - 1] = nxt
+        return tuple(out)
+
+    def degrees(self, rel: tuple[int, ...], rot: Rotation) -> float:
+        """The signed angle the moving side turns by in this step."""
+        k = 1 if rot.moving is MovingSide.UPSTREAM else rot.joint
+        cur = rel[k - 1]
+        nxt = self.obj.ranges[k - 1].step(cur, rot.direction.sign)
+        assert nxt is not None
+        span = (self.deg[nxt] - self.deg[cur]) % 360.0
+        return float(span if rot.direction is Direction.CLOCKWISE else span - 360.0)
+
+
+class Bound:
+    """A consistent lower bound on the steps still needed (one unit per target or goal group)."""
+
+    def __init__(self, task: PlanningTask):
+        obj = task.object
+        self.obj = obj
+        self.m = obj.orientations.size
+        goal = task.goal.to(Frame.RELATIVE) if task.goal.is_full else task.goal
+        self.units: list[tuple[tuple[int, ...], int, bool]] = []  # (joints 0-based, target, group)
+        if goal.frame is Frame.RELATIVE:
+            for k, t in enumerate(goal.targets):
+                if t is not None:
+                    self.units.append(((k,), t, False))
+        else:
+            prev_link, prev_val = 0, 0
+            for link, t in enumerate(goal.targets, start=1):
+                if t is None:
+                    continue
+                joints = tuple(range(prev_link, link))
+                self.units.append((joints, (t - prev_val) % self.m, True))
+                prev_link, prev_val = link, t
+        self.first_unit = next((i for i, u in enumerate(self.units) if 0 in u[0]), None)
+        self.upstream = task.moves.has_upstream
+        self.unit_of = [-1] * obj.n
+        for i, (joints, _, _) in enumerate(self.units):
+            for j in joints:
+                self.unit_of[j] = i
+
+    def _term(self, rel: tuple[int, ...], unit: tuple[tuple[int, ...], int, bool]) -> int:
+        joints, target, group = unit
+        m = self.m
+        if group:
+            r = (sum(rel[j] for j in joints) - target) % m
+            return min(r, m - r)
+        k = joints[0]
+        rng = self.obj.ranges[k]
+        if rng.circular:
+            r = (rel[k] - target) % m
+            return min(r, m - r)
+        return abs(rng.position(rel[k]) - rng.position(target))
+
+    def state(self, rel: tuple[int, ...]) -> tuple[int, int]:
+        """(sum of the terms of the units without j1, the term of j1's unit)."""
+        terms = [self._term(rel, u) for u in self.units]
+        first = terms[self.first_unit] if self.first_unit is not None else 0
+        return sum(terms) - first, first
+
+    def value(self, state: tuple[int, int]) -> int:
+        """The bound of a state (0 exactly when the goal holds)."""
+        rest, first = state
+        return max(rest, first) if self.upstream else rest + first
+
+    def update(
+        self, rel: tuple[int, ...], nxt: tuple[int, ...], rot: Rotation, state: tuple[int, int]
+    ) -> tuple[int, int]:
+        """The state after one step that changed only the joints the rotation touches."""
+        rest, first = state
+        seen = set()
+        for k in rot.relative_delta():
+            u = self.unit_of[k - 1]
+            if u < 0 or u in seen:
+                continue
+            seen.add(u)
+            diff = self._term(nxt, self.units[u]) - self._term(rel, self.units[u])
+            if u == self.first_unit:
+                first += diff
+            else:
+                rest += diff
+        return rest, first
+
+    def __call__(self, rel: tuple[int, ...]) -> int:
+        """The bound at a configuration (0 exactly when the goal holds)."""
+        return self.value(self.state(rel))
+
+
+def rotations_of(task: PlanningTask) -> list[Rotation]:
+    """Every rotation the task's motion model admits."""
+    out = []
+    for k in sorted(task.moves.downstream):
+        for d in Direction:
+            out.append(Rotation(k, d, MovingSide.DOWNSTREAM))
+    for k in sorted(task.moves.upstream):
+        for d in Direction:
+            out.append(Rotation(k, d, MovingSide.UPSTREAM))
+    return out
+
+
+@dataclass
+class Node:
+    """One configuration reached by the search: its pose, cost, parent and bound's state."""
+
+    rel: tuple[int, ...]
+    angles: Array
+    base: tuple[float, float]
+    g: int
+    parent: int
+    step: Rotation | None
+    hstate: tuple[int, int] = (0, 0)
+    checked: bool = True  # False: the motion into this node is still to be tested
+
+
+def state_key(space: Space, rel: tuple[int, ...], base: tuple[float, float]) -> object:
+    """A state's identity: the configuration, and where j1 is when a workspace makes that matter."""
+    if space.base_matters:
+        return (rel, round(base[0], 7), round(base[1], 7))
+    return rel
+
+
+def unwind(nodes: list[Node], idx: int) -> tuple[Rotation, ...]:
+    """The plan from the root to a node, following the parents."""
+    steps: list[Rotation] = []
+    while idx > 0:
+        node = nodes[idx]
+        assert node.step is not None
+        steps.append(node.step)
+        idx = node.parent
+    return tuple(reversed(steps))
