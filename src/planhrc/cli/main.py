@@ -13,7 +13,6 @@ from typing import Any
 from rich.console import Console
 
 from planhrc.cli.parsing import ArgumentParser, add_geometry_options, csv_values
-from planhrc.errors import PlanhrcError
 
 
 def _add_plan(sub: argparse._SubParsersAction[ArgumentParser]) -> None:
@@ -61,6 +60,7 @@ def build_parser() -> ArgumentParser:
     from planhrc import __version__
 
     parser.add_argument("--version", action="version", version=f"planhrc {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
     _add_plan(sub)
     _add_solve(sub)
@@ -79,21 +79,22 @@ def _command_modules() -> list[Any]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point: every bad input ends in one line on stderr and exit code 2."""
+    from planhrc.cli.guard import run_guarded
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv  # accepted anywhere on the line, not only before the subcommand
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args([a for a in argv if a != "--debug"])
     console = Console(stderr=False)
-    try:
+
+    def handler() -> int:
         from planhrc.cli import commands
 
-        handler = getattr(args, "run", None) or getattr(commands, f"cmd_{args.command}")
-        code: int = handler(args, console)
+        run = getattr(args, "run", None) or getattr(commands, f"cmd_{args.command}")
+        code: int = run(args, console)
         return code
-    except PlanhrcError as exc:
-        sys.stderr.write(f"planhrc {args.command}: error: {exc}\n")
-        return 2
-    except KeyboardInterrupt:
-        sys.stderr.write("planhrc: interrupted\n")
-        return 130
+
+    return run_guarded(args, handler, debug=debug)
 
 
 if __name__ == "__main__":

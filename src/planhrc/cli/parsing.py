@@ -3,8 +3,24 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
-from typing import NoReturn
+from typing import Any, NoReturn
+
+MAX_MESSAGE = 400  # characters of an error line; a longer one is cut (a value may be huge)
+MAX_VALUES = 1000  # items in one comma-separated value
+MAX_ITEM = 64  # characters of one item
+# A value that starts with "-" and a digit is a value, not an option: -90,270,180 and -90:90.
+_NEGATIVE_VALUE = re.compile(r"^-\.?\d[\w.,:+\-*=]*$")
+
+
+def shorten(message: str, limit: int = MAX_MESSAGE) -> str:
+    """One line of at most ``limit`` characters (newlines folded, the middle elided)."""
+    line = " ".join(message.split())
+    if len(line) <= limit:
+        return line
+    keep = limit - 5
+    return f"{line[: keep - keep // 4]} ... {line[-(keep // 4) :]}"
 
 from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH
 
@@ -12,26 +28,43 @@ from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH
 class ArgumentParser(argparse.ArgumentParser):
     """argparse, but an error is one line naming the problem (no usage dump), exit 2."""
 
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_VALUE
+
     def error(self, message: str) -> NoReturn:
         """Print ``planhrc <cmd>: error: ...`` and exit 2."""
-        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        sys.stderr.write(shorten(f"{self.prog}: error: {message}") + "\n")
         raise SystemExit(2)
 
 
 def csv_values(text: str) -> list[str]:
-    """``0,90,*`` → ["0", "90", "*"] (empty items rejected)."""
+    """``0,90,*`` → ["0", "90", "*"] (empty, overlong and too many items rejected)."""
+    if text.count(",") >= MAX_VALUES:
+        raise argparse.ArgumentTypeError(f"more than {MAX_VALUES} comma-separated values")
     items = [t.strip() for t in text.split(",")]
     if any(not t for t in items):
         raise argparse.ArgumentTypeError(f"{text!r} has an empty value; write A1,A2,...,An")
+    long = next((t for t in items if len(t) > MAX_ITEM), None)
+    if long is not None:
+        raise argparse.ArgumentTypeError(
+            f"value {long[:20]!r}... is longer than {MAX_ITEM} characters"
+        )
     return items
 
 
 def int_range(text: str) -> list[int]:
-    """``4..20`` or ``4,6,8`` or ``7``."""
+    """``4..20`` or ``4,6,8`` or ``7`` (small non-negative integers, at least one)."""
+    if len(text) > MAX_ITEM * 4 or text.count(",") >= MAX_VALUES:
+        raise argparse.ArgumentTypeError(f"{text[:40]!r}... is too long for N, N..M or N,M,...")
     try:
         if ".." in text:
-            a, b = text.split("..", 1)
-            return list(range(int(a), int(b) + 1))
+            a, b = (int(t) for t in text.split("..", 1))
+            if b < a:
+                raise argparse.ArgumentTypeError(f"{text!r}: the range is empty; write LOW..HIGH")
+            if b - a >= MAX_VALUES:
+                raise argparse.ArgumentTypeError(f"{text!r}: more than {MAX_VALUES} values")
+            return list(range(a, b + 1))
         return [int(t) for t in text.split(",")]
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not N, N..M or N,M,...") from None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -9,14 +10,27 @@ from fractions import Fraction
 from planhrc.errors import InvalidValueError, OrientationError
 
 FULL_TURN = Fraction(360)
+MAX_DEGREES = 10**6  # an angle given as input: a few thousand turns at most
+_EXPONENT = re.compile(r"[eE]\s*([+-]?\d+)")
 
 
 def to_angle(value: float | int | str | Fraction) -> Fraction:
     """Exact angle in degrees from a number or a decimal string (``"22.5"``, ``"-90"``)."""
+    if isinstance(value, Fraction):
+        return value
+    if isinstance(value, int) and abs(value) > MAX_DEGREES:
+        raise InvalidValueError(f"angle of {value.bit_length()} bits is beyond ±{MAX_DEGREES}")
+    text = str(value).strip()
+    # bounded before Fraction sees it: "1e100000000" would build a gigantic integer
+    exponent = _EXPONENT.search(text)
+    if len(text) > 64 or (exponent is not None and abs(int(exponent.group(1))) > 30):
+        raise InvalidValueError(f"angle {text[:24]!r}: write a plain number of degrees, e.g. -90")
     try:
-        angle = Fraction(str(value)) if not isinstance(value, Fraction) else value
+        angle = Fraction(text)
     except (ValueError, ZeroDivisionError) as exc:
         raise InvalidValueError(f"angle {value!r} is not a number of degrees") from exc
+    if abs(angle) > MAX_DEGREES:
+        raise InvalidValueError(f"angle {text!r} is beyond ±{MAX_DEGREES} degrees")
     return angle
 
 
