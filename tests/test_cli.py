@@ -163,14 +163,14 @@ BAD = [
     ),
     (
         ["plan", "--links", "3", "--orientations", "2", "--init", "0,0,0", "--goal", "0,0,0"],
-        "--orientations must be at least 3",
+        "--orientations 2: must be a whole number in 3..360",
     ),
     (
         ["plan", "--links", "3", "--orientations", "4", "--init", "0,x,0", "--goal", "0,0,0"],
         "'x' is not a number",
     ),
     (["plan", "--links", "3", "--init", "0,0,0", "--goal", "0,0,0"], "one of the arguments"),
-    (["solve", "/nonexistent/domain.pddl", "/nonexistent/p.pddl"], "cannot read domain file"),
+    (["solve", "/nonexistent/domain.pddl", "/nonexistent/p.pddl"], "/nonexistent/domain.pddl: no such domain file"),
 ]
 
 

@@ -1,5 +1,7 @@
 """The project's exception hierarchy: one root, subclasses that also inherit the matching builtin."""
 
+MAX_MESSAGE = 400  # characters of an error line; a longer one is cut (a value may be huge)
+
 
 class PlanhrcError(Exception):
     """Root of every error planhrc raises on misuse or bad input."""
@@ -27,3 +29,12 @@ class PlannerError(PlanhrcError, RuntimeError):
 
 class ExternalToolError(PlanhrcError, RuntimeError):
     """An external binary that is missing or could not be run."""
+
+
+def shorten(message: str, limit: int = MAX_MESSAGE) -> str:
+    """One line of at most ``limit`` characters (newlines folded, the middle elided)."""
+    line = " ".join(message.split())
+    if len(line) <= limit:
+        return line
+    keep = limit - 5
+    return f"{line[: keep - keep // 4]} ... {line[-(keep // 4) :]}"

@@ -26,7 +26,7 @@ def read_input_bytes(path: str | Path, what: str = "input", limit: int = DEFAULT
         # O_NONBLOCK: opening a FIFO must not wait for a writer; we refuse it just after.
         fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except FileNotFoundError:
-        raise InputFileError(f"{what} file {p}: no such file") from None
+        raise InputFileError(f"{p}: no such {what} file") from None
     except IsADirectoryError:
         raise InputFileError(f"{what} file {p}: is a directory; give a file") from None
     except OSError as exc:

@@ -108,16 +108,10 @@ def cmd_perceive(args: argparse.Namespace, console: Console) -> int:
         hom = _read_homography(args.homography, Homography)
     source: FrameSource
     if args.image is not None:
-        if not args.image.is_file():
-            raise InvalidValueError(f"{args.image}: no such image file")
         source, frames = ImageFiles([args.image]), 1
+        first = source.grab()  # refuses a missing, non-regular, oversized or undecodable file
         if args.image_frame:
-            import cv2
-
-            shape = cv2.imread(str(args.image), cv2.IMREAD_GRAYSCALE)
-            if shape is None:
-                raise InvalidValueError(f"{args.image}: not a readable image file")
-            hom = Homography.image_frame(shape.shape[0])
+            hom = Homography.image_frame(first.image.shape[0])
     else:
         source, frames = VideoDevice(args.camera), args.frames
         if args.image_frame:
@@ -150,9 +144,12 @@ def cmd_perceive(args: argparse.Namespace, console: Console) -> int:
 
 
 def _read_homography(path: Path, cls: Any) -> Any:
+    from planhrc.files import read_input_text
+
+    text = read_input_text(path, "homography", limit=1 << 16)
     try:
-        return cls.of(json.loads(path.read_text()))
-    except (OSError, json.JSONDecodeError, TypeError) as exc:
+        return cls.of(json.loads(text))
+    except (json.JSONDecodeError, TypeError, ValueError) as exc:
         raise InvalidValueError(f"{path}: not a JSON 3×3 matrix ({exc})") from None
 
 

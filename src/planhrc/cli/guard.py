@@ -12,10 +12,9 @@ import sqlite3
 import sys
 from collections.abc import Callable
 
-from planhrc.cli.parsing import shorten
 from planhrc.cli.paths import check_outputs, command_path
 from planhrc.cli.ranges import check_ranges
-from planhrc.errors import PlanhrcError
+from planhrc.errors import PlanhrcError, shorten
 from planhrc.planning.signals import exit_code, signal_name, signals_as_exceptions
 
 USAGE, INTERNAL = 2, 70
@@ -43,9 +42,7 @@ def _foreign(exc: BaseException) -> str | None:
     return None
 
 
-def run_guarded(
-    args: argparse.Namespace, handler: Callable[[], int], debug: bool = False
-) -> int:
+def run_guarded(args: argparse.Namespace, handler: Callable[[], int], debug: bool = False) -> int:
     """Check the outputs and numbers, run the handler, and map whatever happens to an exit code."""
     prefix = f"planhrc {command_path(args)}"
     try:

@@ -7,22 +7,13 @@ import re
 import sys
 from typing import Any, NoReturn
 
-MAX_MESSAGE = 400  # characters of an error line; a longer one is cut (a value may be huge)
+from planhrc.errors import shorten
+from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH
+
 MAX_VALUES = 1000  # items in one comma-separated value
 MAX_ITEM = 64  # characters of one item
 # A value that starts with "-" and a digit is a value, not an option: -90,270,180 and -90:90.
 _NEGATIVE_VALUE = re.compile(r"^-\.?\d[\w.,:+\-*=]*$")
-
-
-def shorten(message: str, limit: int = MAX_MESSAGE) -> str:
-    """One line of at most ``limit`` characters (newlines folded, the middle elided)."""
-    line = " ".join(message.split())
-    if len(line) <= limit:
-        return line
-    keep = limit - 5
-    return f"{line[: keep - keep // 4]} ... {line[-(keep // 4) :]}"
-
-from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH
 
 
 class ArgumentParser(argparse.ArgumentParser):

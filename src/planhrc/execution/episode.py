@@ -170,6 +170,9 @@ class Episode:
                 break
             if self.world.now() >= timing.time_limit_s:
                 break
+            if time.perf_counter() - t0 >= timing.wall_limit_s:
+                end = "wall-clock limit"
+                break
             quiet = self.world.quiet()
             events_before = len(self.world.events)
             decisions = self.monitor.step()

@@ -10,10 +10,12 @@ from typing import Any
 import jsonschema
 import yaml
 
-from planhrc.errors import InvalidValueError, PlanhrcError
+from planhrc.errors import InvalidValueError, PlanhrcError, shorten
 from planhrc.execution.human import Act, Intervention, OperatorSettings, Trigger
 from planhrc.execution.perceiver import PerceptionNoise
 from planhrc.execution.simrobot import Durations, Fault, FaultKind, FaultRates
+from planhrc.execution.yamlinput import YAMLInputError, check_numbers, load_yaml
+from planhrc.files import read_input_text
 from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH, ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.geometry import Geometry
@@ -31,17 +33,24 @@ from planhrc.planning.task import Formulation, PlanningTask
 
 #: The planner's default budget per decision: the feasible search returns its best plan by then.
 PLAN_BUDGET_S = 5.0
+MAX_TICKS = 1e7  # simulation ticks in one episode
 
 
 class ScenarioError(InvalidValueError):
     """A scenario file that cannot be read or does not describe a valid episode."""
 
 
-_NUM = {"type": "number"}
-_POS = {"type": "number", "exclusiveMinimum": 0}
-_NONNEG = {"type": "number", "minimum": 0}
+_BIG = 1e6  # metres, degrees, seconds: no tabletop episode needs more
+_NUM = {"type": "number", "minimum": -_BIG, "maximum": _BIG}
+_POS = {"type": "number", "exclusiveMinimum": 0, "maximum": _BIG}
+_NONNEG = {"type": "number", "minimum": 0, "maximum": _BIG}
 _PROB = {"type": "number", "minimum": 0, "maximum": 1}
-_ANGLES = {"type": "array", "items": {"type": ["number", "string"]}, "minItems": 1}
+_ANGLES = {
+    "type": "array",
+    "items": {"type": ["number", "string"], "maxLength": 64},
+    "minItems": 1,
+    "maxItems": 64,
+}
 
 
 def _obj(props: dict[str, Any], required: tuple[str, ...] = ()) -> dict[str, Any]:
@@ -78,7 +87,7 @@ SCHEMA: dict[str, Any] = _obj(
     {
         "name": {"type": "string"},
         "description": {"type": "string"},
-        "seed": {"type": "integer"},
+        "seed": {"type": "integer", "minimum": 0, "maximum": 2**32 - 1},
         "object": _obj(
             {
                 "links": {"type": "integer", "minimum": 1, "maximum": 64},
@@ -158,12 +167,13 @@ SCHEMA: dict[str, Any] = _obj(
         ),
         "timing": _obj(
             {
-                "tick_s": _POS,
+                "tick_s": {"type": "number", "minimum": 0.001, "maximum": 60},
                 "wait_s": _POS,
                 "idle_s": _POS,
                 "settle_s": _NONNEG,
                 "time_limit_s": _POS,
-                "max_decisions": {"type": "integer", "minimum": 1},
+                "max_decisions": {"type": "integer", "minimum": 1, "maximum": 1_000_000},
+                "wall_limit_s": _POS,
             }
         ),
     },
@@ -181,6 +191,7 @@ class Timing:
     settle_s: float = 3.0
     time_limit_s: float = 600.0
     max_decisions: int = 2000
+    wall_limit_s: float = 900.0  # real seconds, whatever the simulated clock says
 
 
 @dataclass(frozen=True)
@@ -229,9 +240,7 @@ def schema_error(data: Any) -> str | None:
         extra = sorted(k for k in error.instance if k not in allowed)
         valid = ", ".join(allowed) if allowed else "keys of the form jK"
         return f"{where}: unknown key {extra[0]!r}; valid keys: {valid}"
-    if error.validator == "required":
-        return f"{where}: {error.message}"
-    return f"{where}: {error.message}"
+    return f"{where}: {shorten(error.message, 300)}"
 
 
 def _build(d: dict[str, Any], src: str) -> Scenario:
@@ -377,17 +386,21 @@ def _intervention(iv: dict[str, Any], i: int, n: int) -> Intervention:
 def parse_scenario(text: str, src: str = "scenario") -> Scenario:
     """A scenario from YAML text; every error is one line naming the key."""
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ScenarioError(
-            f"{src}: not valid YAML{line}: {getattr(exc, 'problem', exc)}"
-        ) from None
+        data = load_yaml(text, src)
+        check_numbers(data, src)
+    except YAMLInputError as exc:
+        raise ScenarioError(str(exc)) from None
     problem = schema_error(data)
     if problem is not None:
         raise ScenarioError(f"{src}: {problem}")
-    return _build(data, src)
+    scenario = _build(data, src)
+    t = scenario.timing
+    if t.time_limit_s / t.tick_s > MAX_TICKS:
+        raise ScenarioError(
+            f"{src}: timing: time_limit_s / tick_s is {t.time_limit_s / t.tick_s:.3g} ticks; "
+            f"at most {MAX_TICKS:g} (a longer tick or a shorter time limit)"
+        )
+    return scenario
 
 
 def shipped_scenarios() -> dict[str, str]:
@@ -404,8 +417,8 @@ def shipped_scenarios() -> dict[str, str]:
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """A scenario from a file, or a shipped one by name."""
     path = Path(name_or_path)
-    if path.is_file():
-        return parse_scenario(path.read_text(), str(path))
+    if (path.exists() and not path.is_dir()) or path.suffix in (".yaml", ".yml", ".json"):
+        return parse_scenario(read_input_text(path, "scenario", limit=1 << 20), str(path))
     root = importlib.resources.files("planhrc") / "data" / "scenarios"
     entry = root / f"{name_or_path}.yaml"
     if entry.is_file():

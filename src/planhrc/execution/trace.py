@@ -178,4 +178,7 @@ class Trace:
 
 def read_trace(path: Path) -> list[dict[str, Any]]:
     """The events of a JSONL trace, for replay and inspection."""
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    from planhrc.files import read_input_text
+
+    text = read_input_text(path, "trace", limit=1 << 30)
+    return [json.loads(line) for line in text.splitlines() if line.strip()]

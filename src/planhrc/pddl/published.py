@@ -25,7 +25,8 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
-from planhrc.errors import PDDLError
+from planhrc.errors import PDDLError, PlanhrcError
+from planhrc.files import read_input_text
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.orientations import JointLimits, OrientationSet
@@ -40,9 +41,9 @@ Fact = tuple[str, ...]
 
 def _read(path: Path, what: str) -> str:
     try:
-        return path.read_text()
-    except OSError as exc:
-        raise PDDLError(f"cannot read {what} file {path}: {exc.strerror or exc}") from None
+        return read_input_text(path, what)
+    except PlanhrcError as exc:
+        raise PDDLError(str(exc)) from None
 
 
 def _parse(text: str, path: Path, parser: Callable[[str], Any], what: str) -> Any:

@@ -126,6 +126,8 @@ class Homography:
         m = np.asarray(matrix, dtype=np.float64)
         if m.shape != (3, 3):
             raise InvalidValueError(f"a homography is 3×3, got shape {m.shape}")
+        if not np.isfinite(m).all() or np.abs(m).max() > 1e12:
+            raise InvalidValueError("a homography's entries must be finite numbers below 1e12")
         if abs(m[2, 2]) > 1e-12:
             m = m / m[2, 2]
         return cls(tuple(float(v) for v in m.ravel()), metric)

@@ -23,6 +23,7 @@ from typing import Any
 import yaml
 
 from planhrc.errors import InvalidValueError
+from planhrc.files import read_input_text
 from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH, ArticulatedObject, Link
 from planhrc.model.geometry import Geometry
 from planhrc.model.geometry_spec import GEOMETRY_KEYS, geometry_of
@@ -48,10 +49,7 @@ def load_object(path: Path) -> ArticulatedObject:
 
 def load_object_geometry(path: Path) -> tuple[ArticulatedObject, Geometry | None]:
     """An object file's object and its physical model (None with ``ignore_collisions: true``)."""
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InvalidValueError(f"{path}: cannot read the object file ({exc.strerror})") from None
+    text = read_input_text(path, "object", limit=1 << 20)
     try:
         data = json.loads(text) if path.suffix == ".json" else yaml.safe_load(text)
     except (json.JSONDecodeError, yaml.YAMLError) as exc:

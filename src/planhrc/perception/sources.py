@@ -11,6 +11,7 @@ import cv2
 import numpy as np
 
 from planhrc.errors import ExternalToolError, InvalidValueError
+from planhrc.files import read_input_bytes
 from planhrc.model.pose import ObjectPose
 from planhrc.perception.convention import DEFAULT_CONVENTION, Homography, MarkerConvention
 from planhrc.perception.render import (
@@ -22,6 +23,8 @@ from planhrc.perception.render import (
     Scene,
     render,
 )
+
+IMAGE_LIMIT = 64 * 1024 * 1024  # bytes of one image file
 
 
 @dataclass(frozen=True)
@@ -88,7 +91,11 @@ class ImageFiles:
         """Read the next file."""
         path = self.paths[self._next % len(self.paths)]
         self._next += 1
-        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        data = np.frombuffer(read_input_bytes(path, "image", limit=IMAGE_LIMIT), dtype=np.uint8)
+        try:
+            image = cv2.imdecode(data, cv2.IMREAD_COLOR)
+        except cv2.error:  # e.g. a header claiming more pixels than OpenCV allows
+            image = None
         if image is None:
             raise InvalidValueError(f"{path}: not a readable image file")
         return Frame(np.asarray(image, dtype=np.uint8), self.homography)
