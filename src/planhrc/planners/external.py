@@ -7,6 +7,7 @@ parsed, mapped back to rotations, and the outcome is a :class:`PlanResult` value
 
 from __future__ import annotations
 
+import os
 import subprocess
 import tempfile
 from collections.abc import Callable, Mapping, Sequence
@@ -14,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from planhrc.errors import ExternalToolError, PlanhrcError
+from planhrc.files import read_input_bytes
 from planhrc.pddl.actions import GroundAction
 from planhrc.pddl.encoding import Encoding
 from planhrc.pddl.plans import parse_plan
@@ -22,6 +24,7 @@ from planhrc.planning.process import Exit, ProcessResult, run_process
 from planhrc.planning.result import PlanResult, Status
 
 DEFAULT_MEMORY_MB = 4096
+PLAN_LIMIT = 16 * 1024 * 1024  # bytes of one plan file
 
 
 @dataclass(frozen=True)
@@ -71,16 +74,20 @@ def default_verdict(proc: ProcessResult) -> Verdict:
     return Verdict(Status.ERROR, "exited normally without writing a plan")
 
 
+def read_plan_text(path: Path) -> str:
+    """A plan file's text: a regular file of at most 16 MiB (a planner may write anything)."""
+    return read_input_bytes(path, "plan", limit=PLAN_LIMIT).decode("utf-8", errors="replace")
+
+
 PlanReader = Callable[[RunFiles, ProcessResult], str | None]
 VerdictRule = Callable[[ProcessResult], Verdict]
 
 
 def read_plan_file(files: RunFiles, proc: ProcessResult) -> str | None:
     """The text of the plan file, or None when the planner did not write one."""
-    try:
-        return files.plan.read_text(errors="replace")
-    except FileNotFoundError:
+    if not os.path.lexists(files.plan):
         return None
+    return read_plan_text(files.plan)
 
 
 def read_numbered_plans(files: RunFiles, proc: ProcessResult) -> str | None:
@@ -92,7 +99,7 @@ def read_numbered_plans(files: RunFiles, proc: ProcessResult) -> str | None:
             numbered.append((int(suffix), p))
     if not numbered:
         return read_plan_file(files, proc)
-    return max(numbered)[1].read_text(errors="replace")
+    return read_plan_text(max(numbered)[1])
 
 
 def refuse(
@@ -131,14 +138,19 @@ def run_external(
         try:
             cmd = list(argv(files))
             proc = run_process(
-                cmd, cwd=files.workdir, timeout_s=timeout_s, memory_mb=memory_mb, env=env
+                cmd,
+                cwd=files.workdir,
+                timeout_s=timeout_s,
+                memory_mb=memory_mb,
+                env=env,
+                cleanup=files.workdir,
             )
         except (PlanhrcError, OSError, subprocess.SubprocessError) as exc:
             # not installed (any more), a bad template, or exec refused (e.g. no shebang: ENOEXEC)
             return PlanResult(Status.ERROR, name, reason=f"could not start: {exc}")
         try:
             text = read_plan(files, proc)
-        except OSError as exc:  # a plan path that is a directory, unreadable, …
+        except (OSError, PlanhrcError) as exc:  # a directory, a FIFO, /dev/zero, too large, …
             verdict = f"plan file unreadable: {exc}"
             return PlanResult(
                 Status.ERROR, name, reason=verdict, log=proc.log, time_s=proc.wall_s,

@@ -19,6 +19,7 @@ from planhrc.planners.external import (
     RunFiles,
     Verdict,
     default_verdict,
+    read_plan_text,
     refuse,
     run_external,
 )
@@ -99,10 +100,9 @@ class LapktPlanner:
         found = _FOUND.search(proc.stdout)
         if found is None:
             return None
-        try:
-            return files.plan.read_text(errors="replace")
-        except FileNotFoundError:
+        if not files.plan.exists():
             return "" if float(found.group(1)) == 0 else None
+        return read_plan_text(files.plan)
 
     def solve(self, encoding: Encoding, timeout_s: float) -> PlanResult:
         """Run LAPKT once in its own directory."""

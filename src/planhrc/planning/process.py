@@ -1,19 +1,25 @@
-"""External binaries run once, carefully: argv list, own session, timeout, group kill, logs kept."""
+"""External binaries run once, carefully: supervised, own session, timeout, group kill, capped logs."""
 
 from __future__ import annotations
 
 import contextlib
+import errno
+import math
 import os
 import resource
+import secrets
+import selectors
 import signal
 import subprocess
+import sys
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
 
-from planhrc.errors import ExternalToolError
+from planhrc.errors import ExternalToolError, InvalidValueError
+from planhrc.planning.supervise import TOKEN_VARIABLE
 
 
 class Exit(StrEnum):
@@ -47,11 +53,48 @@ class ProcessResult:
         return "\n".join(parts)
 
 
-def _limit_memory(memory_mb: int | None) -> None:
-    os.setsid()
-    if memory_mb is not None:
-        limit = memory_mb * 1024 * 1024
-        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+SUPERVISOR = Path(__file__).with_name("supervise.py")
+MAX_CAPTURE = 8 * 1024 * 1024  # bytes kept of each stream: its first and its last halves
+GRACE_S = 5.0  # after a kill, how long the pipes may take to close
+
+
+class _Capture:
+    """A stream's bytes, capped: the head and the tail are kept, the middle counted."""
+
+    def __init__(self, cap: int = MAX_CAPTURE) -> None:
+        self.half = cap // 2
+        self.head = bytearray()
+        self.tail = bytearray()
+        self.total = 0
+
+    def add(self, data: bytes) -> None:
+        self.total += len(data)
+        room = self.half - len(self.head)
+        if room > 0:
+            self.head += data[:room]
+            data = data[room:]
+        if data:
+            self.tail += data
+            if len(self.tail) > 2 * self.half:
+                del self.tail[: len(self.tail) - self.half]
+
+    def text(self) -> str:
+        tail = bytes(self.tail[-self.half :]) if self.half else b""
+        dropped = self.total - len(self.head) - len(tail)
+        middle = f"\n[... {dropped} bytes of output dropped ...]\n".encode() if dropped else b""
+        return (bytes(self.head) + middle + tail).decode("utf-8", errors="replace")
+
+
+def _start_error(program: str, line: str) -> Exception:
+    """The exception for a program the supervisor could not start (``error ERRNO TEXT``)."""
+    _, number, *words = [*line.split(" ", 2), ""]
+    code = int(number) if number.isdigit() else 0
+    text = " ".join(w for w in words if w)
+    if code == errno.ENOENT:
+        return ExternalToolError(f"{program}: executable not found")
+    if code in (errno.EACCES, errno.EPERM):
+        return ExternalToolError(f"{program}: not executable ({text})")
+    return OSError(code, text or "cannot start", program)
 
 
 def run_process(
@@ -61,59 +104,137 @@ def run_process(
     timeout_s: float,
     memory_mb: int | None = None,
     env: Mapping[str, str] | None = None,
+    cleanup: Path | None = None,
 ) -> ProcessResult:
-    """Run argv in its own session; on timeout kill the whole process group."""
+    """Run argv supervised, in its own session; on timeout or a signal kill all it started.
+
+    ``cleanup`` is a directory the supervisor removes should planhrc die during the run.
+    """
+    if not (math.isfinite(timeout_s) and timeout_s > 0):
+        raise InvalidValueError(f"timeout {timeout_s} s: must be a finite number of seconds > 0")
+    token = secrets.token_hex(12)
+    full_env = dict(os.environ if env is None else env)
+    full_env[TOKEN_VARIABLE] = token
     start = time.perf_counter()
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    status_r, status_w = os.pipe()
     try:
         proc = subprocess.Popen(
-            list(argv),
-            cwd=cwd,
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-            errors="replace",
-            env=dict(env) if env is not None else None,
-            preexec_fn=lambda: _limit_memory(memory_mb),
-        )
-    except FileNotFoundError as exc:
-        raise ExternalToolError(f"{argv[0]}: executable not found") from exc
-    except PermissionError as exc:
-        raise ExternalToolError(f"{argv[0]}: not executable ({exc.strerror})") from exc
-    exit_kind = Exit.EXITED
-    try:
-        out, err = proc.communicate(timeout=timeout_s)
-    except subprocess.TimeoutExpired:
-        exit_kind = Exit.TIMEOUT
-        _kill_group(proc.pid)
-        try:
-            out, err = proc.communicate(timeout=5.0)
-        except subprocess.TimeoutExpired:
-            # A descendant that left our session still holds the pipes: stop reading them.
-            for pipe in (proc.stdout, proc.stderr):
-                if pipe is not None:
-                    pipe.close()
-            proc.wait()
-            out, err = (
-                "",
-                "(output lost: a descendant outside the process group kept the pipes open)",
-            )
+            [sys.executable, "-I", "-S", "-B", str(SUPERVISOR), "--parent", str(os.getpid()),
+             "--token", token, "--status", str(status_w), "--memory", str(memory_mb or 0),
+             "--cleanup", str(cleanup or ""), "--", *argv],
+            cwd=cwd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+            env=full_env, pass_fds=(status_w,),
+        )  # fmt: skip
+    except BaseException:
+        os.close(status_r)
+        raise
     finally:
-        if proc.poll() is None:
-            _kill_group(proc.pid)
-            proc.wait()
-    _kill_group(proc.pid)  # any grandchild left behind in the session
+        os.close(status_w)
+    run = _Run(proc, status_r, start + timeout_s)
+    try:
+        run.collect()
+    finally:
+        run.finish()
+    if run.error is not None:
+        raise _start_error(argv[0], run.error)
     wall = time.perf_counter() - start
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    cpu = run.cpu_s
+    if cpu is None:
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     code = proc.returncode
+    exit_kind = Exit.TIMEOUT if run.timed_out else Exit.EXITED
     if exit_kind is Exit.EXITED and code is not None and code < 0:
         exit_kind = Exit.SIGNALLED
-    text = (out or "") + (err or "")
-    if exit_kind is not Exit.TIMEOUT and memory_mb is not None and _looks_like_memout(code, text):
+    out, err = run.streams[0].text(), run.streams[1].text()
+    if run.lost:
+        err += "\n(output lost: a descendant kept the pipes open past the grace period)"
+    if (
+        exit_kind is not Exit.TIMEOUT
+        and memory_mb is not None
+        and _looks_like_memout(code, out + err)
+    ):
         exit_kind = Exit.MEMOUT
-    return ProcessResult(tuple(argv), exit_kind, code, out or "", err or "", wall, cpu)
+    return ProcessResult(tuple(argv), exit_kind, code, out, err, wall, cpu)
+
+
+class _Run:
+    """Reads one supervised run's pipes until they close, within its deadline and a grace."""
+
+    def __init__(self, proc: subprocess.Popen[bytes], status: int, deadline: float) -> None:
+        self.proc = proc
+        self.status = status
+        self.deadline = deadline
+        self.streams = (_Capture(), _Capture())
+        self.status_text = b""
+        self.group: int | None = None
+        self.error: str | None = None
+        self.cpu_s: float | None = None
+        self.timed_out = False
+        self.lost = False
+
+    def _on_status(self, data: bytes) -> None:
+        self.status_text += data
+        for line in self.status_text.decode(errors="replace").splitlines():
+            word, _, rest = line.partition(" ")
+            if word == "pid" and rest.isdigit():
+                self.group = int(rest)
+            elif word == "error":
+                self.error = line
+            elif word == "rusage":
+                user, _, system = rest.partition(" ")
+                with contextlib.suppress(ValueError):
+                    self.cpu_s = float(user) + float(system)
+
+    def collect(self) -> None:
+        """Read stdout, stderr and the status pipe until all close; kill at the deadline."""
+        assert self.proc.stdout is not None and self.proc.stderr is not None
+        fds = {self.proc.stdout.fileno(): 0, self.proc.stderr.fileno(): 1, self.status: 2}
+        with selectors.DefaultSelector() as sel:
+            for fd in fds:
+                sel.register(fd, selectors.EVENT_READ)
+            grace_end: float | None = None
+            while sel.get_map():
+                now = time.perf_counter()
+                if grace_end is None and now >= self.deadline:
+                    self.timed_out = True
+                    self.kill()
+                    grace_end = now + GRACE_S
+                if grace_end is not None and now >= grace_end:
+                    self.lost = True
+                    return
+                wait = (grace_end if grace_end is not None else self.deadline) - now
+                for key, _ in sel.select(timeout=max(wait, 0.0)):
+                    data = os.read(int(key.fd), 65536)
+                    if not data:
+                        sel.unregister(key.fd)
+                    elif fds[int(key.fd)] == 2:
+                        self._on_status(data)
+                    else:
+                        self.streams[fds[int(key.fd)]].add(data)
+
+    def kill(self) -> None:
+        """SIGKILL the program's group; the supervisor then kills what escaped it."""
+        if self.group is not None:
+            _kill_group(self.group)
+        elif self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+
+    def finish(self) -> None:
+        """Whatever happened (an interruption too): nothing of the run is left running."""
+        if self.proc.poll() is None and (self.lost or sys.exc_info()[0] is not None):
+            self.kill()
+            self.proc.send_signal(signal.SIGTERM)  # the supervisor kills the escaped too
+        try:
+            self.proc.wait(timeout=GRACE_S)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        for pipe in (self.proc.stdout, self.proc.stderr):
+            if pipe is not None:
+                pipe.close()
+        os.close(self.status)
 
 
 def _kill_group(pid: int) -> None:
