@@ -170,7 +170,10 @@ BAD = [
         "'x' is not a number",
     ),
     (["plan", "--links", "3", "--init", "0,0,0", "--goal", "0,0,0"], "one of the arguments"),
-    (["solve", "/nonexistent/domain.pddl", "/nonexistent/p.pddl"], "/nonexistent/domain.pddl: no such domain file"),
+    (
+        ["solve", "/nonexistent/domain.pddl", "/nonexistent/p.pddl"],
+        "/nonexistent/domain.pddl: no such domain file",
+    ),
 ]
 
 

@@ -12,6 +12,7 @@ from rich.table import Table
 
 from planhrc.cli.parsing import add_geometry_options, csv_values
 from planhrc.errors import InvalidValueError, UnsupportedError
+from planhrc.locks import exclusive
 
 
 def _object_options(p: Any, required: bool) -> None:
@@ -110,12 +111,18 @@ def _object(args: argparse.Namespace) -> Any:
 def cmd_plan(args: argparse.Namespace, console: Console) -> int:
     """``planhrc ontology plan``: the exact planner's plan and its expected states into the KB."""
     from planhrc.cli.commands import task_from_args
+
+    task = task_from_args(args)
+    with exclusive(args.db, "the knowledge base"):
+        return _plan_into(task, args, console)
+
+
+def _plan_into(task: Any, args: argparse.Namespace, console: Console) -> int:
     from planhrc.model.geometry import Feasibility
     from planhrc.ontology.kb import OntologyKnowledgeBase
     from planhrc.planning.exact import plan_exact
     from planhrc.planning.feasible import plan_feasible
 
-    task = task_from_args(args)
     kb = OntologyKnowledgeBase(
         task.object,
         args.db,

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -13,7 +15,8 @@ from rich.live import Live
 from rich.progress import Progress
 from rich.table import Table
 
-from planhrc.errors import UnsupportedError
+from planhrc.cli.rundir import RunPlan, apply_overrides, fresh_run, open_trace, resumed_run
+from planhrc.errors import InvalidValueError, UnsupportedError
 from planhrc.execution.episode import (
     Episode,
     EpisodeSummary,
@@ -21,9 +24,11 @@ from planhrc.execution.episode import (
     default_knowledge_base,
     ontology_knowledge_base,
 )
-from planhrc.execution.scenario import Scenario, load_scenario, shipped_scenarios
+from planhrc.execution.scenario import Scenario, shipped_scenarios
 from planhrc.execution.trace import Decision, DecisionKind
 from planhrc.knowledge.base import KnowledgeBase, MemoryKnowledgeBase
+from planhrc.locks import exclusive
+from planhrc.planning.signals import signal_name
 
 _COLOURS = {
     DecisionKind.EXECUTE: "green",
@@ -54,9 +59,14 @@ def register(sub: Any) -> None:
     """Add ``run`` and ``soak``, and take over ``demo``."""
     p = sub.add_parser("run", help="run a cooperation scenario on the simulated robot")
     p.add_argument(
-        "scenario", help="a scenario YAML file or a shipped name: " + ", ".join(shipped_scenarios())
+        "scenario",
+        nargs="?",
+        help="a scenario YAML file or a shipped name: " + ", ".join(shipped_scenarios()),
     )
     _episode_options(p, out=True)
+    p.add_argument("--db", type=Path, help="keep the ontology knowledge base in this SQLite file")
+    p.add_argument("--resume", type=Path, metavar="DIR", help="continue a killed run in DIR")
+    p.add_argument("--overwrite", action="store_true", help="replace an unfinished run in --out")
     p.set_defaults(run=cmd_run)
     demo = sub.choices.get("demo")
     if demo is None:
@@ -74,7 +84,15 @@ def register(sub: Any) -> None:
     s.set_defaults(run=cmd_soak)
 
 
-def _knowledge(args: argparse.Namespace, scenario: Scenario) -> tuple[KnowledgeBase, str]:
+def _knowledge(
+    args: argparse.Namespace, scenario: Scenario, db: Path | None = None
+) -> tuple[KnowledgeBase, str]:
+    if db is not None:
+        from planhrc.ontology.kb import OntologyKnowledgeBase
+
+        task = scenario.task
+        kb = OntologyKnowledgeBase(task.object, db, formulation=task.formulation, motion=task.moves)
+        return kb, f"ontology (owlready2, {db})"
     if args.kb == "memory":
         return MemoryKnowledgeBase(scenario.task.formulation), "memory (asked for)"
     if args.kb == "ontology":
@@ -88,45 +106,67 @@ def _knowledge(args: argparse.Namespace, scenario: Scenario) -> tuple[KnowledgeB
 
 
 def cmd_run(args: argparse.Namespace, console: Console) -> int:
-    """``planhrc run SCENARIO``."""
-    scenario = load_scenario(args.scenario)
-    out = args.out or Path("planhrc-run") / scenario.name
-    return _run_scenario(scenario, out, args, console)
+    """``planhrc run SCENARIO`` or ``planhrc run --resume DIR``."""
+    if (args.scenario is None) == (args.resume is None):
+        raise InvalidValueError("give a SCENARIO (a file or a shipped name) or --resume DIR")
+    if args.resume is not None:
+        if args.out is not None or args.db is not None or args.seed is not None:
+            raise InvalidValueError("--resume DIR continues a run as it was: no --out/--db/--seed")
+        return _run_scenario(resumed_run(args.resume), args, console)
+    return _run_scenario(fresh_run(args, args.out), args, console)
 
 
 def cmd_demo(args: argparse.Namespace, console: Console) -> int:
     """``planhrc demo``: the shipped ``demo`` scenario end to end."""
-    return _run_scenario(load_scenario("demo"), Path(args.out), args, console)
+    args.scenario, args.overwrite = "demo", True
+    return _run_scenario(fresh_run(args, Path(args.out)), args, console)
 
 
-def _run_scenario(scenario: Scenario, out: Path, args: argparse.Namespace, console: Console) -> int:
-    if args.seed is not None:
-        scenario = dataclasses.replace(scenario, seed=args.seed)
-    if args.perception is not None:
-        scenario = dataclasses.replace(scenario, perception_mode=args.perception)
-    if args.ignore_collisions:
-        task = dataclasses.replace(scenario.task, geometry=None)
-        scenario = dataclasses.replace(scenario, task=task)
-    kb, kb_label = _knowledge(args, scenario)
-    out.mkdir(parents=True, exist_ok=True)
-    with (out / "trace.jsonl").open("w") as stream:
-        episode = build_episode(scenario, kb, stream=stream, knowledge_label=kb_label)
+def _run_scenario(plan: RunPlan, args: argparse.Namespace, console: Console) -> int:
+    scenario, out = apply_overrides(plan.scenario, plan.record), plan.out
+    store = exclusive(plan.db, "the knowledge base") if plan.db else contextlib.nullcontext()
+    with store, open_trace(plan) as (stream, plan):
+        scenario = dataclasses.replace(scenario, script=plan.scenario.script)
+        args.kb = plan.record.get("kb") or args.kb
+        kb, kb_label = _knowledge(args, scenario, plan.db)
+        start = None
+        if plan.resume is not None:
+            point = plan.resume
+            start = (point.pose, point.time)
+            resumed = {"event": "resume", "t": round(point.time, 6), "after_events": point.events}
+            stream.write(json.dumps(resumed) + "\n")
+        episode = build_episode(scenario, kb, stream=stream, knowledge_label=kb_label, start=start)
         if not args.quiet and not args.json:
             console.print(
                 f"[bold]{scenario.name}[/]: {scenario.task.initial.describe()} → "
                 f"{scenario.task.goal.describe()}; knowledge: {kb_label}; "
                 f"perception: {episode.perceiver_label}"
+                + (f"; resumed at t={start[1]:.1f} s" if start else "")
             )
-        summary = _drive(episode, console, live=not args.quiet and not args.json)
-        stream.write(json.dumps({"event": "summary", **summary.as_dict()}) + "\n")
+        try:
+            summary = _drive(episode, console, live=not args.quiet and not args.json)
+        except KeyboardInterrupt as stop:  # SIGINT/SIGTERM/SIGHUP: the trace says so, and ends
+            name = signal_name(stop)
+            episode.trace.add({"event": "interrupted", "signal": name, "t": episode.world.now()})
+            _write_summary(out, episode.summary(f"interrupted by {name}"), True, plan)
+            raise
+        episode.trace.add({"event": "summary", **summary.as_dict()})
     picture = _storyboard(episode, out / "storyboard.png")
-    (out / "summary.json").write_text(json.dumps(summary.as_dict(), indent=2) + "\n")
+    _write_summary(out, summary, False, plan)
     if args.json:
         print(json.dumps({**summary.as_dict(), "out": str(out)}))
     else:
         _print_summary(summary, console)
         console.print(f"wrote {out}/trace.jsonl, {picture} and {out}/summary.json")
     return 0 if summary.reached else 1
+
+
+def _write_summary(out: Path, s: EpisodeSummary, interrupted: bool, plan: RunPlan) -> None:
+    data = {**s.as_dict(), "interrupted": interrupted}
+    data["resumed_at_s"] = None if plan.resume is None else round(plan.resume.time, 6)
+    tmp = out / "summary.json.tmp"
+    tmp.write_text(json.dumps(data, indent=2) + "\n")
+    os.replace(tmp, out / "summary.json")  # never a half-written summary
 
 
 def _drive(episode: Episode, console: Console, live: bool) -> EpisodeSummary:

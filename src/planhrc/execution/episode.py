@@ -17,7 +17,7 @@ from planhrc.execution.perceiver import SimulatedPerceiver
 from planhrc.execution.scenario import Scenario
 from planhrc.execution.simrobot import SimulatedRobot
 from planhrc.execution.trace import Decision, DecisionKind, Trace, world_json
-from planhrc.execution.world import EventKind, Human, World
+from planhrc.execution.world import EventKind, Human, World, WorldEvent
 from planhrc.knowledge.base import KnowledgeBase, MemoryKnowledgeBase
 from planhrc.model.configuration import Configuration
 from planhrc.model.geometry import Feasibility
@@ -155,10 +155,11 @@ class Episode:
     perceiver_label: str
     frames: list[StoryFrame] = field(default_factory=list)
     _causes: list[tuple[float, str, Rotation | None]] = field(default_factory=list)
+    _started: float = field(default_factory=time.perf_counter)
 
     def run(self, on_step: Callable[[Decision], None] | None = None) -> EpisodeSummary:
         """Step the monitor until the goal holds and the human is done, or a limit is hit."""
-        t0 = time.perf_counter()
+        t0 = self._started = time.perf_counter()
         timing = self.scenario.timing
         seen = [0, 0, 0]  # world events, motions, perceptions already looked at
         held_since: float | None = None
@@ -175,10 +176,16 @@ class Episode:
                 break
             quiet = self.world.quiet()
             events_before = len(self.world.events)
+            motions_before = len(self.trace.motions)
             decisions = self.monitor.step()
             quiet = quiet and len(self.world.events) == events_before
             for e in self.world.events[seen[0] :]:
                 self.trace.add(world_json(e))
+            if len(self.trace.motions) > motions_before:  # the true pose, for ``run --resume``
+                pose = WorldEvent(
+                    self.world.now(), "robot", "pose after the motion", self.world.pose
+                )
+                self.trace.add(world_json(pose))
             for d in decisions:
                 if on_step is not None:
                     on_step(d)
@@ -192,6 +199,10 @@ class Episode:
             else:
                 held_since = None
         return self._summary(end, time.perf_counter() - t0)
+
+    def summary(self, end: str) -> EpisodeSummary:
+        """How the episode went so far (``end``: why it stopped, e.g. it was interrupted)."""
+        return self._summary(end, time.perf_counter() - self._started)
 
     def _frame(self, config: Configuration, step: Rotation | None, caption: str) -> None:
         rel = config.relative_indices()
@@ -269,14 +280,18 @@ def build_episode(
     stream: IO[str] | None = None,
     extra_humans: tuple[Human, ...] = (),
     knowledge_label: str | None = None,
+    start: tuple[ObjectPose, float] | None = None,
 ) -> Episode:
-    """Wire a scenario's components; knowledge base and perceiver are injectable."""
+    """Wire a scenario's components; knowledge base and perceiver are injectable.
+
+    ``start``: the true pose and simulated time to begin at (a resumed run), else the initial.
+    """
     task = scenario.task
     obj = task.object
     geometry = task.geometry
     feasibility = Feasibility(obj, geometry) if geometry is not None else None
-    pose = ObjectPose.of(task.initial, scenario.start_base)
-    world = World(pose, task.goal, scenario.timing.tick_s, feasibility=feasibility)
+    pose, now = start or (ObjectPose.of(task.initial, scenario.start_base), 0.0)
+    world = World(pose, task.goal, scenario.timing.tick_s, start=now, feasibility=feasibility)
     world.humans.append(ScriptedHuman(scenario.script))
     if scenario.operator is not None:
         world.humans.append(

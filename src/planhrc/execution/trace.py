@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
+import os
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
@@ -144,6 +147,16 @@ def world_json(e: WorldEvent) -> dict[str, Any]:
     }
 
 
+DURABLE = frozenset({"episode", "decision", "interrupted", "resume", "summary"})
+
+
+def sync(stream: IO[str]) -> None:
+    """Flush a stream and ask the OS to put it on disk (nothing for streams without a file)."""
+    stream.flush()
+    with contextlib.suppress(OSError, ValueError, io.UnsupportedOperation):
+        os.fsync(stream.fileno())
+
+
 class Trace:
     """Collects events in order and optionally streams them as JSON lines to a file."""
 
@@ -158,7 +171,12 @@ class Trace:
         """Append a JSON-able event."""
         self.events.append(event)
         if self._stream is not None:
+            # one line per event, flushed at once: a killed run keeps every line up to the kill;
+            # decisions (a few per simulated second) also reach the disk (fsync)
             self._stream.write(json.dumps(event) + "\n")
+            self._stream.flush()
+            if event.get("event") in DURABLE:
+                sync(self._stream)
 
     def on_perception(self, perception: Perception) -> None:
         """Record a reading."""
