@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import io
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,6 +17,7 @@ from pathlib import Path
 from planhrc.bench.grid import Instance, grid
 from planhrc.errors import InvalidValueError
 from planhrc.model.geometry import Geometry
+from planhrc.files import read_input_text
 from planhrc.pddl.encoding import Encoding
 from planhrc.planning.backend import PlannerBackend
 from planhrc.planning.exact import plan_exact
@@ -110,7 +112,8 @@ def read_rows(path: Path) -> list[Row]:
     """The rows of a benchmark CSV (none when it does not exist yet)."""
     if not path.exists():
         return []
-    with path.open(newline="") as fh:
+    text = read_input_text(path, "benchmark CSV", limit=256 * 1024 * 1024)
+    with io.StringIO(text, newline="") as fh:
         reader = csv.DictReader(fh)
         missing = set(COLUMNS[:11]) - set(reader.fieldnames or ())
         if missing:

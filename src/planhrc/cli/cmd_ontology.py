@@ -77,8 +77,7 @@ def _open(args: argparse.Namespace, copy_to: Path | None = None) -> Any:
     from planhrc.ontology.kb import OntologyKnowledgeBase
 
     if args.db is not None:
-        if not args.db.exists():
-            raise InvalidValueError(f"{args.db} does not exist")
+        _stored(args.db)
         path = args.db
         if copy_to is not None:
             with sqlite3.connect(args.db) as src, sqlite3.connect(copy_to) as dst:
@@ -88,6 +87,17 @@ def _open(args: argparse.Namespace, copy_to: Path | None = None) -> Any:
     if getattr(args, "links", None) is None:
         raise InvalidValueError("give --db FILE, or an object: --links N --orientations M")
     return OntologyKnowledgeBase(_object(args))
+
+
+def _stored(path: Path) -> None:
+    """An existing, non-empty quadstore of planhrc's, checked without changing it."""
+    from planhrc.ontology.store import check_quadstore
+
+    if not path.exists():
+        raise InvalidValueError(f"--db {path}: no such knowledge base file")
+    if path.is_file() and path.stat().st_size == 0:
+        raise InvalidValueError(f"--db {path}: an empty file, not a knowledge base")
+    check_quadstore(path)
 
 
 def _object(args: argparse.Namespace) -> Any:
@@ -154,8 +164,7 @@ def cmd_show(args: argparse.Namespace, console: Console) -> int:
     """``planhrc ontology show``."""
     from planhrc.ontology.kb import OntologyKnowledgeBase
 
-    if not args.db.exists():
-        raise InvalidValueError(f"{args.db} does not exist")
+    _stored(args.db)
     kb = OntologyKnowledgeBase(None, args.db)
     try:
         if args.pddl == "domain":

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -211,11 +212,8 @@ def cmd_render(args: argparse.Namespace, console: Console) -> int:
     obj = object_from_args(args)
     if len(args.angles) != obj.n:
         raise InvalidValueError(f"--angles needs {obj.n} values (θa of l1..l{obj.n})")
-    try:
-        angles = tuple(float(a) for a in args.angles)
-        hand_values = [float(v) for v in args.hand] if args.hand else None
-    except ValueError as exc:
-        raise InvalidValueError(f"not a number: {exc}") from None
+    angles = tuple(_finite("--angles", a, 1e6) for a in args.angles)
+    hand_values = [_finite("--hand", v, 1e3) for v in args.hand] if args.hand else None
     pose = ObjectPose(obj, (0.0, 0.0), angles)
     pts = np.array(pose.joints())
     mid = -(pts.min(0) + pts.max(0)) / 2
@@ -277,6 +275,17 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
     if args.chart is not None:
         plot_bench(rows, args.chart)
     return 0
+
+
+def _finite(option: str, text: str, bound: float) -> float:
+    """A finite number within ±bound, or an error naming the option."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise InvalidValueError(f"{option} {text!r}: not a number") from None
+    if not math.isfinite(value) or abs(value) > bound:
+        raise InvalidValueError(f"{option} {text}: give a finite number within ±{bound:g}")
+    return value
 
 
 def _deg(value: float | None) -> str:

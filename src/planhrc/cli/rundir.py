@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import IO, Any
 
-from planhrc.errors import InvalidValueError
+from planhrc.errors import InvalidValueError, PlanhrcError
 from planhrc.execution.resume import (
     ResumePoint,
     read_events,
@@ -22,9 +22,10 @@ from planhrc.execution.resume import (
     resume_point,
     run_record,
 )
-from planhrc.execution.scenario import Scenario, load_scenario, parse_scenario
+from planhrc.execution.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
 from planhrc.files import read_input_text
 from planhrc.locks import exclusive
+from planhrc.planning.backend import get_planner
 
 
 def run_label(name: str) -> str:
@@ -72,10 +73,18 @@ def _finished(out: Path) -> bool:
     return isinstance(summary, dict) and not summary.get("interrupted", False)
 
 
+def _check_planner(scenario: Scenario, source: str) -> None:
+    try:
+        get_planner(scenario.planner)
+    except PlanhrcError as exc:
+        raise ScenarioError(f"{source}: planner: {exc}") from None
+
+
 def fresh_run(args: argparse.Namespace, out: Path | None) -> RunPlan:
     """A new run of ``args.scenario`` (refusing to overwrite an unfinished one silently)."""
     text, source = scenario_text(args.scenario)
     scenario = parse_scenario(text, source)
+    _check_planner(scenario, source)  # refused before anything is written
     out = out if out is not None else Path("planhrc-run") / run_label(scenario.name)
     if (out / "trace.jsonl").exists() and not _finished(out) and not args.overwrite:
         raise InvalidValueError(
@@ -99,6 +108,7 @@ def resumed_run(directory: Path) -> RunPlan:
     """The run recorded in ``directory``, to continue where its trace ends."""
     record = read_run_record(directory)
     scenario = parse_scenario(str(record["scenario"]), str(record.get("source", "scenario")))
+    _check_planner(scenario, str(record.get("source", "scenario")))
     if _finished(directory):
         raise InvalidValueError(f"--resume {directory}: that run finished; nothing to resume")
     return RunPlan(scenario, directory, record, resuming=True)

@@ -41,9 +41,12 @@ def read_events(path: Path, repair: bool = False) -> list[dict[str, Any]]:
         if not line.strip():
             continue
         try:
-            events.append(json.loads(line))
+            event = json.loads(line)
         except (json.JSONDecodeError, UnicodeDecodeError):
-            raise InvalidValueError(f"{path}: line {number} is not a JSON event") from None
+            event = None
+        if not isinstance(event, dict) or not isinstance(event.get("event"), str):
+            raise InvalidValueError(f"{path}: line {number} is not a planhrc trace event")
+        events.append(event)
     if repair and end < len(data):
         with path.open("r+b") as fh:
             fh.truncate(end)

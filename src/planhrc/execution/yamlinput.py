@@ -17,7 +17,7 @@ class YAMLInputError(InvalidValueError):
     """YAML text that is malformed, too large once expanded, or holds a non-finite number."""
 
 
-def _expanded_size(root: yaml.Node) -> int:
+def _expanded_size(root: yaml.Node, src: str) -> int:
     """Nodes the document has once every alias is expanded (stops counting past the bound)."""
     memo: dict[int, int] = {}
     active: set[int] = set()
@@ -27,7 +27,7 @@ def _expanded_size(root: yaml.Node) -> int:
         if key in memo:
             return memo[key]
         if key in active:
-            raise YAMLInputError("an alias refers to its own anchor (a recursive document)")
+            raise YAMLInputError(f"{src}: an alias refers to its own anchor (a recursive document)")
         active.add(key)
         total = 1
         if isinstance(node, yaml.SequenceNode):
@@ -54,12 +54,14 @@ def load_yaml(text: str, src: str) -> Any:
         node = loader.get_single_node()
         if node is None:
             return None
-        if _expanded_size(node) > MAX_NODES:
+        if _expanded_size(node, src) > MAX_NODES:
             raise YAMLInputError(
                 f"{src}: more than {MAX_NODES} values once aliases are expanded; "
                 "write the document out plainly"
             )
         return loader.construct_document(node)
+    except YAMLInputError:
+        raise
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = f" at line {mark.line + 1}" if mark is not None else ""

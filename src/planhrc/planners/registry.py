@@ -131,7 +131,9 @@ def _unknown(name: str) -> str:
 
 
 def _portfolio(name: str, mode: Mode, specs: list[str]) -> Portfolio:
-    members = tuple(get_planner(s.strip()) for s in specs if s.strip())
+    if any(not s.strip() for s in specs):
+        raise PlannerError(f"portfolio {name!r} has an empty member; write a,b or shortest:a,b")
+    members = tuple(get_planner(s.strip()) for s in specs)
     if len(members) < 1:
         raise PlannerError(f"portfolio {name!r} names no planners")
     return Portfolio(name, members, mode)
