@@ -182,6 +182,12 @@ def _input_cases() -> list[tuple[str, list[str]]]:
             cases.append((f"ontology-{sub[0]}:{f}", ["ontology", *sub, "--db", "{in}/" + f]))
     for f in ["latin1.csv", "garbage.csv", "other.csv", "a-dir.csv", "fifo.csv"]:
         cases.append((f"bench-csv:{f}", [*BENCH, "--csv", "{in}/" + f]))
+    for f in ["scenarios/alias-bomb.yaml", "scenarios/deep.yaml", "nan.json", "bad.json"]:
+        cases.append(
+            (f"perceive-object:{f}", ["perceive", "{in}/good.png", "--object", "{in}/" + f])
+        )
+    for r in RUN_DIRS:
+        cases.append((f"resume-dir:{r}", ["run", "--resume", "{in}/runs/" + r]))
     cases.append(("perceive-bigpng", ["perceive", "{in}/bomb.png", "--links", "3",
                                       "--orientations", "4"]))  # fmt: skip
     cases.append(("perceive-fakepng", ["perceive", "{in}/plain.png", "--links", "3",
@@ -189,6 +195,34 @@ def _input_cases() -> list[tuple[str, list[str]]]:
     return cases
 
 
+GOOD_RECORD = (
+    '{"version": 1, "source": "s.yaml", "kb": "memory", "scenario": '
+    '"object: {links: 3, orientations: 4}\\ninitial: [0, 90, 90]\\ngoal: [0, 0, 0]\\n"}'
+)
+EPISODE = '{"event": "episode", "name": "s"}\n'
+# run directories that ``run --resume`` must refuse: name → {file: text}
+RUN_DIRS: dict[str, dict[str, str]] = {
+    "no-record": {"trace.jsonl": EPISODE},
+    "no-trace": {"run.json": GOOD_RECORD},
+    "record-garbage": {"run.json": "xx", "trace.jsonl": EPISODE},
+    "record-list": {"run.json": "[1]", "trace.jsonl": EPISODE},
+    "record-version": {"run.json": '{"version": 2, "scenario": ""}', "trace.jsonl": EPISODE},
+    "record-bad-scenario": {
+        "run.json": '{"version": 1, "scenario": "object: [", "source": "s"}',
+        "trace.jsonl": EPISODE,
+    },
+    "trace-not-events": {"run.json": GOOD_RECORD, "trace.jsonl": "[1, 2]\n"},
+    "trace-garbage": {"run.json": GOOD_RECORD, "trace.jsonl": "{not json\n" + EPISODE},
+    "trace-wrong-links": {
+        "run.json": GOOD_RECORD,
+        "trace.jsonl": EPISODE + '{"event": "world", "t": 1, "angles": [0], "base": [0, 0]}\n',
+    },
+    "finished": {
+        "run.json": GOOD_RECORD,
+        "trace.jsonl": EPISODE,
+        "summary.json": '{"reached": true, "interrupted": false}',
+    },
+}
 SCENARIOS: dict[str, str] = {
     "not-yaml": "object: {links: 3\n",
     "tab": "object:\n\t links: 3\n",

@@ -26,7 +26,7 @@ import pytest
 
 from planhrc.cli.guard import run_guarded
 from planhrc.cli.main import main
-from tests.badinputs import SCENARIOS, cases, scenario_text
+from tests.badinputs import RUN_DIRS, SCENARIOS, cases, scenario_text
 
 CASES = cases()
 HANG_S = 60
@@ -73,6 +73,8 @@ def inputs(tmp_path_factory: pytest.TempPathFactory) -> Path:
         else:
             twin.write_bytes(src.read_bytes())
     (d / "plain.png").write_text("not an image\n")
+    (d / "nan.json").write_text('{"links": 3, "orientations": 4, "length": NaN}')
+    (d / "bad.json").write_text('{"links": 3,')
     (d / "bomb.png").write_bytes(_png_claiming(65535, 65535))
     (d / "object.yaml").write_text("links: 3\norientations: 4\n")
     (d / "other.csv").write_text("a,b,c\n1,2,3\n")
@@ -80,6 +82,10 @@ def inputs(tmp_path_factory: pytest.TempPathFactory) -> Path:
         db.execute("CREATE TABLE t (x)")
     assert main(["perceive-render", "--links", "3", "--orientations", "4", "--angles",
                  "0,90,90", "--out", str(d / "good.png")]) == 0  # fmt: skip
+    for name, files in RUN_DIRS.items():
+        (d / "runs" / name).mkdir(parents=True)
+        for filename, text in files.items():
+            (d / "runs" / name / filename).write_text(text)
     scen = d / "scenarios"
     scen.mkdir()
     for name in SCENARIOS:

@@ -83,8 +83,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv  # accepted anywhere on the line, not only before the subcommand
-    parser = build_parser()
-    args = parser.parse_args([a for a in argv if a != "--debug"])
+    try:
+        parser = build_parser()
+        args = parser.parse_args([a for a in argv if a != "--debug"])
+    except KeyboardInterrupt:  # Ctrl-C while starting up: one line too
+        sys.stderr.write("planhrc: interrupted by SIGINT\n")
+        return 130
     console = Console(stderr=False)
 
     def handler() -> int:

@@ -107,7 +107,8 @@ def fresh_run(args: argparse.Namespace, out: Path | None) -> RunPlan:
 def resumed_run(directory: Path) -> RunPlan:
     """The run recorded in ``directory``, to continue where its trace ends."""
     record = read_run_record(directory)
-    scenario = parse_scenario(str(record["scenario"]), str(record.get("source", "scenario")))
+    source = f"{directory / 'run.json'} (scenario {record.get('source', '?')})"
+    scenario = parse_scenario(str(record["scenario"]), source)
     _check_planner(scenario, str(record.get("source", "scenario")))
     if _finished(directory):
         raise InvalidValueError(f"--resume {directory}: that run finished; nothing to resume")
@@ -133,7 +134,10 @@ def open_trace(plan: RunPlan) -> Iterator[tuple[IO[str], RunPlan]]:
     with exclusive(trace, "the run's trace") as fd:
         if plan.resuming:
             events = read_events(trace, repair=True)
-            point = resume_point(events, plan.scenario)
+            try:
+                point = resume_point(events, plan.scenario)
+            except (InvalidValueError, KeyError, TypeError, ValueError) as exc:
+                raise InvalidValueError(f"{trace}: cannot resume from it: {exc}") from None
             scenario = replace(plan.scenario, script=remaining_script(plan.scenario.script, point))
             plan = replace(plan, scenario=scenario, resume=point)
         else:

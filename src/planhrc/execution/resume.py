@@ -64,7 +64,9 @@ def resume_point(events: list[dict[str, Any]], scenario: Scenario) -> ResumePoin
         if kind == "world":
             angles = tuple(float(a) for a in e["angles"])
             if len(angles) != obj.n:
-                raise InvalidValueError(f"the trace's world record has {len(angles)} links")
+                raise InvalidValueError(
+                    f"a world record has {len(angles)} link angles; the object has {obj.n}"
+                )
             pose = ObjectPose(obj, (float(e["base"][0]), float(e["base"][1])), angles)
         elif kind == "motion":
             motions += 1

@@ -14,7 +14,6 @@ from planhrc.errors import InvalidValueError, PlanhrcError, shorten
 from planhrc.execution.human import Act, Intervention, OperatorSettings, Trigger
 from planhrc.execution.perceiver import PerceptionNoise
 from planhrc.execution.simrobot import Durations, Fault, FaultKind, FaultRates
-from planhrc.execution.yamlinput import YAMLInputError, check_numbers, load_yaml
 from planhrc.files import read_input_text
 from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH, ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
@@ -30,6 +29,7 @@ from planhrc.model.geometry_spec import (
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel
 from planhrc.planning.task import Formulation, PlanningTask
+from planhrc.yamlinput import YAMLInputError, check_numbers, load_yaml
 
 #: The planner's default budget per decision: the feasible search returns its best plan by then.
 PLAN_BUDGET_S = 5.0

@@ -20,14 +20,13 @@ import json
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from planhrc.errors import InvalidValueError
+from planhrc.errors import InvalidValueError, shorten
 from planhrc.files import read_input_text
 from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH, ArticulatedObject, Link
 from planhrc.model.geometry import Geometry
 from planhrc.model.geometry_spec import GEOMETRY_KEYS, geometry_of
 from planhrc.model.orientations import JointLimits, OrientationSet
+from planhrc.yamlinput import YAMLInputError, check_numbers, load_yaml
 
 KEYS = {
     "links",
@@ -51,9 +50,13 @@ def load_object_geometry(path: Path) -> tuple[ArticulatedObject, Geometry | None
     """An object file's object and its physical model (None with ``ignore_collisions: true``)."""
     text = read_input_text(path, "object", limit=1 << 20)
     try:
-        data = json.loads(text) if path.suffix == ".json" else yaml.safe_load(text)
-    except (json.JSONDecodeError, yaml.YAMLError) as exc:
-        raise InvalidValueError(f"{path}: not valid YAML/JSON: {exc}") from None
+        # YAML bounded (aliases, nesting); numbers finite and bounded in both
+        data = json.loads(text) if path.suffix == ".json" else load_yaml(text, str(path))
+        check_numbers(data, str(path))  # no NaN, no infinity, no huge numbers
+    except (json.JSONDecodeError, RecursionError, ValueError) as exc:
+        if isinstance(exc, YAMLInputError):
+            raise InvalidValueError(str(exc)) from None
+        raise InvalidValueError(f"{path}: not valid JSON: {shorten(str(exc), 200)}") from None
     if not isinstance(data, dict):
         raise InvalidValueError(f"{path}: the object file must be a mapping of {sorted(KEYS)}")
     try:
