@@ -131,6 +131,8 @@ def _unknown(name: str) -> str:
 
 
 def _portfolio(name: str, mode: Mode, specs: list[str]) -> Portfolio:
+    if specs and all(not s.strip() for s in specs):
+        raise PlannerError(f"portfolio {name!r} names no planners")
     if any(not s.strip() for s in specs):
         raise PlannerError(f"portfolio {name!r} has an empty member; write a,b or shortest:a,b")
     members = tuple(get_planner(s.strip()) for s in specs)

@@ -134,11 +134,14 @@ def run_process(
     run = _Run(proc, status_r, start + timeout_s)
     try:
         run.collect()
+    except BaseException:  # SIGTERM, SIGHUP, Ctrl-C (raised by planning.signals): stop the run
+        run.stop()
+        raise
     finally:
         run.finish()
     if run.error is not None:
         raise _start_error(argv[0], run.error)
-    wall = time.perf_counter() - start
+    wall = run.wall_s if run.wall_s is not None else time.perf_counter() - start
     cpu = run.cpu_s
     if cpu is None:
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -171,6 +174,7 @@ class _Run:
         self.group: int | None = None
         self.error: str | None = None
         self.cpu_s: float | None = None
+        self.wall_s: float | None = None
         self.timed_out = False
         self.lost = False
 
@@ -182,10 +186,11 @@ class _Run:
                 self.group = int(rest)
             elif word == "error":
                 self.error = line
-            elif word == "rusage":
-                user, _, system = rest.partition(" ")
+            elif word == "rusage":  # the program's own CPU and wall time, without ours
+                user, system, wall = ([*rest.split(), "", "", ""])[:3]
                 with contextlib.suppress(ValueError):
                     self.cpu_s = float(user) + float(system)
+                    self.wall_s = float(wall)
 
     def collect(self) -> None:
         """Read stdout, stderr and the status pipe until all close; kill at the deadline."""
@@ -221,11 +226,16 @@ class _Run:
         elif self.proc.poll() is None:
             self.proc.send_signal(signal.SIGTERM)
 
-    def finish(self) -> None:
-        """Whatever happened (an interruption too): nothing of the run is left running."""
-        if self.proc.poll() is None and (self.lost or sys.exc_info()[0] is not None):
+    def stop(self) -> None:
+        """Kill the program now, and tell the supervisor to kill what escaped its group."""
+        if self.proc.poll() is None:
             self.kill()
-            self.proc.send_signal(signal.SIGTERM)  # the supervisor kills the escaped too
+            self.proc.send_signal(signal.SIGTERM)
+
+    def finish(self) -> None:
+        """Reap the supervisor (killing it after a grace) and close the pipes."""
+        if self.lost:
+            self.stop()
         try:
             self.proc.wait(timeout=GRACE_S)
         except subprocess.TimeoutExpired:

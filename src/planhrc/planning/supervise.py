@@ -6,7 +6,9 @@ the program in a session of its own, under a memory limit, and waits. It is tied
 the program's process group, every process that carries the run's token in its environment (a
 planner that daemonised with ``setsid`` escapes the group, not its environment), and removes the
 run's temporary directory. SIGTERM or SIGHUP (planhrc stopping the run, a closed terminal) kill
-the same processes but keep the directory, which planhrc removes itself.
+the same processes but keep the directory, which planhrc removes itself. (The kernel sends the
+death signal when the *thread* that started the supervisor ends; planhrc's run_process blocks
+that thread until the supervisor exits, so it ends early only when planhrc dies.)
 
 Protocol on the status descriptor: ``pid N`` once the program runs (or ``error ERRNO TEXT`` when it
 cannot start), then ``rusage USER SYSTEM`` when it has ended. The supervisor exits with the
@@ -19,10 +21,9 @@ import contextlib
 import ctypes
 import os
 import resource
-import shutil
 import signal
-import subprocess
 import sys
+import time
 from types import FrameType
 
 PR_SET_PDEATHSIG = 1
@@ -81,12 +82,45 @@ def kill_all(group: int | None, token: str) -> None:
                 os.kill(pid, signal.SIGKILL)
 
 
-def _child_setup(memory_mb: int) -> None:
-    os.setsid()
-    if memory_mb > 0:
-        limit = memory_mb * 1024 * 1024
-        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-    set_parent_death_signal(signal.SIGKILL)  # if the supervisor itself is killed
+STOPS = (signal.SIGUSR1, signal.SIGTERM, signal.SIGHUP)
+
+
+def _exec_child(program: list[str], memory_mb: int, status: int, errors: int) -> None:
+    """In the forked child: own session, memory limit, death signal, then exec (never returns)."""
+    try:
+        for s in (*STOPS, signal.SIGINT):
+            signal.signal(s, signal.SIG_DFL)
+        os.close(status)
+        os.setsid()
+        if memory_mb > 0:
+            limit = memory_mb * 1024 * 1024
+            resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+        set_parent_death_signal(signal.SIGKILL)  # if the supervisor itself is killed
+        os.execvp(program[0], program)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            os.write(errors, f"{exc.errno or 0} {exc.strerror or exc}".encode())
+    finally:
+        os._exit(127)
+
+
+def spawn(program: list[str], memory_mb: int, status: int) -> int:
+    """Start the program; its pid, or OSError (with the errno the exec failed with)."""
+    read_end, write_end = os.pipe()  # close-on-exec: EOF at once when the exec succeeds
+    pid = os.fork()
+    if pid == 0:
+        os.close(read_end)
+        _exec_child(program, memory_mb, status, write_end)
+    os.close(write_end)
+    try:
+        failure = os.read(read_end, 4096).decode(errors="replace")
+    finally:
+        os.close(read_end)
+    if failure:
+        os.waitpid(pid, 0)
+        number, _, text = failure.partition(" ")
+        raise OSError(int(number) if number.isdigit() else 0, text)
+    return pid
 
 
 def _report(fd: int, line: str) -> None:
@@ -103,39 +137,46 @@ def supervise(argv: list[str]) -> int:
     memory, cleanup = int(opts.get("--memory", "0")), opts.get("--cleanup", "")
 
     def stop(signum: int, frame: FrameType | None) -> None:
+        # once: the death signal may come again (it follows the parent thread by thread as a
+        # multi-threaded planhrc dies), and a second raise would cut the cleanup short
+        for s in STOPS:
+            signal.signal(s, signal.SIG_IGN)
         raise _Stop(signum)
 
-    for s in (signal.SIGUSR1, signal.SIGTERM, signal.SIGHUP):
+    for s in STOPS:
         signal.signal(s, stop)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is planhrc's to handle
-    child: subprocess.Popen[bytes] | None = None
+    child: int | None = None
+    rc = 0
     try:
         set_parent_death_signal(signal.SIGUSR1)
         if os.getppid() != parent:  # planhrc died before the death signal was armed
             raise _Stop(signal.SIGUSR1)
+        start = time.perf_counter()
         try:
-            child = subprocess.Popen(
-                program, preexec_fn=lambda: _child_setup(memory), close_fds=True
-            )
+            child = spawn(program, memory, status)
         except OSError as exc:
             _report(status, f"error {exc.errno or 0} {exc.strerror or exc}")
             return 127
-        _report(status, f"pid {child.pid}")
-        _, code, usage = os.wait4(child.pid, 0)
-        child.returncode = os.waitstatus_to_exitcode(code)
-        kill_all(child.pid, token)  # descendants left behind, in the group or escaped from it
-        _report(status, f"rusage {usage.ru_utime:.6f} {usage.ru_stime:.6f}")
+        _report(status, f"pid {child}")
+        _, code, usage = os.wait4(child, 0)
+        wall = time.perf_counter() - start
+        rc = os.waitstatus_to_exitcode(code)
+        kill_all(child, token)  # descendants left behind, in the group or escaped from it
+        _report(status, f"rusage {usage.ru_utime:.6f} {usage.ru_stime:.6f} {wall:.6f}")
     except _Stop as request:
-        kill_all(None if child is None else child.pid, token)
+        kill_all(child, token)
         if child is not None:
-            child.wait()
+            with contextlib.suppress(ChildProcessError):
+                os.waitpid(child, 0)
         if (request.signum == signal.SIGUSR1 or os.getppid() != parent) and cleanup:
+            import shutil
+
             shutil.rmtree(cleanup, ignore_errors=True)
         return 128 + request.signum
-    rc = child.returncode
     if rc < 0:  # die the program's death, without a core file
         resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
-        for s in (signal.SIGUSR1, signal.SIGTERM, signal.SIGHUP):
+        for s in STOPS:
             signal.signal(s, signal.SIG_DFL)
         signal.signal(-rc, signal.SIG_DFL)
         os.kill(os.getpid(), -rc)
