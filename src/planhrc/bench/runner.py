@@ -16,8 +16,8 @@ from pathlib import Path
 
 from planhrc.bench.grid import Instance, grid
 from planhrc.errors import InvalidValueError
-from planhrc.model.geometry import Geometry
 from planhrc.files import read_input_text
+from planhrc.model.geometry import Geometry
 from planhrc.pddl.encoding import Encoding
 from planhrc.planning.backend import PlannerBackend
 from planhrc.planning.exact import plan_exact
