@@ -33,6 +33,10 @@ NONNEG_BAD = ["-1", "nan", "inf", "-inf", "1e400", "abc", ""]
 NUMBERS: list[tuple[str, list[str], str, list[str]]] = [
     ("plan", PLAN[:3] + PLAN[5:], "--orientations", COUNT_BAD),
     ("plan", PLAN, "--timeout", POSITIVE_BAD),
+    ("plan", PLAN, "--link-length", ["0", "-0.1", "nan", "inf", "11", "abc"]),
+    ("plan", PLAN, "--link-width", ["0", "-1", "nan", "2", "abc"]),
+    ("plan", PLAN, "--max-fold", ["0", "-10", "nan", "181", "1e400", "abc"]),
+    ("oplan", [*OPLAN, "--db", "{out}/k.sqlite3"], "--timeout", POSITIVE_BAD),
     ("solve", SOLVE, "--timeout", POSITIVE_BAD),
     ("run", RUN, "--seed", SEED_BAD),
     ("demo", ["demo", "--quiet", "--kb", "memory"], "--seed", SEED_BAD),

@@ -35,8 +35,8 @@ def _json(capsys: pytest.CaptureFixture[str], argv: list[str]) -> dict:  # type:
 
 
 def test_negative_angles_are_values_not_options(capsys: pytest.CaptureFixture[str]) -> None:
-    data = _json(capsys, [*PLAN, "--init", "-90,270,180", "--goal", "270,0,90", "--json"])
-    assert data["status"] == "solved_optimally" and data["length"] == 2
+    data = _json(capsys, [*PLAN, "--init", "-90,270,90", "--goal", "270,0,90", "--json"])
+    assert data["status"] == "solved_optimally" and data["length"] == 1
 
 
 def test_negative_limits_are_values_too(capsys: pytest.CaptureFixture[str]) -> None:
