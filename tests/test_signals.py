@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 FAKE = Path(__file__).parent / "fakes" / "slow_solver.py"
-PLAN = ["plan", "--links", "3", "--orientations", "4", "--init", "0,270,180", "--goal", "0,0,90"]
+PLAN = ["plan", "--links", "3", "--orientations", "4", "--init", "0,270,90", "--goal", "0,0,90"]
 
 
 def alive(pid: int) -> bool:
