@@ -13,7 +13,7 @@ PACO = Path(__file__).parent / "fixtures" / "paco"
 DOMAIN = str(PACO / "domains/relative/domain.pddl")
 PROBLEM = str(PACO / "problems/simple/relative/3_4_d1/problem_relative_3_4_d1_n1.pddl")
 
-PLAN = ["plan", "--links", "3", "--orientations", "4", "--init", "0,270,180", "--goal", "0,0,90"]
+PLAN = ["plan", "--links", "3", "--orientations", "4", "--init", "0,270,90", "--goal", "0,0,90"]
 SOLVE = ["solve", DOMAIN, PROBLEM]
 RUN = ["run", "paper-fig16", "--quiet", "--kb", "memory", "--perception", "simulated"]
 SOAK = ["soak", "--episodes", "1"]
@@ -184,6 +184,11 @@ def _input_cases() -> list[tuple[str, list[str]]]:
     for f in ["foreign.sqlite3", "garbage", "empty-db"]:
         for sub in (["show"], ["check"], ["export", "{out}/x.owl"]):
             cases.append((f"ontology-{sub[0]}:{f}", ["ontology", *sub, "--db", "{in}/" + f]))
+    for f in ["foreign.sqlite3", "garbage", "latin1"]:
+        db = ["--db", "{in}/" + f]
+        run = ["run", "paper-fig16", "--quiet", "--perception", "simulated", "--out", "{out}/r"]
+        cases.append((f"run-db:{f}", [*run, *db]))
+        cases.append((f"oplan-db:{f}", [*OPLAN, *db]))
     for f in ["latin1.csv", "garbage.csv", "other.csv", "a-dir.csv", "fifo.csv"]:
         cases.append((f"bench-csv:{f}", [*BENCH, "--csv", "{in}/" + f]))
     for f in ["scenarios/alias-bomb.yaml", "scenarios/deep.yaml", "nan.json", "bad.json"]:

@@ -94,6 +94,10 @@ def fresh_run(args: argparse.Namespace, out: Path | None) -> RunPlan:
     db = getattr(args, "db", None)
     if db is not None and args.kb == "memory":
         raise InvalidValueError("--db keeps the ontology on disk; it cannot go with --kb memory")
+    if db is not None and Path(db).is_file() and Path(db).stat().st_size > 0:
+        from planhrc.ontology.store import check_quadstore
+
+        check_quadstore(Path(db))  # a foreign or damaged file: refused before anything is written
     overrides = {
         "seed": args.seed,
         "perception": args.perception,
