@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from tests.badfiles import RUN_DIRS, SCENARIOS
+
 PACO = Path(__file__).parent / "fixtures" / "paco"
 DOMAIN = str(PACO / "domains/relative/domain.pddl")
 PROBLEM = str(PACO / "problems/simple/relative/3_4_d1/problem_relative_3_4_d1_n1.pddl")
@@ -202,103 +204,6 @@ def _input_cases() -> list[tuple[str, list[str]]]:
     cases.append(("perceive-fakepng", ["perceive", "{in}/plain.png", "--links", "3",
                                        "--orientations", "4"]))  # fmt: skip
     return cases
-
-
-GOOD_RECORD = (
-    '{"version": 1, "source": "s.yaml", "kb": "memory", "scenario": '
-    '"object: {links: 3, orientations: 4}\\ninitial: [0, 90, 90]\\ngoal: [0, 0, 0]\\n"}'
-)
-EPISODE = '{"event": "episode", "name": "s"}\n'
-# run directories that ``run --resume`` must refuse: name → {file: text}
-RUN_DIRS: dict[str, dict[str, str]] = {
-    "no-record": {"trace.jsonl": EPISODE},
-    "no-trace": {"run.json": GOOD_RECORD},
-    "record-garbage": {"run.json": "xx", "trace.jsonl": EPISODE},
-    "record-list": {"run.json": "[1]", "trace.jsonl": EPISODE},
-    "record-version": {"run.json": '{"version": 2, "scenario": ""}', "trace.jsonl": EPISODE},
-    "record-bad-scenario": {
-        "run.json": '{"version": 1, "scenario": "object: [", "source": "s"}',
-        "trace.jsonl": EPISODE,
-    },
-    "trace-not-events": {"run.json": GOOD_RECORD, "trace.jsonl": "[1, 2]\n"},
-    "trace-garbage": {"run.json": GOOD_RECORD, "trace.jsonl": "{not json\n" + EPISODE},
-    "trace-wrong-links": {
-        "run.json": GOOD_RECORD,
-        "trace.jsonl": EPISODE + '{"event": "world", "t": 1, "angles": [0], "base": [0, 0]}\n',
-    },
-    "finished": {
-        "run.json": GOOD_RECORD,
-        "trace.jsonl": EPISODE,
-        "summary.json": '{"reached": true, "interrupted": false}',
-    },
-}
-SCENARIOS: dict[str, str] = {
-    "not-yaml": "object: {links: 3\n",
-    "tab": "object:\n\t links: 3\n",
-    "list": "- 1\n- 2\n",
-    "scalar": "42\n",
-    "empty-doc": "",
-    "alias-bomb": "a: &a [x, x, x, x, x, x, x, x, x]\n"
-    + "".join(
-        f"{c}: &{c} [*{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}]\n"
-        for p, c in zip("abcdefgh", "bcdefghi", strict=True)
-    )
-    + "object: *i\n",
-    "recursive": "object: &o {links: 3, x: *o}\n",
-    "deep": "object: " + "[" * 5000 + "]" * 5000 + "\n",
-    "nan-tick": "{base} timing: {{tick_s: .nan}}\n",
-    "inf-limit": "{base} timing: {{time_limit_s: .inf}}\n",
-    "tiny-tick": "{base} timing: {{tick_s: 1.0e-9}}\n",
-    "many-ticks": "{base} timing: {{tick_s: 0.001, time_limit_s: 1000000}}\n",
-    "neg-duration": "{base} robot: {{durations: {{grasp_hold_s: -1}}}}\n",
-    "nan-sigma": "{base} perception: {{sigma_deg: .nan}}\n",
-    "inf-sigma": "{base} perception: {{sigma_deg: -.inf}}\n",
-    "huge-int": "{base} seed: " + "9" * 5000 + "\n",
-    "neg-seed": "{base} seed: -1\n",
-    "big-seed": "{base} seed: 4294967296\n",
-    "huge-float": "{base} timeout_s: 1.0e+5000\n",
-    "zero-timeout": "{base} timeout_s: 0\n",
-    "links-0": "object: {{links: 0, orientations: 4}}\ninitial: [0]\ngoal: [0]\n",
-    "links-65": "object: {{links: 65, orientations: 4}}\ninitial: [0]\ngoal: [0]\n",
-    "links-str": "object: {{links: three, orientations: 4}}\ninitial: [0]\ngoal: [0]\n",
-    "orient-2": "object: {{links: 1, orientations: 2}}\ninitial: [0]\ngoal: [0]\n",
-    "both-o": "object: {{links: 1, orientations: 4, angles: [0, 90]}}\ninitial: [0]\ngoal: [0]\n",
-    "init-count": "object: {{links: 3, orientations: 4}}\ninitial: [0]\ngoal: [0, 0, 0]\n",
-    "init-nan": "object: {{links: 1, orientations: 4}}\ninitial: [.nan]\ngoal: [0]\n",
-    "init-bigexp": "object: {{links: 1, orientations: 4}}\ninitial: ['1e100000000']\ngoal: [0]\n",
-    "init-long": "object: {{links: 1, orientations: 4}}\ninitial: ['"
-    + "1" * 100
-    + "']\ngoal: [0]\n",
-    "init-many": "object: {{links: 1, orientations: 4}}\ninitial: ["
-    + "0, " * 100
-    + "0]\ngoal: [0]\n",
-    "unknown-key": "{base} colour: red\n",
-    "unknown-nested": "{base} timing: {{tick: 1}}\n",
-    "bad-planner": "{base} planner: nosuch\n",
-    "empty-member": "{base} planner: 'builtin,,builtin'\n",
-    "bad-limits": "object: {{links: 2, orientations: 4, limits: {{j2: '90:-90:0'}}}}\n"
-    "initial: [0, 0]\ngoal: [0, 0]\n",
-    "limits-j9": "object: {{links: 2, orientations: 4, limits: {{j9: '-90:90'}}}}\n"
-    "initial: [0, 0]\ngoal: [0, 0]\n",
-    "script-joint": "{base} human: {{script: [{{at: 1, rotate: {{joint: 9, degrees: 90}}}}]}}\n",
-    "script-two": "{base} human: {{script: [{{at: 1, after_goal: 2, turn: {{degrees: 9}}}}]}}\n",
-    "script-none": "{base} human: {{script: [{{at: 1}}]}}\n",
-    "script-nan": "{base} human: {{script: [{{at: .nan, turn: {{degrees: 9}}}}]}}\n",
-    "fault-frac": "{base} robot: {{faults: [{{kind: obstructed, motion: 1, fraction: 1}}]}}\n",
-    "base-inf": "object: {{links: 1, orientations: 4, base: [.inf, 0]}}\ninitial: [0]\ngoal: [0]\n",
-    "mode": "{base} perception: {{mode: psychic}}\n",
-    "long-error": "{base} planner: " + "x" * 100_000 + "\n",
-    "not-utf8-name": "{base} name: 'ok'\ndescription: 1\n",
-}
-SCENARIO_BASE = "object: {links: 3, orientations: 4}\ninitial: [0, 90, 90]\ngoal: [0, 0, 0]\n"
-
-
-def scenario_text(name: str) -> str:
-    """The text of one bad scenario."""
-    text = SCENARIOS[name]
-    if "{base}" in text or "{{" in text:
-        text = text.replace("{base} ", SCENARIO_BASE).replace("{{", "{").replace("}}", "}")
-    return text
 
 
 def _usage_cases() -> list[tuple[str, list[str]]]:

@@ -11,13 +11,9 @@ from __future__ import annotations
 
 import argparse
 import os
-import random
 import signal
-import sqlite3
-import struct
 import subprocess
 import sys
-import zlib
 from collections.abc import Iterator
 from pathlib import Path
 from types import FrameType
@@ -26,81 +22,19 @@ import pytest
 
 from planhrc.cli.guard import run_guarded
 from planhrc.cli.main import main
-from tests.badinputs import RUN_DIRS, SCENARIOS, cases, scenario_text
+from tests.badfiles import make_inputs, snapshot
+from tests.badinputs import cases
 
 CASES = cases()
 HANG_S = 60
-
-
-def _png_claiming(width: int, height: int) -> bytes:
-    """A PNG whose header claims ``width`` × ``height`` pixels (a decompression bomb's header)."""
-
-    def chunk(kind: bytes, data: bytes) -> bytes:
-        body = kind + data
-        return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
-
-    ihdr = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
-    idat = zlib.compress(b"\0" * 64)
-    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", idat) + chunk(b"IEND", b"")
 
 
 @pytest.fixture(scope="module")
 def inputs(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The shared directory of prepared bad (and a few good) input files."""
     d = tmp_path_factory.mktemp("inputs")
-    (d / "a-file").write_text("just text\n")
-    (d / "a-dir").mkdir()
-    os.mkfifo(d / "fifo")
-    (d / "zero-link").symlink_to("/dev/zero")
-    with (d / "huge").open("wb") as fh:  # sparse: larger than every cap, costs no disk
-        fh.truncate(80 * 1024 * 1024)
-    (d / "latin1").write_bytes("(define (domain caf\xe9)) name: caf\xe9\n".encode("latin-1"))
-    (d / "empty").write_bytes(b"")
-    (d / "empty-db").write_bytes(b"")
-    (d / "garbage").write_bytes(random.Random(14).randbytes(4096))
-    names = ("a-dir", "fifo", "zero-link", "huge", "latin1", "empty", "garbage")
-    for name, suffix in [(n, s) for n in names for s in (".yaml", ".csv")]:
-        twin, src = d / f"{name}{suffix}", d / name  # the same files, named as inputs of a kind
-        if src.is_symlink():
-            twin.symlink_to(os.readlink(src))
-        elif src.is_dir():
-            twin.mkdir()
-        elif name == "fifo":
-            os.mkfifo(twin)
-        elif name == "huge":
-            with twin.open("wb") as fh:
-                fh.truncate(80 * 1024 * 1024)
-        else:
-            twin.write_bytes(src.read_bytes())
-    (d / "plain.png").write_text("not an image\n")
-    (d / "nan.json").write_text('{"links": 3, "orientations": 4, "length": NaN}')
-    (d / "bad.json").write_text('{"links": 3,')
-    (d / "bomb.png").write_bytes(_png_claiming(65535, 65535))
-    (d / "object.yaml").write_text("links: 3\norientations: 4\n")
-    (d / "other.csv").write_text("a,b,c\n1,2,3\n")
-    with sqlite3.connect(d / "foreign.sqlite3") as db:
-        db.execute("CREATE TABLE t (x)")
-    assert main(["perceive-render", "--links", "3", "--orientations", "4", "--angles",
-                 "0,90,90", "--out", str(d / "good.png")]) == 0  # fmt: skip
-    for name, files in RUN_DIRS.items():
-        (d / "runs" / name).mkdir(parents=True)
-        for filename, text in files.items():
-            (d / "runs" / name / filename).write_text(text)
-    scen = d / "scenarios"
-    scen.mkdir()
-    for name in SCENARIOS:
-        (scen / f"{name}.yaml").write_text(scenario_text(name))
+    make_inputs(d)
     return d
-
-
-def snapshot(root: Path) -> dict[str, tuple[int, int, int]]:
-    """Every entry under ``root`` with its mode, size and modification time (lstat: no reads)."""
-    out = {}
-    for base, dirs, files in os.walk(root):
-        for name in dirs + files:
-            st = os.lstat(Path(base) / name)
-            out[str(Path(base, name).relative_to(root))] = (st.st_mode, st.st_size, st.st_mtime_ns)
-    return out
 
 
 class Hang(Exception):
