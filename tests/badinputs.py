@@ -62,6 +62,11 @@ NUMBERS: list[tuple[str, list[str], str, list[str]]] = [
     ("pbench", ["perceive-bench", *PBENCH[3:]], "--frames", COUNT_BAD),
     ("pbench", PBENCH, "--seed", SEED_BAD),
     ("obench", OBENCH, "--iterations", COUNT_BAD),
+    ("ros", ["ros", "run"], "--speed", POSITIVE_BAD),
+    ("ros", ["ros", "run"], "--time-limit", POSITIVE_BAD),
+    ("ros", ["ros", "run"], "--ack-timeout", POSITIVE_BAD),
+    ("ros", ["ros", "run"], "--camera-hz", ["0", "-1", "nan", "inf", "1001", "abc"]),
+    ("ros", ["ros", "run"], "--domain-id", ["-1", "233", "nan", "abc", "1e3"]),
     ("obench", OBENCH[:6] + OBENCH[8:], "--steps", COUNT_BAD),
 ]
 # options whose value also names the object size: given in place of the valid one

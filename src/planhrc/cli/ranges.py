@@ -74,6 +74,7 @@ RANGES: dict[str, Range] = {
     "time_limit": SECONDS,
     "ack_timeout": SECONDS,
     "camera_hz": Range(0, 1000, low_open=True),
+    "domain_id": _int(0, 232),  # the ROS 2 domain ids DDS can map to ports
     "link_length": Range(0, 10, low_open=True),  # metres: a link on a table
     "link_width": Range(0, 1, low_open=True),
     "max_fold": Range(0, 180, low_open=True),  # degrees of |θr|
