@@ -53,11 +53,17 @@ def slow_planner(record: Path, delay: float) -> str:
     return f"command:{sys.executable} {FAKE} {{domain}} {{problem}} {{plan}} {record} {delay:g}"
 
 
+def _default_signals() -> None:
+    for s in (signal.SIGINT, signal.SIGHUP, signal.SIGTERM):
+        signal.signal(s, signal.SIG_DFL)
+
+
 def start(argv: list[str], cwd: Path, stdout: int = subprocess.DEVNULL) -> subprocess.Popen[str]:
     """planhrc as a real process."""
     return subprocess.Popen(
         [sys.executable, "-m", "planhrc.cli.main", *argv],
         cwd=cwd,
+        preexec_fn=_default_signals,  # as from a terminal, even under nohup or a CI job
         stdout=stdout,
         stderr=subprocess.PIPE,
         text=True,
