@@ -94,7 +94,7 @@ def _stored(path: Path) -> None:
     from planhrc.ontology.store import check_quadstore
 
     if not path.exists():
-        raise InvalidValueError(f"--db {path}: no such knowledge base file")
+        raise InvalidValueError(f"--db {path} does not exist: give a knowledge base file")
     if path.is_file() and path.stat().st_size == 0:
         raise InvalidValueError(f"--db {path}: an empty file, not a knowledge base")
     check_quadstore(path)
