@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -108,16 +109,10 @@ def cmd_perceive(args: argparse.Namespace, console: Console) -> int:
         hom = _read_homography(args.homography, Homography)
     source: FrameSource
     if args.image is not None:
-        if not args.image.is_file():
-            raise InvalidValueError(f"{args.image}: no such image file")
         source, frames = ImageFiles([args.image]), 1
+        first = source.grab()  # refuses a missing, non-regular, oversized or undecodable file
         if args.image_frame:
-            import cv2
-
-            shape = cv2.imread(str(args.image), cv2.IMREAD_GRAYSCALE)
-            if shape is None:
-                raise InvalidValueError(f"{args.image}: not a readable image file")
-            hom = Homography.image_frame(shape.shape[0])
+            hom = Homography.image_frame(first.image.shape[0])
     else:
         source, frames = VideoDevice(args.camera), args.frames
         if args.image_frame:
@@ -150,9 +145,12 @@ def cmd_perceive(args: argparse.Namespace, console: Console) -> int:
 
 
 def _read_homography(path: Path, cls: Any) -> Any:
+    from planhrc.files import read_input_text
+
+    text = read_input_text(path, "homography", limit=1 << 16)
     try:
-        return cls.of(json.loads(path.read_text()))
-    except (OSError, json.JSONDecodeError, TypeError) as exc:
+        return cls.of(json.loads(text))
+    except (json.JSONDecodeError, TypeError, ValueError) as exc:
         raise InvalidValueError(f"{path}: not a JSON 3×3 matrix ({exc})") from None
 
 
@@ -214,11 +212,8 @@ def cmd_render(args: argparse.Namespace, console: Console) -> int:
     obj = object_from_args(args)
     if len(args.angles) != obj.n:
         raise InvalidValueError(f"--angles needs {obj.n} values (θa of l1..l{obj.n})")
-    try:
-        angles = tuple(float(a) for a in args.angles)
-        hand_values = [float(v) for v in args.hand] if args.hand else None
-    except ValueError as exc:
-        raise InvalidValueError(f"not a number: {exc}") from None
+    angles = tuple(_finite("--angles", a, 1e6) for a in args.angles)
+    hand_values = [_finite("--hand", v, 1e3) for v in args.hand] if args.hand else None
     pose = ObjectPose(obj, (0.0, 0.0), angles)
     pts = np.array(pose.joints())
     mid = -(pts.min(0) + pts.max(0)) / 2
@@ -280,6 +275,17 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
     if args.chart is not None:
         plot_bench(rows, args.chart)
     return 0
+
+
+def _finite(option: str, text: str, bound: float) -> float:
+    """A finite number within ±bound, or an error naming the option."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise InvalidValueError(f"{option} {text!r}: not a number") from None
+    if not math.isfinite(value) or abs(value) > bound:
+        raise InvalidValueError(f"{option} {text}: give a finite number within ±{bound:g}")
+    return value
 
 
 def _deg(value: float | None) -> str:

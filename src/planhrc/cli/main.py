@@ -12,7 +12,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
 from planhrc.cli.parsing import ArgumentParser, add_geometry_options, csv_values
-from planhrc.errors import PlanhrcError
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -82,6 +81,7 @@ def build_parser(argv: Sequence[str] | None = None) -> ArgumentParser:
     from planhrc import __version__
 
     parser.add_argument("--version", action="version", version=f"planhrc {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
     _add_plan(sub)
     _add_solve(sub)
@@ -134,29 +134,35 @@ def _console(command: str) -> Console:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point: every bad input ends in one line on stderr and exit code 2."""
-    argv = sys.argv[1:] if argv is None else argv
-    parser = build_parser(argv)
-    args = parser.parse_args(argv)
-    console = _console(args.command)
+    from planhrc.cli.guard import run_guarded
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv  # accepted anywhere on the line, not only before the subcommand
+    argv = [a for a in argv if a != "--debug"]
     try:
+        parser = build_parser(argv)
+        args = parser.parse_args(argv)
+    except KeyboardInterrupt:  # Ctrl-C while starting up: one line too
+        sys.stderr.write("planhrc: interrupted by SIGINT\n")
+        return 130
+    console = _console(args.command)
+
+    def handler() -> int:
         from planhrc.cli import commands
 
-        handler = getattr(args, "run", None) or getattr(commands, f"cmd_{args.command}")
-        code: int = handler(args, console)
-        sys.stdout.flush()  # a closed pipe shows here, inside the handler below, not at exit
+        run = getattr(args, "run", None) or getattr(commands, f"cmd_{args.command}")
+        try:
+            code: int = run(args, console)
+            sys.stdout.flush()  # a closed pipe shows here, not at exit
+        except BrokenPipeError:
+            # The reader went away (`planhrc plan --json | head -c 100`): stop quietly, as Unix
+            # tools do; stdout goes to /dev/null so the interpreter's final flush cannot fail.
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            return 141  # 128 + SIGPIPE
         return code
-    except PlanhrcError as exc:
-        sys.stderr.write(f"planhrc {args.command}: error: {exc}\n")
-        return 2
-    except KeyboardInterrupt:
-        sys.stderr.write("planhrc: interrupted\n")
-        return 130
-    except BrokenPipeError:
-        # The reader went away (`planhrc plan --json | head -c 100`): stop quietly, as Unix tools
-        # do; stdout goes to /dev/null so that the interpreter's final flush cannot fail again.
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        return 141  # 128 + SIGPIPE
+
+    return run_guarded(args, handler, debug=debug)
 
 
 if __name__ == "__main__":
