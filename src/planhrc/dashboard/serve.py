@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
+import signal
 import socket
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import uvicorn
 
@@ -47,6 +49,24 @@ def exposure_warning(host: str) -> str | None:
     )
 
 
+class _Server(uvicorn.Server):
+    """uvicorn's server, but a signal that stops it ends ``run`` normally (not re-raised)."""
+
+    @contextlib.contextmanager
+    def capture_signals(self) -> Iterator[None]:
+        """Ctrl-C, SIGTERM or SIGHUP shut the server down gracefully; the caller then goes on."""
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+        signals = [signal.SIGINT, signal.SIGTERM, signal.SIGHUP]
+        original = {sig: signal.signal(sig, self.handle_exit) for sig in signals}
+        try:
+            yield
+        finally:
+            for sig, handler in original.items():
+                signal.signal(sig, handler)
+
+
 class DashboardServer:
     """One uvicorn server for one dashboard configuration."""
 
@@ -57,7 +77,7 @@ class DashboardServer:
         self.host = host
         self.sock = listen(host, port)
         self.port: int = self.sock.getsockname()[1]
-        self.server = uvicorn.Server(
+        self.server = _Server(
             uvicorn.Config(
                 build_app(self.config),
                 host=host,

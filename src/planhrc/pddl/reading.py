@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from planhrc.errors import PDDLError
+from planhrc.files import read_input_text
 from planhrc.pddl.encoding import Encoding
 from planhrc.pddl.frontend import CheckedPDDL, check_pddl
 from planhrc.pddl.recognise import recognise_domain
@@ -22,11 +22,8 @@ from planhrc.pddl.structural import read_structural
 
 
 def _read(path: Path, what: str) -> str:
-    try:
-        return path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        raise PDDLError(f"cannot read {what} file {path}: {why}") from None
+    """A PDDL file as text: regular files only, size-capped, decoding errors named (files.py)."""
+    return read_input_text(path, what)
 
 
 def load_any(domain_path: Path, problem_path: Path) -> Encoding:
