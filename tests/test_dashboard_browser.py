@@ -309,7 +309,14 @@ def test_replay_shows_the_same_frames_as_live(cell: Cell) -> None:
         cell.shot("replay", page)
         # the same trace opened from the page: from the server's list, and as a local file
         page.select_option("#traces", "trace.jsonl")
-        until(lambda: page.inner_text("#scrub-label").startswith(f"event {total}/"), 10, "list")
+        until(  # the live run goes on writing its trace: at least what was there before
+            lambda: (
+                page.evaluate("window.planhrc.replay.events.length") > total
+                or page.inner_text("#scrub-label").startswith(f"event {total}/")
+            ),
+            10,
+            "list",
+        )
         page.set_input_files("#trace-file", str(cell.root / "trace.jsonl"))
         until(lambda: page.evaluate("window.planhrc.replay.name") == "trace.jsonl", 10, "file")
         assert page.evaluate(f"window.planhrc.renderAt({seqs[-1]})") == live_frames[str(seqs[-1])]
