@@ -428,3 +428,14 @@ def test_the_issue_sample_of_five_link_tasks() -> None:
         relaxed_infeasible += out.relaxed_feasible is False
         longer += len(out.plan) > (out.relaxed_length or 0)
     assert relaxed_infeasible > 5 and longer > 0  # the sample does exercise the search
+
+
+def test_the_builtin_planner_honours_its_timeout() -> None:
+    obj = ArticulatedObject.chain(200, OrientationSet.uniform(72))
+    rng = random.Random(0)
+    init = Configuration(obj, Frame.RELATIVE, tuple(rng.randrange(72) for _ in range(200)))
+    goal = Goal(obj, Frame.ABSOLUTE, (*([None] * 199), 5))
+    motion = MotionModel.for_object(obj, upstream=True)
+    task = PlanningTask(obj, init.to(Frame.ABSOLUTE), goal, Formulation.ABSOLUTE, motion)
+    out = BuiltinPlanner().solve(Encoding.native(task), 0.0)
+    assert out.status is Status.TIMEOUT and "time limit" in out.reason

@@ -92,11 +92,11 @@ class BuiltinPlanner:
         if task.geometry is not None:
             return _solve_feasible(self.name, encoding, timeout_s)
         start, cpu0 = time.perf_counter(), time.process_time()
-        outcome = plan_exact(task)
+        outcome = plan_exact(task, start + timeout_s)
         elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu0
         if outcome.plan is None:
             return PlanResult(
-                Status.UNSOLVABLE,
+                Status.TIMEOUT if outcome.timed_out else Status.UNSOLVABLE,
                 self.name,
                 optimal=None,
                 time_s=elapsed,

@@ -9,11 +9,13 @@ the table and a backtrack reads every joint's (d_k, u_k).
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import numpy.typing as npt
 
 from planhrc.model.orientations import JointRange
-from planhrc.planning.exact import Targets, own_steps, signed_min
+from planhrc.planning.exact import Deadline, Targets, own_steps, signed_min
 from planhrc.planning.minplus import (
     INF,
     BoundedRecord,
@@ -31,8 +33,11 @@ from planhrc.planning.minplus import (
 from planhrc.planning.task import PlanningTask
 
 
-def solve_coupled(task: PlanningTask, targets: Targets) -> dict[int, tuple[int, int]] | None:
-    """Net (downstream, upstream) counts per joint of an optimal plan, or None if none exists."""
+def solve_coupled(
+    task: PlanningTask, targets: Targets, deadline: float | None = None
+) -> dict[int, tuple[int, int]] | None:
+    """Net (downstream, upstream) counts per joint of an optimal plan, or None if none exists;
+    raises :class:`~planhrc.planning.exact.Deadline` once ``deadline`` has passed."""
     obj, moves = task.object, task.moves
     n, m = obj.n, obj.orientations.size
     rel = task.initial_relative.indices
@@ -70,6 +75,8 @@ def solve_coupled(task: PlanningTask, targets: Targets) -> dict[int, tuple[int, 
         else (si - u_all[None, :] >= 0) & (si - u_all[None, :] < s_dim)
     )
     for k in range(n, 1, -1):
+        if deadline is not None and time.perf_counter() > deadline:
+            raise Deadline
         rng = obj.ranges[k - 1]
         tgt = targets.relative[k - 1]
         us = u_values if k in moves.upstream else [0]

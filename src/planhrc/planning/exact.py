@@ -30,6 +30,7 @@ class ExactOutcome:
 
     plan: tuple[Rotation, ...] | None
     reason: str = ""
+    timed_out: bool = False
 
     @property
     def solved(self) -> bool:
@@ -97,14 +98,22 @@ def own_steps(rng: JointRange, current: int, target: int | None, may: bool, m: i
     return d if (d == 0 or may) else None
 
 
-def plan_exact(task: PlanningTask) -> ExactOutcome:
-    """The minimum-length plan for the task, or why none exists."""
+class Deadline(Exception):
+    """Raised inside the dynamic programme when its time is up (caught by :func:`plan_exact`)."""
+
+
+def plan_exact(task: PlanningTask, deadline: float | None = None) -> ExactOutcome:
+    """The minimum-length plan for the task, or why none exists; ``deadline`` (a
+    ``time.perf_counter()`` value) bounds the coupled programme, checked once per joint."""
     targets = Targets.of(task)
     counts: dict[int, tuple[int, int]] | None
     if task.moves.upstream or targets.absolute:
         from planhrc.planning.coupled import solve_coupled  # numpy, only when joints couple
 
-        counts = solve_coupled(task, targets)
+        try:
+            counts = solve_coupled(task, targets, deadline)
+        except Deadline:
+            return ExactOutcome(None, "the time limit ran out in the dynamic programme", True)
     else:
         counts = _uncoupled(task, targets)
     if counts is None:

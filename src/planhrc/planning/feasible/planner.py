@@ -45,7 +45,9 @@ def _plan_feasible(
     task: PlanningTask, feasibility: Feasibility, timeout_s: float, node_limit: int
 ) -> FeasibleOutcome:
     deadline = time.perf_counter() + max(0.0, timeout_s)
-    relaxed = plan_exact(task)
+    relaxed = plan_exact(task, deadline)
+    if relaxed.timed_out:
+        return FeasibleOutcome(SearchStatus.TIMEOUT, None, relaxed.reason)
     if relaxed.plan is None:
         return FeasibleOutcome(SearchStatus.UNSOLVABLE, None, relaxed.reason)
     space = Space(feasibility, task.initial)
