@@ -10,40 +10,25 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from planhrc.model.configuration import Configuration, Frame, Goal
-from planhrc.model.orientations import OrientationSet
-from planhrc.model.rotation import MovingSide, Rotation, replay
-from planhrc.pddl.names import joint_name, link_name, orientation_name
-from planhrc.planning.task import Formulation
+from planhrc.model.chain import ChainState
+from planhrc.model.configuration import Configuration, Goal
+from planhrc.model.rotation import Rotation, replay
+from planhrc.pddl import formulations as desc
+from planhrc.pddl.native import NativeVocabulary, normative_facts
+from planhrc.planning.task import Formulation, PlanningTask
 
 Fact = tuple[str, ...]
 State = frozenset[Fact]
 
 
-def _orientation(o: OrientationSet, index: int) -> str:
-    return orientation_name(o.angle(index))
-
-
 def structure_facts(config: Configuration) -> State:
     """The object's topology: Connected facts (eq. 20)."""
-    obj = config.object
-    facts: set[Fact] = set()
-    if obj.anchored:
-        facts.add(("connected", "j1", link_name(0)))
-    facts.add(("connected", "j1", "l1"))
-    for k in range(2, obj.n + 1):
-        facts.add(("connected", joint_name(k), link_name(k - 1)))
-        facts.add(("connected", joint_name(k), link_name(k)))
-    return frozenset(facts)
+    return frozenset(desc.connected_facts(config.object))
 
 
 def orientation_facts(config: Configuration, formulation: Formulation) -> State:
     """HasOrientation facts in the formulation's frame (eq. 22)."""
-    c = config.to(formulation.frame)
-    o = config.object.orientations
-    return frozenset(
-        ("hasorientation", _orientation(o, i), joint_name(k)) for k, i in enumerate(c.indices, 1)
-    )
+    return frozenset(desc.orientation_facts(config, formulation))
 
 
 def state_of(config: Configuration, formulation: Formulation) -> State:
@@ -53,13 +38,7 @@ def state_of(config: Configuration, formulation: Formulation) -> State:
 
 def goal_facts(goal: Goal, formulation: Formulation) -> State:
     """The predicates a goal asserts (partial goals assert fewer)."""
-    g = goal.to(formulation.frame)
-    o = goal.object.orientations
-    return frozenset(
-        ("hasorientation", _orientation(o, t), joint_name(k))
-        for k, t in enumerate(g.targets, 1)
-        if t is not None
-    )
+    return frozenset(desc.goal_facts(goal, formulation))
 
 
 def compatible(state: State, required: State) -> bool:
@@ -79,28 +58,8 @@ def precondition_facts(
 ) -> State:
     """The fluent (normative) preconditions of a step's ground action from a state (Section 4.2).
 
-    These are the HasOrientation atoms of the generated domain's precondition on j1..jn (the
-    reference joint j0 of bounded absolute problems is static and never perceived).
+    They are read off the action's schema in the domain description, grounded with the step's
+    arguments: its HasOrientation atoms on j1..jn.
     """
-    o = before.object.orientations
-    k = rotation.joint
-
-    def has(joint: int, index: int) -> Fact:
-        return ("hasorientation", _orientation(o, index), joint_name(joint))
-
-    if formulation is Formulation.RELATIVE:
-        r = before.relative_indices()
-        facts = {has(k, r[k - 1])}
-        if rotation.moving is MovingSide.UPSTREAM:
-            facts.add(has(1, r[0]))
-        return frozenset(facts)
-    a = before.to(Frame.ABSOLUTE).indices
-    bounded = before.object.bounded
-    if rotation.moving is MovingSide.DOWNSTREAM:
-        facts = {has(k, a[k - 1])}
-        if bounded and k >= 2:
-            facts.add(has(k - 1, a[k - 2]))
-        return frozenset(facts)
-    if not bounded:
-        return frozenset()
-    return frozenset({has(k - 1, a[k - 2]), has(k, a[k - 1]), has(1, a[0])})
+    task = PlanningTask(before.object, before, Goal.of(before), formulation)
+    return normative_facts(NativeVocabulary(task), rotation, ChainState(before))

@@ -8,15 +8,16 @@ from typing import Any
 
 import owlready2 as ow
 
-from planhrc.knowledge.state import Fact, State
+from planhrc.knowledge.state import State
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel
 from planhrc.ontology.expected import GroundCondition, GroundStep
 from planhrc.ontology.facts import FactIndex, read_atom, read_atoms, term
 from planhrc.ontology.schemas import domain_model
+from planhrc.pddl import formulations as desc
 from planhrc.pddl.actions import GroundAction
-from planhrc.pddl.names import joint_name, link_name, orientation_name
+from planhrc.pddl.names import joint_name, link_name
 from planhrc.planning.task import Formulation
 
 IRI = "http://planhrc.org/ontology/abox"
@@ -24,50 +25,12 @@ IRI = "http://planhrc.org/ontology/abox"
 
 def static_facts(obj: ArticulatedObject, moves: MotionModel, formulation: Formulation) -> State:
     """What the problem's init states besides the perceived state: O's order and the options."""
-    names = [orientation_name(a) for a in obj.orientations.angles]
-    n, m = obj.n, len(names)
-    order = [(i, i + 1) for i in range(m - 1)] + ([(m - 1, 0)] if obj.orientations.circular else [])
-    facts: set[Fact] = {("orientationord", names[a], names[b]) for a, b in order}
-    up = sorted(moves.upstream)
-    if formulation is Formulation.RELATIVE:
-        if up:
-            facts.add(("base", "j1"))
-            facts |= {("upstream", link_name(k - 1), joint_name(k)) for k in up}
-        if obj.bounded:
-            for k in range(1, n + 1):
-                facts |= {("inrange", joint_name(k), names[i]) for i in obj.ranges[k - 1].positions}
-        return frozenset(facts)
-    for k in sorted(moves.downstream):
-        facts.add(("moves", link_name(k), joint_name(k)))
-        facts |= {
-            ("affected", joint_name(j), link_name(k), joint_name(k)) for j in range(k + 1, n + 1)
-        }
-    for k in up:
-        facts.add(("movesupstream", link_name(k - 1), joint_name(k)))
-        facts |= {("affected", joint_name(j), link_name(k - 1), joint_name(k)) for j in range(1, k)}
-    if obj.bounded:
-        facts.add(("hasorientation", names[0], "j0"))
-        if up:
-            facts.add(("base", "j1"))
-        for k in range(1, n + 1):
-            facts.add(("precedes", joint_name(k - 1), joint_name(k)))
-            for a in range(m):
-                facts |= {
-                    ("inrange", joint_name(k), names[a], names[(a + r) % m])
-                    for r in obj.ranges[k - 1].positions
-                }
-    return frozenset(facts)
+    return frozenset(desc.static_facts(obj, moves, formulation))
 
 
 def connected_facts(obj: ArticulatedObject) -> State:
     """The object's structure (eq. 20): jk joins l(k−1) and lk; j1 ties l1 to l0."""
-    facts = {("connected", "j1", "l1")} | ({("connected", "j1", "l0")} if obj.anchored else set())
-    for k in range(2, obj.n + 1):
-        facts |= {
-            ("connected", joint_name(k), link_name(k - 1)),
-            ("connected", joint_name(k), link_name(k)),
-        }
-    return frozenset(facts)
+    return frozenset(desc.connected_facts(obj))
 
 
 def describe_object(obj: ArticulatedObject, motion: MotionModel) -> str:

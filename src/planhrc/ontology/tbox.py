@@ -14,6 +14,8 @@ from typing import Any
 import owlready2 as ow
 
 from planhrc.errors import InvalidValueError
+from planhrc.pddl.formulations import ACTIONS as DOMAIN_ACTIONS
+from planhrc.pddl.formulations import PREDICATES
 
 IRI = "http://planhrc.org/ontology/tbox"
 NAMESPACE = IRI + "#"
@@ -35,43 +37,28 @@ class PredicateSignature:
     note: str = ""
 
 
-#: Eq. 8–10 and 14 as printed; the rest are the generated domains' static predicates (SPEC §3).
-#: HasOrientation keeps the paper's arg1 = Joint, arg2 = Orientation; PDDL lists ?o before ?j.
+#: One class per predicate of the domain description (``planhrc.pddl.formulations``): eq. 8–10
+#: and 14 as printed, the generated domains' static predicates as extensions (SPEC §3), and PDDL
+#: equality. HasOrientation keeps the paper's arg1 = Joint, arg2 = Orientation; PDDL lists ?o first.
 SIGNATURES = (
-    PredicateSignature("Connected", "Connected", ("Joint", "Link"), (1, 2), note="eq. 8"),
-    PredicateSignature(
-        "HasOrientation", "HasOrientation", ("Orientation", "Joint"), (2, 1), note="eq. 9"
-    ),
-    PredicateSignature(
-        "OrientationOrd", "OrientationOrd", ("Orientation", "Orientation"), (1, 2), note="eq. 10"
-    ),
-    PredicateSignature(
-        "Affected", "Affected", ("Joint", "Link", "Joint"), (1, 2, 3), note="eq. 14"
-    ),
-    PredicateSignature("Moves", "Moves", ("Link", "Joint"), (1, 2), True, "link turning about jk"),
-    PredicateSignature(
-        "MovesUpstream", "MovesUpstream", ("Link", "Joint"), (1, 2), True, "upstream rotations"
-    ),
-    PredicateSignature("Upstream", "Upstream", ("Link", "Joint"), (1, 2), True, "upstream link"),
-    PredicateSignature("Base", "Base", ("Joint",), (1,), True, "the base joint j1"),
-    PredicateSignature("Precedes", "Precedes", ("Joint", "Joint"), (1, 2), True, "j(k-1), jk"),
-    PredicateSignature(
-        "InRange", "InRange", ("Joint", "Orientation"), (1, 2), True, "relative joint limits"
-    ),
-    PredicateSignature(
-        "InRangeAfter",
-        "InRange",
-        ("Joint", "Orientation", "Orientation"),
-        (1, 2, 3),
-        True,
-        "absolute joint limits: jk may take arg3 when j(k-1) has arg2",
-    ),
+    *(PredicateSignature(p.cls, p.name, p.types, p.args, not p.paper, p.note) for p in PREDICATES),
     PredicateSignature("Equal", "=", ("Type", "Type"), (1, 2), True, "PDDL equality"),
 )
 SIGNATURE = {s.cls: s for s in SIGNATURES}
+_CLASS = {(s.pddl, len(s.types)): s.cls for s in SIGNATURES}
+
+
+def predicate_class(name: str, arity: int) -> str:
+    """The class of a PDDL predicate of an arity (``InRange``/3 is ``InRangeAfter``)."""
+    try:
+        return _CLASS[name, arity]
+    except KeyError:
+        raise InvalidValueError(f"no predicate class for {name}/{arity}") from None
+
+
 #: The action classes: the paper's two (Section 4.2) and the upstream option's two.
-ACTIONS = ("RotateClockwise", "RotateAntiClockwise")
-UPSTREAM_ACTIONS = ("RotateUpstreamClockwise", "RotateUpstreamAntiClockwise")
+ACTIONS = tuple(name for (_, up), name in DOMAIN_ACTIONS.items() if not up)
+UPSTREAM_ACTIONS = tuple(name for (_, up), name in DOMAIN_ACTIONS.items() if up)
 
 
 def _new(name: str, parents: tuple[Any, ...]) -> Any:
