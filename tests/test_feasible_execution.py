@@ -166,13 +166,8 @@ def test_the_monitor_never_starts_an_infeasible_motion() -> None:
     m = ep.monitor
     plan = plan_exact(dataclasses.replace(ep.scenario.task, geometry=None)).plan
     assert plan is not None and plan[0] == Rotation(4, Direction.CLOCKWISE)
-    m.plan, m.configs, m.next, m.planned_once = (
-        plan,
-        replay(ep.scenario.task.initial, plan),
-        0,
-        True,
-    )
     m.kb.store_plan(ep.scenario.task.initial, plan)
+    m.plan, m.next, m.planned_once = m.kb.plan(), 0, True
     d = m.step()
     assert [x.kind for x in d] == [K.REPLAN] and not ep.trace.motions
     assert "is not feasible from this state (l5 overlaps l1" in d[0].reason

@@ -24,9 +24,7 @@ from planhrc.model.rotation import (
     apply_rotation,
     can_apply,
     merge_rotations,
-    replay,
 )
-from planhrc.pddl.encoding import Encoding
 from planhrc.perception.types import Perceiver
 from planhrc.planning.backend import BuiltinPlanner, PlannerBackend
 from planhrc.planning.result import PlanResult
@@ -112,8 +110,7 @@ class Monitor:
         self.gate = gate
         self.motion = settings.motion or MotionModel.for_object(goal.object)
         self.at_goal = False
-        self.plan: tuple[Rotation, ...] | None = None
-        self.configs: list[Configuration] = []
+        self.plan: tuple[Rotation, ...] | None = None  # the knowledge base's plan, when followed
         self.next = 0
         self.perceived: State | None = None  # the state of the last certain perception
         self.stuck: State | None = None
@@ -213,7 +210,7 @@ class Monitor:
                 config,
                 t0,
                 step=i,
-                expected=self.configs[i],
+                expected=self.kb.expected_configurations()[i],
             )
             return (d, *self._execute(i, f"resumed at se{i + 1}", config, s, self.timer()))
         why = (
@@ -255,7 +252,7 @@ class Monitor:
             config,
             t0,
             step=j,
-            expected=self.configs[j],
+            expected=self.kb.expected_configurations()[j],
             normative=normative,
         )
         outcome = self.robot.execute(command)
@@ -266,7 +263,7 @@ class Monitor:
     def _plan(self, config: Configuration, kind: DecisionKind, why: str, t0: float) -> Decision:
         """Plan from the perceived state to the same goal and store plan and expected states."""
         self.planned_once = True
-        result, note = self._solve(config)
+        result, note, source = self._solve(config)
         if not result.has_plan or result.valid is False or result.feasible is False:
             # the state planned from, as perceived: not written to the knowledge base again
             self.plan, self.stuck = None, self.perceived
@@ -280,20 +277,20 @@ class Monitor:
                 f"{why}; no plan exists ({verdict}); asking the human to intervene", config, t0
             )
         self.stuck = None
-        self.plan = result.plan
-        self.configs = replay(config, result.plan)
+        self.kb.store_plan(config, result.plan, result.actions)
+        self.plan = self.kb.plan()
         self.next = 0
-        self.kb.store_plan(config, result.plan)
         self.feasible_plans.append(result.feasible)
         val = {True: "VAL: valid", False: "VAL: invalid", None: "VAL: no verdict"}[result.valid]
         if result.feasible:
             val += "; physically feasible"
             if not result.status.solved:
                 val += ", the best found within the time limit (not proven shortest)"
-        reason = f"{why}; {len(result.plan)} steps by {result.planner} ({val}{note})"
-        return self._decide(kind, reason, config, t0, plan=result.plan, expected=self.configs[-1])
+        reason = f"{why}; {len(result.plan)} steps by {result.planner} ({val}{note}; {source} PDDL)"
+        final = self.kb.expected_configurations()[-1]
+        return self._decide(kind, reason, config, t0, plan=self.plan, expected=final, source=source)
 
-    def _solve(self, config: Configuration) -> tuple[PlanResult, str]:
+    def _solve(self, config: Configuration) -> tuple[PlanResult, str, str]:
         """Plan on the physical task (when there is a geometry): a planner whose plan is not
         feasible is followed by the built-in planner, which returns only feasible plans."""
         s = self.settings
@@ -301,13 +298,14 @@ class Monitor:
         task = PlanningTask(
             self.goal.object, config, self.goal, s.formulation, self.motion, "monitor", geometry
         )
-        encoding = Encoding.native(task)
+        encoding = self.kb.encoding(task)  # the knowledge base says what to plan with
         result = plan_and_validate(encoding, s.planner, s.timeout_s, s.validate)
         if result.feasible is not False or isinstance(s.planner, BuiltinPlanner):
-            return result, ""
+            return result, "", encoding.kind
         assert result.physical is not None
         first = f"; {result.planner}'s plan was not feasible ({result.physical.describe()})"
-        return plan_and_validate(encoding, BuiltinPlanner(), s.timeout_s, s.validate), first
+        again = plan_and_validate(encoding, BuiltinPlanner(), s.timeout_s, s.validate)
+        return again, first, encoding.kind
 
     def _wait(self, reason: str, config: Configuration | None, t0: float) -> Decision:
         """Ask the human, then let time pass before perceiving again."""
@@ -331,6 +329,7 @@ class Monitor:
         expected: Configuration | None = None,
         plan: tuple[Rotation, ...] = (),
         normative: bool | None = None,
+        source: str | None = None,
     ) -> Decision:
         d = Decision(
             self.clock.now(),
@@ -342,6 +341,7 @@ class Monitor:
             plan,
             self.timer() - t0,
             normative,
+            source,
         )
         self.observer.on_decision(d)
         if kind is not DecisionKind.WAIT:

@@ -46,6 +46,7 @@ class Decision:
     plan: tuple[Rotation, ...] = ()
     wall_s: float = 0.0
     normative: bool | None = None
+    source: str | None = None  # where a new plan's PDDL came from (``Encoding.kind``)
 
     def describe(self) -> str:
         """``t=12.0 execute a3: ...``."""
@@ -103,6 +104,7 @@ def decision_json(d: Decision) -> dict[str, Any]:
         "expected": _config(d.expected),
         "plan": [_rotation(r) for r in d.plan],
         "normative_ok": d.normative,
+        "source": d.source,
         "wall_ms": round(d.wall_s * 1000, 3),
     }
 

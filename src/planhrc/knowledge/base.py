@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
+from planhrc.errors import InvalidValueError
 from planhrc.knowledge.state import (
     State,
     compatible,
@@ -20,11 +21,15 @@ from planhrc.knowledge.state import (
 )
 from planhrc.model.configuration import Configuration, Goal
 from planhrc.model.rotation import Rotation, replay
-from planhrc.planning.task import Formulation
+from planhrc.pddl.actions import GroundAction, Vocabulary, render_plan
+from planhrc.pddl.encoding import Encoding
+from planhrc.pddl.native import NativeVocabulary
+from planhrc.planning.task import Formulation, PlanningTask
 
 
 class KnowledgeBase(Protocol):
-    """What the monitor asks: the goal, the perceived state, the plan and its expected states."""
+    """What the monitor asks: the goal, the perceived state, the encoding to plan with, the plan
+    and its expected states. The knowledge base owns the plan; the monitor only follows it."""
 
     def set_goal(self, goal: Goal, formulation: Formulation) -> None:
         """A new goal c_g enters the knowledge base (Section 4.1)."""
@@ -38,12 +43,30 @@ class KnowledgeBase(Protocol):
         """The predicates of the goal."""
         ...
 
-    def store_plan(self, initial: Configuration, plan: Sequence[Rotation]) -> None:
-        """Write a plan and its expected states se_1..se_(N+1)."""
+    def encoding(self, task: PlanningTask) -> Encoding:
+        """The PDDL to plan the task with, and the source it comes from (``Encoding.kind``)."""
+        ...
+
+    def store_plan(
+        self,
+        initial: Configuration,
+        plan: Sequence[Rotation],
+        actions: Sequence[GroundAction] | None = None,
+    ) -> None:
+        """Write a plan (its ground actions as the planner returned them, rendered if None) and
+        its expected states se_1..se_(N+1)."""
         ...
 
     def plan(self) -> tuple[Rotation, ...]:
         """The current plan."""
+        ...
+
+    def actions(self) -> tuple[GroundAction, ...]:
+        """The current plan's ground actions, as stored."""
+        ...
+
+    def expected_configurations(self) -> tuple[Configuration, ...]:
+        """The configurations of se_1..se_(N+1), in the frame of the plan's initial state."""
         ...
 
     def expected(self) -> tuple[State, ...]:
@@ -63,14 +86,33 @@ def first_compatible(state: State, expected: Sequence[State], start: int = 0) ->
     return None
 
 
+def checked_actions(
+    vocabulary: Vocabulary,
+    initial: Configuration,
+    plan: tuple[Rotation, ...],
+    actions: Sequence[GroundAction] | None,
+) -> tuple[GroundAction, ...]:
+    """The plan's ground actions: the given ones, checked to perform the plan, or rendered."""
+    if actions is None:
+        return render_plan(vocabulary, initial, plan)
+    if len(actions) != len(plan):
+        raise InvalidValueError(f"{len(actions)} ground actions for a plan of {len(plan)} steps")
+    for j, (a, r) in enumerate(zip(actions, plan, strict=True), 1):
+        if vocabulary.interpret(a) != r:
+            raise InvalidValueError(f"step {j}: {a} does not perform {r.describe()}")
+    return tuple(actions)
+
+
 @dataclass
 class MemoryKnowledgeBase:
-    """Plain Python sets; no reasoner."""
+    """Plain Python sets; no reasoner. Plans with the PDDL generated from the description."""
 
     formulation: Formulation = Formulation.RELATIVE
     _goal: State = field(default_factory=frozenset)
     _current: State = field(default_factory=frozenset)
     _plan: tuple[Rotation, ...] = ()
+    _actions: tuple[GroundAction, ...] = ()
+    _configs: tuple[Configuration, ...] = ()
     _expected: tuple[State, ...] = ()
     _pre: tuple[State, ...] = ()
     history: list[tuple[float, State]] = field(default_factory=list)
@@ -90,18 +132,44 @@ class MemoryKnowledgeBase:
         """The goal's predicates."""
         return self._goal
 
-    def store_plan(self, initial: Configuration, plan: Sequence[Rotation]) -> None:
-        """Plan, expected states and preconditions."""
-        self._plan = tuple(plan)
-        self._expected = expected_states(initial, plan, self.formulation)
-        states = replay(initial, plan)
+    def encoding(self, task: PlanningTask) -> Encoding:
+        """The PDDL generated from the domain description (``native-…``)."""
+        if task.formulation is not self.formulation:
+            raise InvalidValueError(
+                f"the task is {task.formulation.value}, the goal was stated "
+                f"{self.formulation.value}"
+            )
+        return Encoding.native(task)
+
+    def store_plan(
+        self,
+        initial: Configuration,
+        plan: Sequence[Rotation],
+        actions: Sequence[GroundAction] | None = None,
+    ) -> None:
+        """Plan, ground actions, expected states and preconditions."""
+        steps = tuple(plan)
+        states = replay(initial, steps)
+        task = _vocabulary_task(initial, self.formulation)
+        self._actions = checked_actions(NativeVocabulary(task), initial, steps, actions)
+        self._plan = steps
+        self._configs = tuple(states)
+        self._expected = expected_states(initial, steps, self.formulation)
         self._pre = tuple(
-            precondition_facts(r, s, self.formulation) for r, s in zip(plan, states, strict=False)
+            precondition_facts(r, s, self.formulation) for r, s in zip(steps, states, strict=False)
         )
 
     def plan(self) -> tuple[Rotation, ...]:
         """The stored plan."""
         return self._plan
+
+    def actions(self) -> tuple[GroundAction, ...]:
+        """The stored ground actions."""
+        return self._actions
+
+    def expected_configurations(self) -> tuple[Configuration, ...]:
+        """The configurations of se_1..se_(N+1)."""
+        return self._configs
 
     def expected(self) -> tuple[State, ...]:
         """se_1..se_(N+1)."""
@@ -110,3 +178,8 @@ class MemoryKnowledgeBase:
     def preconditions(self, step: int) -> State:
         """pre(a_step)."""
         return self._pre[step]
+
+
+def _vocabulary_task(initial: Configuration, formulation: Formulation) -> PlanningTask:
+    """A task that names the object and formulation, for the vocabulary of its ground actions."""
+    return PlanningTask(initial.object, initial, Goal.of(initial), formulation)

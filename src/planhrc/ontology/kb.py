@@ -8,12 +8,11 @@ compatibility questions D(s) ⊑ D(s′) in microseconds; ``verify`` checks it a
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
 from planhrc.errors import InvalidValueError, UnsupportedError
-from planhrc.knowledge.base import KnowledgeBase, first_compatible
+from planhrc.knowledge.base import KnowledgeBase, checked_actions, first_compatible
 from planhrc.knowledge.state import Fact, State, compatible, goal_facts, state_of
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Goal
@@ -22,12 +21,14 @@ from planhrc.model.rotation import MotionModel, Rotation, replay
 from planhrc.ontology import abox as ab
 from planhrc.ontology.expected import GroundStep, expected_from_steps
 from planhrc.ontology.facts import read_atoms
+from planhrc.ontology.readback import StateReader, degrees_of
 from planhrc.ontology.reasoner import Consistency, check_consistency
 from planhrc.ontology.schemas import domain_model
 from planhrc.ontology.store import commit, export_rdfxml, open_world
 from planhrc.ontology.tbox import define_tbox
 from planhrc.ontology.translate import domain_pddl, problem_pddl
-from planhrc.pddl.actions import GroundAction, render_plan
+from planhrc.pddl.actions import GroundAction
+from planhrc.pddl.encoding import Encoding
 from planhrc.pddl.names import joint_name, orientation_name
 from planhrc.pddl.native import NativeVocabulary
 from planhrc.planning.task import Formulation, PlanningTask
@@ -55,8 +56,11 @@ class OntologyKnowledgeBase:
     _time: float
     _perceived: dict[str, tuple[str, ...]]
     _plan: tuple[Rotation, ...]
+    _actions: tuple[GroundAction, ...]
     _expected: tuple[State, ...]
+    _configs: tuple[Configuration, ...]
     _pre: tuple[State, ...]
+    _problem_of: Configuration | None
 
     def __init__(
         self,
@@ -102,7 +106,9 @@ class OntologyKnowledgeBase:
         self._names = [orientation_name(a) for a in o.angles]
         self._index = {n: i for i, n in enumerate(self._names)}
         self._joints = [joint_name(k) for k in range(1, obj.n + 1)]
+        self._reader = StateReader(obj, formulation)
         self._connected = ab.connected_facts(obj)
+        self._problem_of = None
         self._load()
         commit(self.world)
 
@@ -114,6 +120,7 @@ class OntologyKnowledgeBase:
         facts = goal_facts(goal, formulation)
         if formulation is not self.formulation:
             self.formulation = formulation
+            self._reader = StateReader(self.object, formulation)
             self.abox.onto["object"].formulation = formulation.value
             self._static = ab.static_facts(self.object, self.motion, formulation)
             if self._config is not None:
@@ -136,35 +143,73 @@ class OntologyKnowledgeBase:
         """The goal's predicates."""
         return self._goal
 
-    def store_plan(self, initial: Configuration, plan: Sequence[Rotation]) -> None:
+    def encoding(self, task: PlanningTask) -> Encoding:
+        """The PDDL to plan with, as SPEC §4 says: the domain by querying the TBox, the problem
+        (``problem_c``: the task's initial state to the stored goal) by querying the ABox."""
+        if task.object != self.object or task.formulation is not self.formulation:
+            raise InvalidValueError(
+                "the task is for another object or formulation than the knowledge base's"
+            )
+        if task.moves != self.motion:
+            raise InvalidValueError("the task has another motion model than the knowledge base")
+        self._task(task.initial)  # a goal is stored
+        self.abox.destroy_plan(PLAN, PROBLEM)
+        self._plan, self._actions, self._expected, self._configs, self._pre = (), (), (), (), ()
+        problem = self._write_problem(task.initial, PROBLEM)
+        self._problem_of = task.initial
+        commit(self.world)
+        kind = f"ontology-{self.formulation.value}"
+        return Encoding(
+            task, self.domain_pddl(), problem_pddl(problem), NativeVocabulary(task), kind
+        )
+
+    def store_plan(
+        self,
+        initial: Configuration,
+        plan: Sequence[Rotation],
+        actions: Sequence[GroundAction] | None = None,
+    ) -> None:
         """Problem (eq. 25), the plan's Action individuals and se_1..se_(N+1) by eq. 6–7."""
         task = self._task(initial)
-        for j, r in enumerate(plan, 1):
+        steps = tuple(plan)
+        for j, r in enumerate(steps, 1):
             if not self.motion.allows(r):
                 raise InvalidValueError(
                     f"step {j} ({r.describe()}) is not a rotation the object admits"
                 )
-        replay(initial, plan)  # raises for a step past a joint limit
-        self.abox.destroy_plan(PLAN, PROBLEM)
-        problem = self._write_problem(initial, PROBLEM)
+        replay(initial, steps)  # raises for a step past a joint limit
+        ground = checked_actions(NativeVocabulary(task), initial, steps, actions)
+        problem = self.abox.index.find(PROBLEM) if self._problem_of == initial else None
+        if problem is None:  # no encoding asked for this initial state: state the problem now
+            self.abox.destroy_plan(PLAN, PROBLEM)
+            problem = self._write_problem(initial, PROBLEM)
         schemas = {s.is_a[0].pddlName[0].lower(): s for s in self._domain().hasSchema}
-        actions = render_plan(NativeVocabulary(task), initial, tuple(plan))
-        plan_ind = self.abox.write_plan(PLAN, problem, [(schemas[a.name], a) for a in actions])
-        steps = self.abox.read_steps(plan_ind)
-        expected = expected_from_steps(state_of(initial, self.formulation), self._static, steps)
+        plan_ind = self.abox.write_plan(PLAN, problem, [(schemas[a.name], a) for a in ground])
+        self._problem_of = None
+        read = self.abox.read_steps(plan_ind)
+        expected = expected_from_steps(state_of(initial, self.formulation), self._static, read)
         states = []
         for i, se in enumerate(expected):
             ind = self.abox.write_state(f"state_e{i + 1}", se)
             ind.stepIndex = i
             states.append(ind)
         plan_ind.expectedState = states
-        self._plan, self._expected = tuple(plan), expected
-        self._pre = tuple(self._normative(s) for s in steps)
+        self._plan, self._actions, self._expected = steps, ground, expected
+        self._configs = self._reader.configurations(expected, initial)
+        self._pre = tuple(self._normative(s) for s in read)
         commit(self.world)
 
     def plan(self) -> tuple[Rotation, ...]:
         """The current plan."""
         return self._plan
+
+    def actions(self) -> tuple[GroundAction, ...]:
+        """The current plan's ground actions, as stored in the ABox."""
+        return self._actions
+
+    def expected_configurations(self) -> tuple[Configuration, ...]:
+        """The configurations the ABox's expected states se_1..se_(N+1) describe."""
+        return self._configs
 
     def expected(self) -> tuple[State, ...]:
         """se_1..se_(N+1) of the current plan."""
@@ -293,7 +338,7 @@ class OntologyKnowledgeBase:
             for j, orients in values.items():
                 if self._perceived.get(j) != orients:
                     ind = idx.obj(f"{PERCEIVED}_hasorientation_{j}")
-                    ind.arg2 = [idx.orientation(o, _degrees(o)) for o in orients]
+                    ind.arg2 = [idx.orientation(o, degrees_of(o)) for o in orients]
                     self._perceived[j] = orients
             self.abox.state(PERCEIVED).perceivedAt = float(time)
             after = {o for orients in self._perceived.values() for o in orients}
@@ -309,16 +354,6 @@ class OntologyKnowledgeBase:
         joints = set(self._joints)
         return frozenset(f for f in step.pre if f[0] == "hasorientation" and f[2] in joints)
 
-    def _config_of(self, facts: State) -> Configuration | None:
-        by_joint = {f[2]: f[1] for f in facts if f[0] == "hasorientation"}
-        if any(j not in by_joint or by_joint[j] not in self._index for j in self._joints):
-            return None
-        indices = tuple(self._index[by_joint[j]] for j in self._joints)
-        try:
-            return Configuration(self.object, self.formulation.frame, indices)
-        except InvalidValueError:
-            return None
-
     def _load(self) -> None:
         """Rebuild the mirror from the ABox (a fresh or a reopened knowledge base)."""
         idx = self.abox.index
@@ -332,38 +367,26 @@ class OntologyKnowledgeBase:
         )
         state_c = idx.find(PERCEIVED)
         self._time = float(state_c.perceivedAt or 0.0)
-        self._config = self._config_of(self._current)
+        self._config = self._reader.configuration(self._current)
         self._goal = self.abox.read_state(GOAL)
-        self._goal_value = self._goal_of(self._goal) if self._goal else None
-        self._plan, self._expected, self._pre = (), (), ()
+        self._goal_value = self._reader.goal(self._goal) if self._goal else None
+        self._plan, self._actions, self._expected, self._configs, self._pre = (), (), (), (), ()
         plan = idx.find(PLAN)
         if plan is None or self._goal_value is None:
             return
         (problem,) = [plan.solves]
         (init,) = problem.init
-        initial = self._config_of(read_atoms(init.madeof))
+        initial = self._reader.configuration(read_atoms(init.madeof))
         if initial is None:
             raise InvalidValueError(f"{PROBLEM}'s initial state is not a configuration")
         vocab = NativeVocabulary(self._task(initial))
         steps = self.abox.read_steps(plan)
-        self._plan = tuple(vocab.interpret(GroundAction(s.action, s.args)) for s in steps)
+        self._actions = tuple(GroundAction(s.action, s.args) for s in steps)
+        self._plan = tuple(vocab.interpret(a) for a in self._actions)
         states = sorted(plan.expectedState, key=lambda s: s.stepIndex)
         self._expected = tuple(read_atoms(s.madeof) for s in states)
+        self._configs = self._reader.configurations(self._expected, initial)
         self._pre = tuple(self._normative(s) for s in steps)
-
-    def _goal_of(self, facts: State) -> Goal:
-        by_joint = {f[2]: self._index[f[1]] for f in facts if f[0] == "hasorientation"}
-        targets = tuple(by_joint.get(j) for j in self._joints)
-        return Goal(self.object, self.formulation.frame, targets)
-
-
-def _degrees(name: str) -> Fraction | None:
-    """The angle an orientation's name gives (``angle22_5`` → 22.5), for angles outside O."""
-    text = name.removeprefix("angle").replace("_", ".")
-    try:
-        return Fraction(text)
-    except ValueError:
-        return None
 
 
 def _conforms(kb: OntologyKnowledgeBase) -> KnowledgeBase:
