@@ -7,51 +7,40 @@ import io
 import json
 import os
 from collections.abc import Callable
-from dataclasses import dataclass
-from enum import StrEnum
 from pathlib import Path
 from typing import IO, Any, Protocol
 
+from planhrc.execution.codec import (
+    decision_doc,
+    decision_of,
+    perception_doc,
+    perception_of,
+    rotation_doc,
+)
+from planhrc.execution.decision import Decision, DecisionKind
 from planhrc.execution.robot import MotionOutcome
 from planhrc.execution.world import WorldEvent
 from planhrc.model.articulated import ArticulatedObject
-from planhrc.model.configuration import Configuration, Goal
-from planhrc.model.rotation import Rotation
+from planhrc.model.configuration import Goal
 from planhrc.perception.types import Perception
 
-
-class DecisionKind(StrEnum):
-    """What the monitor decided (Figure 5, SPEC §5)."""
-
-    PLAN = "plan"
-    EXECUTE = "execute"
-    RESUME = "resume"
-    REPLAN = "replan"
-    WAIT = "wait"
-    GOAL_REACHED = "goal_reached"
-    MONITOR = "monitor"
-    RESTORE = "restore"
-
-
-@dataclass(frozen=True)
-class Decision:
-    """One decision with its time, the perceived and expected states, and the reason."""
-
-    time: float
-    kind: DecisionKind
-    reason: str
-    state: Configuration | None
-    step: int | None = None
-    expected: Configuration | None = None
-    plan: tuple[Rotation, ...] = ()
-    wall_s: float = 0.0
-    normative: bool | None = None
-    source: str | None = None  # where a new plan's PDDL came from (``Encoding.kind``)
-
-    def describe(self) -> str:
-        """``t=12.0 execute a3: ...``."""
-        step = f" a{self.step + 1}" if self.step is not None else ""
-        return f"t={self.time:.1f} {self.kind.value}{step}: {self.reason}"
+__all__ = [
+    "DURABLE",
+    "Decision",
+    "DecisionKind",
+    "EventSink",
+    "Observer",
+    "Trace",
+    "decision_json",
+    "decode_trace",
+    "goal_json",
+    "motion_json",
+    "object_json",
+    "perception_json",
+    "read_trace",
+    "sync",
+    "world_json",
+]
 
 
 class Observer(Protocol):
@@ -70,43 +59,14 @@ class Observer(Protocol):
         ...
 
 
-def _config(c: Configuration | None) -> dict[str, Any] | None:
-    if c is None:
-        return None
-    return {"frame": c.frame.value, "angles": [float(a) for a in c.angles], "text": c.describe()}
-
-
-def _rotation(r: Rotation) -> dict[str, Any]:
-    return {"joint": r.joint, "direction": r.direction.value, "moving": r.moving.value}
-
-
 def perception_json(p: Perception) -> dict[str, Any]:
-    """A perception as a JSON object."""
-    return {
-        "event": "perception",
-        "t": round(p.time, 6),
-        "certain": p.certain,
-        "state": _config(p.configuration),
-        "measured": [None if a is None else round(a, 3) for a in p.measured],
-        "issues": [i.describe() for i in p.issues],
-    }
+    """A perception as a trace event: ``t`` (every event's time) and the codec's document."""
+    return {"event": "perception", "t": round(p.time, 6), **perception_doc(p)}
 
 
 def decision_json(d: Decision) -> dict[str, Any]:
-    """A decision as a JSON object."""
-    return {
-        "event": "decision",
-        "t": round(d.time, 6),
-        "kind": d.kind.value,
-        "reason": d.reason,
-        "step": None if d.step is None else d.step + 1,
-        "state": _config(d.state),
-        "expected": _config(d.expected),
-        "plan": [_rotation(r) for r in d.plan],
-        "normative_ok": d.normative,
-        "source": d.source,
-        "wall_ms": round(d.wall_s * 1000, 3),
-    }
+    """A decision as a trace event (the codec's document, shared with ROS)."""
+    return {"event": "decision", **decision_doc(d)}
 
 
 def motion_json(o: MotionOutcome) -> dict[str, Any]:
@@ -116,7 +76,7 @@ def motion_json(o: MotionOutcome) -> dict[str, Any]:
         "t": round(o.start, 6),
         "end": round(o.end, 6),
         "status": o.status.value,
-        "rotation": _rotation(o.command.rotation),
+        "rotation": rotation_doc(o.command.rotation),
         "steps": o.command.steps,
         "first_step": o.command.first_step + 1,
         "steps_done": o.steps_done,
@@ -230,3 +190,12 @@ def read_trace(path: Path) -> list[dict[str, Any]]:
 
     text = read_input_text(path, "trace", limit=1 << 30)
     return [json.loads(line) for line in text.splitlines() if line.strip()]
+
+
+def decode_trace(
+    events: list[dict[str, Any]], obj: ArticulatedObject
+) -> tuple[list[Perception], list[Decision]]:
+    """The perceptions and decisions of a trace's events as values (any trace format)."""
+    perceptions = [perception_of(obj, e) for e in events if e.get("event") == "perception"]
+    decisions = [decision_of(obj, e) for e in events if e.get("event") == "decision"]
+    return perceptions, decisions
