@@ -20,8 +20,8 @@ from rich.progress import track
 
 from planhrc.bench.grid import grid
 from planhrc.model.geometry import Feasibility
+from planhrc.model.task import Formulation
 from planhrc.planning.feasible import SearchStatus, plan_feasible
-from planhrc.planning.task import Formulation
 
 
 def main() -> None:

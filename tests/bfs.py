@@ -6,7 +6,7 @@ from collections import deque
 
 from planhrc.model.configuration import Configuration, Frame
 from planhrc.model.rotation import Direction, MovingSide, Rotation, apply_rotation, can_apply
-from planhrc.planning.task import PlanningTask
+from planhrc.model.task import PlanningTask
 
 
 def all_rotations(task: PlanningTask) -> list[Rotation]:

@@ -18,7 +18,7 @@ import shapely
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame
 from planhrc.model.rotation import MovingSide, Rotation, apply_rotation, can_apply
-from planhrc.planning.task import PlanningTask
+from planhrc.model.task import PlanningTask
 from tests.bfs import all_rotations
 
 TOL = 0.001

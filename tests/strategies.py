@@ -8,7 +8,7 @@ from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel
-from planhrc.planning.task import Formulation, PlanningTask
+from planhrc.model.task import Formulation, PlanningTask
 
 
 @st.composite

@@ -13,9 +13,9 @@ from planhrc.bench.runner import COLUMNS, BenchConfig, read_rows, run_bench
 from planhrc.bench.summary import markdown_table, summaries, summarise
 from planhrc.cli.main import main
 from planhrc.errors import InvalidValueError
+from planhrc.model.task import Formulation
 from planhrc.planners.fast_downward import fast_downward_missing
 from planhrc.planning.backend import BuiltinPlanner
-from planhrc.planning.task import Formulation
 
 SMALL = BenchConfig(links=(4, 5), orientations=(3, 4), runs=2, timeout_s=10)
 

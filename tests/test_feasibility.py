@@ -24,13 +24,13 @@ from planhrc.model.geometry import ContactKind, Feasibility, Geometry, Region
 from planhrc.model.orientations import OrientationSet
 from planhrc.model.pose import ObjectPose
 from planhrc.model.rotation import MotionModel, Rotation, replay
+from planhrc.model.task import Formulation, PlanningTask
 from planhrc.pddl.encoding import Encoding
 from planhrc.planning.backend import BuiltinPlanner
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.feasible import SearchStatus, check_plan, plan_feasible
 from planhrc.planning.result import Status
 from planhrc.planning.service import judge_physically, plan_and_validate
-from planhrc.planning.task import Formulation, PlanningTask
 
 from . import physics
 from .strategies import tasks

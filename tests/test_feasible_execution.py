@@ -378,9 +378,9 @@ def test_reordered_plans_keep_every_step() -> None:
     from fractions import Fraction
 
     from planhrc.model.orientations import JointLimits
+    from planhrc.model.task import PlanningTask
     from planhrc.pddl.encoding import Encoding
     from planhrc.planning.backend import BuiltinPlanner
-    from planhrc.planning.task import PlanningTask
 
     limits = [None, None, None, JointLimits(Fraction(216), Fraction(72)), None, None]
     obj = ArticulatedObject.chain(6, OrientationSet.uniform(5), anchored=True, limits=limits)

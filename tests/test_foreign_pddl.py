@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from planhrc.errors import PDDLError
+from planhrc.model.task import Formulation
 from planhrc.pddl.encoding import Encoding
 from planhrc.pddl.reading import load_any
 from planhrc.planners.fast_downward import fast_downward_missing
@@ -19,7 +20,6 @@ from planhrc.planning.backend import BuiltinPlanner
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.result import Status
 from planhrc.planning.service import plan_and_validate
-from planhrc.planning.task import Formulation
 
 from .corpus import make_task
 

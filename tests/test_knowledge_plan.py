@@ -13,11 +13,11 @@ from planhrc.execution.scenario import parse_scenario
 from planhrc.execution.trace import decision_json
 from planhrc.knowledge.base import MemoryKnowledgeBase
 from planhrc.model.rotation import replay
+from planhrc.model.task import Formulation
 from planhrc.pddl.actions import GroundAction
 from planhrc.pddl.native import DomainOptions, generate_domain, generate_problem
 from planhrc.planning.backend import BuiltinPlanner
 from planhrc.planning.service import plan_and_validate
-from planhrc.planning.task import Formulation
 from tests.corpus import EXAMPLES
 
 SCENARIO = (

@@ -24,6 +24,7 @@ from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import Direction, MotionModel, MovingSide, Rotation, can_apply, replay
+from planhrc.model.task import Formulation, PlanningTask
 from planhrc.ontology.expected import GroundStep, successor
 from planhrc.ontology.kb import OntologyKnowledgeBase
 from planhrc.ontology.store import open_world
@@ -31,7 +32,6 @@ from planhrc.ontology.tbox import IRI, NAMESPACE, VERSION, VERSION_IRI, define_t
 from planhrc.ontology.translate import domain_pddl
 from planhrc.pddl.native import DomainOptions, generate_domain, generate_problem
 from planhrc.planning.exact import plan_exact
-from planhrc.planning.task import Formulation, PlanningTask
 from tests.corpus import EXAMPLES, make_task
 
 

@@ -7,10 +7,10 @@ from pddl.parser.domain import DomainParser
 from pddl.parser.problem import ProblemParser
 
 from planhrc.errors import PDDLError
+from planhrc.model.task import Formulation
 from planhrc.pddl.actions import GroundAction
 from planhrc.pddl.native import DomainOptions, generate_domain, generate_problem
 from planhrc.pddl.plans import format_plan, parse_plan
-from planhrc.planning.task import Formulation
 
 from .corpus import EXAMPLES
 

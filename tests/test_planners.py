@@ -10,6 +10,7 @@ from planhrc.bench.grid import make_instance
 from planhrc.errors import PlannerError
 from planhrc.model.configuration import Goal
 from planhrc.model.rotation import replay
+from planhrc.model.task import Formulation, PlanningTask
 from planhrc.pddl.encoding import Encoding
 from planhrc.pddl.published import load_encoding
 from planhrc.planners.command import CommandPlanner
@@ -21,7 +22,6 @@ from planhrc.planning.exact import plan_exact
 from planhrc.planning.process import Exit, ProcessResult
 from planhrc.planning.result import PlanResult, Status
 from planhrc.planning.service import plan_and_validate
-from planhrc.planning.task import Formulation, PlanningTask
 
 from .corpus import EXAMPLES
 

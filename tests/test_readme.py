@@ -82,3 +82,22 @@ def test_readme_snippet_runs(argv: list[str], tmp_path: Path) -> None:
     else:
         assert res.returncode == 0, res.stderr[-2000:]
     assert "Traceback" not in res.stderr
+
+
+def _python_snippet() -> str:
+    text = (ROOT / "README.md").read_text()
+    return text.split("## From Python", 1)[1].split("```python", 1)[1].split("```", 1)[0]
+
+
+def test_readme_python_snippet_runs(tmp_path: Path) -> None:
+    res = subprocess.run(
+        [sys.executable, "-c", _python_snippet()],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert res.returncode == 0, res.stderr[-2000:]
+    first, second = res.stdout.splitlines()[:2]
+    assert first.startswith("solved_optimally VAL valid: True [") and first.count("j") == 4
+    assert second.startswith("True {") and "per decision" in second

@@ -24,8 +24,8 @@ from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.orientations import OrientationSet
 from planhrc.model.rotation import Direction, MovingSide, Rotation
+from planhrc.model.task import Formulation
 from planhrc.perception.types import quantize
-from planhrc.planning.task import Formulation
 from planhrc.ros import codec
 from planhrc.ros.dispatch import Dispatch, Feedback, FeedbackStatus
 from planhrc.ros.network import (

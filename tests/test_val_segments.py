@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
+from planhrc.model.task import Formulation
 from planhrc.pddl.actions import GroundAction
 from planhrc.pddl.encoding import Encoding
 from planhrc.planning.backend import BuiltinPlanner
-from planhrc.planning.task import Formulation
 from planhrc.planning.val import SEGMENT_STEPS, validate_plan
 
 from .corpus import make_task

@@ -12,7 +12,7 @@ from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.geometry import Feasibility, Geometry
 from planhrc.model.orientations import OrientationSet
 from planhrc.model.rotation import MotionModel
-from planhrc.planning.task import Formulation, PlanningTask
+from planhrc.model.task import Formulation, PlanningTask
 
 
 @dataclass(frozen=True)

@@ -18,13 +18,13 @@ from planhrc.bench.grid import Instance, grid
 from planhrc.errors import InvalidValueError
 from planhrc.files import read_input_text
 from planhrc.model.geometry import Geometry
+from planhrc.model.task import Formulation
 from planhrc.pddl.encoding import Encoding
 from planhrc.planning.backend import PlannerBackend
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.quality import plan_quality
 from planhrc.planning.result import Physical, PlanResult
 from planhrc.planning.service import judge_physically, plan_and_validate
-from planhrc.planning.task import Formulation
 
 COLUMNS = (
     "instance",

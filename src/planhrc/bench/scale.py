@@ -21,10 +21,10 @@ from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel
+from planhrc.model.task import Formulation, PlanningTask
 from planhrc.pddl.actions import render_plan
 from planhrc.pddl.native import NativeVocabulary
 from planhrc.planning.exact import plan_exact
-from planhrc.planning.task import Formulation, PlanningTask
 
 
 @dataclass(frozen=True)

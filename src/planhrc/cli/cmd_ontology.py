@@ -239,8 +239,8 @@ def _check(kb: Any, args: argparse.Namespace, console: Console) -> int:
 
 def cmd_bench(args: argparse.Namespace, console: Console) -> int:
     """``planhrc ontology bench``: the live loop's knowledge-base cost per perception."""
+    from planhrc.model.task import Formulation
     from planhrc.ontology.bench import time_loop
-    from planhrc.planning.task import Formulation
 
     if args.db is not None and args.db.exists():
         raise InvalidValueError(f"{args.db} exists; the benchmark creates a new knowledge base")

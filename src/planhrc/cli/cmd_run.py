@@ -238,7 +238,9 @@ def _print_summary(s: EpisodeSummary, console: Console) -> None:
         table.add_row("feasibility", "ignored (the paper's abstract model)")
     table.add_row("decisions", ", ".join(f"{k} {v}" for k, v in s.decisions.items() if v))
     table.add_row(
-        "time per decision", f"mean {s.decision_ms_mean:.2f} ms, max {s.decision_ms_max:.2f} ms"
+        "time per decision",
+        f"mean {s.decision_ms_mean:.2f} ms, median {s.decision_ms_median:.2f} ms, "
+        f"p95 {s.decision_ms_p95:.2f} ms, max {s.decision_ms_max:.2f} ms",
     )
     table.add_row("knowledge", s.knowledge)
     table.add_row("perception", s.perceiver)

@@ -11,10 +11,10 @@ from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel, replay
+from planhrc.model.task import Formulation, PlanningTask
 from planhrc.pddl.encoding import Encoding
 from planhrc.planning.backend import get_planner
 from planhrc.planning.service import plan_and_validate
-from planhrc.planning.task import Formulation, PlanningTask
 
 if TYPE_CHECKING:
     from rich.console import Console

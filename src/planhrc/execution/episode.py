@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import math
 import random
 import time
 from collections import Counter
@@ -30,11 +31,11 @@ from planhrc.model.configuration import Configuration
 from planhrc.model.geometry import Feasibility
 from planhrc.model.pose import ObjectPose
 from planhrc.model.rotation import Rotation
+from planhrc.model.task import PlanningTask
 from planhrc.perception.types import Perceiver
 from planhrc.planning.backend import get_planner
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.feasible import plan_feasible
-from planhrc.planning.task import PlanningTask
 
 
 def ontology_knowledge_base(scenario: Scenario) -> KnowledgeBase:
@@ -144,6 +145,8 @@ class EpisodeSummary:
     conflicts: int = 0
     plans: int = 0
     feasible_plans: int = 0
+    decision_ms_median: float = 0.0
+    decision_ms_p95: float = 0.0
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-able."""
@@ -276,7 +279,18 @@ class Episode:
             conflicts=sum(1 for e in self.world.events if e.kind is EventKind.CONFLICT),
             plans=len(verdicts),
             feasible_plans=sum(1 for v in verdicts if v),
+            decision_ms_median=round(percentile(ms, 50), 3),
+            decision_ms_p95=round(percentile(ms, 95), 3),
         )
+
+
+def percentile(values: list[float], q: float) -> float:
+    """The q-th percentile (nearest rank) of the values; 0 for none."""
+    if not values:
+        return 0.0
+    ordered = sorted(values)
+    rank = max(1, math.ceil(q / 100 * len(ordered)))
+    return ordered[rank - 1]
 
 
 def shortest_plan(task: PlanningTask) -> tuple[Rotation, ...] | None:

@@ -25,11 +25,11 @@ from planhrc.model.rotation import (
     can_apply,
     merge_rotations,
 )
+from planhrc.model.task import Formulation, PlanningTask
 from planhrc.perception.types import Perceiver
 from planhrc.planning.backend import BuiltinPlanner, PlannerBackend
 from planhrc.planning.result import PlanResult
 from planhrc.planning.service import plan_and_validate
-from planhrc.planning.task import Formulation, PlanningTask
 
 #: The reason of the decisions taken while the operator holds the robot.
 PAUSED = "paused by the operator; no motion starts until resumed"

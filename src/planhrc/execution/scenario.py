@@ -28,7 +28,7 @@ from planhrc.model.geometry_spec import (
 )
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel
-from planhrc.planning.task import Formulation, PlanningTask
+from planhrc.model.task import Formulation, PlanningTask
 from planhrc.yamlinput import YAMLInputError, check_numbers, load_yaml
 
 #: The planner's default budget per decision: the feasible search returns its best plan by then.

@@ -20,9 +20,9 @@ from planhrc.model.geometry import Feasibility, Geometry
 from planhrc.model.geometry_spec import centred_base
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel
+from planhrc.model.task import Formulation, PlanningTask
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.feasible import plan_feasible
-from planhrc.planning.task import Formulation, PlanningTask
 
 
 def random_scenario(
@@ -134,6 +134,7 @@ class SoakReport:
             "restores_per_episode": statistics.fmean(x.decisions["restore"] for x in s),
             "human_events_per_episode": statistics.fmean(x.human_events for x in s),
             "decision_ms_mean": statistics.fmean(ms),
+            "decision_ms_p95_worst": max(x.decision_ms_p95 for x in s),
             "decision_ms_max": max(x.decision_ms_max for x in s),
             "sim_s_per_episode": statistics.fmean(x.sim_time_s for x in s),
         }

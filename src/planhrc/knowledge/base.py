@@ -21,10 +21,10 @@ from planhrc.knowledge.state import (
 )
 from planhrc.model.configuration import Configuration, Goal
 from planhrc.model.rotation import Rotation, replay
+from planhrc.model.task import Formulation, PlanningTask
 from planhrc.pddl.actions import GroundAction, Vocabulary, render_plan
 from planhrc.pddl.encoding import Encoding
 from planhrc.pddl.native import NativeVocabulary
-from planhrc.planning.task import Formulation, PlanningTask
 
 
 class KnowledgeBase(Protocol):

@@ -13,9 +13,9 @@ from collections.abc import Sequence
 from planhrc.model.chain import ChainState
 from planhrc.model.configuration import Configuration, Goal
 from planhrc.model.rotation import Rotation, replay
+from planhrc.model.task import Formulation, PlanningTask
 from planhrc.pddl import formulations as desc
 from planhrc.pddl.native import NativeVocabulary, normative_facts
-from planhrc.planning.task import Formulation, PlanningTask
 
 Fact = tuple[str, ...]
 State = frozenset[Fact]

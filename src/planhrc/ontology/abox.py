@@ -12,13 +12,13 @@ from planhrc.knowledge.state import State
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel
+from planhrc.model.task import Formulation
 from planhrc.ontology.expected import GroundCondition, GroundStep
 from planhrc.ontology.facts import FactIndex, read_atom, read_atoms, term
 from planhrc.ontology.schemas import domain_model
 from planhrc.pddl import formulations as desc
 from planhrc.pddl.actions import GroundAction
 from planhrc.pddl.names import joint_name, link_name
-from planhrc.planning.task import Formulation
 
 IRI = "http://planhrc.org/ontology/abox"
 

@@ -19,8 +19,8 @@ from planhrc.model.rotation import (
     can_apply,
     replay,
 )
+from planhrc.model.task import Formulation
 from planhrc.ontology.kb import OntologyKnowledgeBase
-from planhrc.planning.task import Formulation
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,7 @@ from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Goal
 from planhrc.model.geometry_spec import ANCHORED_NO_UPSTREAM
 from planhrc.model.rotation import MotionModel, Rotation, replay
+from planhrc.model.task import Formulation, PlanningTask
 from planhrc.ontology import abox as ab
 from planhrc.ontology.expected import GroundStep, expected_from_steps
 from planhrc.ontology.facts import read_atoms
@@ -31,7 +32,6 @@ from planhrc.pddl.actions import GroundAction
 from planhrc.pddl.encoding import Encoding
 from planhrc.pddl.names import joint_name, orientation_name
 from planhrc.pddl.native import NativeVocabulary
-from planhrc.planning.task import Formulation, PlanningTask
 
 PERCEIVED, GOAL, PROBLEM, PLAN = "state_c", "state_g", "problem_c", "plan_c"
 

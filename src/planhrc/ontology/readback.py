@@ -9,8 +9,8 @@ from planhrc.errors import InvalidValueError
 from planhrc.knowledge.state import State
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Goal
+from planhrc.model.task import Formulation
 from planhrc.pddl.names import joint_name, orientation_name
-from planhrc.planning.task import Formulation
 
 
 class StateReader:

@@ -12,10 +12,10 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Any
 
+from planhrc.model.task import Formulation
 from planhrc.ontology.tbox import SIGNATURE, predicate_class
 from planhrc.pddl.formulations import DomainOptions, describe_domain
 from planhrc.pddl.schema import ActionSchema, Atom, Literal
-from planhrc.planning.task import Formulation
 
 
 def domain_schemas(formulation: str, upstream: bool, bounded: bool) -> tuple[ActionSchema, ...]:

@@ -1,1 +1,69 @@
-"""PDDL: the paper's two formulations, the published benchmark's vocabularies, IPC plans."""
+"""PDDL: the one description of the formulations, the PDDL it renders, encodings and IPC plans."""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from planhrc.pddl.actions import GroundAction, Vocabulary, render_plan
+    from planhrc.pddl.encoding import Encoding
+    from planhrc.pddl.formulations import PREDICATES, DomainOptions, describe_domain
+    from planhrc.pddl.native import NativeVocabulary, generate_domain, generate_problem
+    from planhrc.pddl.plans import format_plan, parse_plan
+    from planhrc.pddl.schema import (
+        ActionSchema,
+        Conditional,
+        DomainDescription,
+        Literal,
+        PredicateDecl,
+    )
+
+#: Where each public name lives; imported on first use, so that importing one module of
+#: the package does not load the others.
+_HOME = {
+    "GroundAction": "planhrc.pddl.actions",
+    "Vocabulary": "planhrc.pddl.actions",
+    "render_plan": "planhrc.pddl.actions",
+    "Encoding": "planhrc.pddl.encoding",
+    "PREDICATES": "planhrc.pddl.formulations",
+    "DomainOptions": "planhrc.pddl.formulations",
+    "describe_domain": "planhrc.pddl.formulations",
+    "NativeVocabulary": "planhrc.pddl.native",
+    "generate_domain": "planhrc.pddl.native",
+    "generate_problem": "planhrc.pddl.native",
+    "format_plan": "planhrc.pddl.plans",
+    "parse_plan": "planhrc.pddl.plans",
+    "ActionSchema": "planhrc.pddl.schema",
+    "Conditional": "planhrc.pddl.schema",
+    "DomainDescription": "planhrc.pddl.schema",
+    "Literal": "planhrc.pddl.schema",
+    "PredicateDecl": "planhrc.pddl.schema",
+}
+__all__ = [
+    "PREDICATES",
+    "ActionSchema",
+    "Conditional",
+    "DomainDescription",
+    "DomainOptions",
+    "Encoding",
+    "GroundAction",
+    "Literal",
+    "NativeVocabulary",
+    "PredicateDecl",
+    "Vocabulary",
+    "describe_domain",
+    "format_plan",
+    "generate_domain",
+    "generate_problem",
+    "parse_plan",
+    "render_plan",
+]
+
+
+def __getattr__(name: str) -> Any:
+    """The public name ``name`` of ``planhrc.pddl``, imported from its module."""
+    home = _HOME.get(name)
+    if home is None:
+        raise AttributeError(f"module 'planhrc.pddl' has no attribute {name!r}")
+    return getattr(importlib.import_module(home), name)

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from planhrc.model.task import PlanningTask
 from planhrc.pddl.actions import Vocabulary
 from planhrc.pddl.native import DomainOptions, NativeVocabulary, generate_domain, generate_problem
-from planhrc.planning.task import PlanningTask
 
 
 @dataclass(frozen=True)

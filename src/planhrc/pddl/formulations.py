@@ -21,6 +21,7 @@ from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Goal
 from planhrc.model.orientations import OrientationSet
 from planhrc.model.rotation import MotionModel
+from planhrc.model.task import Formulation, PlanningTask
 from planhrc.pddl.names import joint_name, link_name, orientation_name
 from planhrc.pddl.schema import (
     ActionSchema,
@@ -31,7 +32,6 @@ from planhrc.pddl.schema import (
     neg,
     pos,
 )
-from planhrc.planning.task import Formulation, PlanningTask
 
 Fact = tuple[str, ...]
 

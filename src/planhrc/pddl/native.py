@@ -10,6 +10,7 @@ from functools import cached_property
 
 from planhrc.errors import PDDLError
 from planhrc.model.rotation import Direction, MovingSide, Rotation
+from planhrc.model.task import Formulation, PlanningTask
 from planhrc.pddl.actions import GroundAction, StateView
 from planhrc.pddl.formulations import (
     ACTIONS,
@@ -23,7 +24,6 @@ from planhrc.pddl.formulations import (
 )
 from planhrc.pddl.names import joint_name, link_name, orientation_name
 from planhrc.pddl.schema import render_domain
-from planhrc.planning.task import Formulation, PlanningTask
 
 __all__ = [
     "ACTION_NAMES",

@@ -31,10 +31,10 @@ from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import Direction, MotionModel, MovingSide, Rotation
+from planhrc.model.task import Formulation, PlanningTask
 from planhrc.pddl.actions import GroundAction, StateView
 from planhrc.pddl.encoding import Encoding
 from planhrc.pddl.native import NativeVocabulary
-from planhrc.planning.task import Formulation, PlanningTask
 
 Fact = tuple[str, ...]
 

@@ -16,11 +16,11 @@ from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.orientations import FULL_TURN, OrientationSet
 from planhrc.model.rotation import Direction, MotionModel, MovingSide, Rotation
+from planhrc.model.task import Formulation, PlanningTask
 from planhrc.pddl.actions import GroundAction, StateView
 from planhrc.pddl.frontend import CheckedPDDL
 from planhrc.pddl.recognise import DomainStructure, RotationSchema
 from planhrc.pddl.sexpr import Atom, SList
-from planhrc.planning.task import Formulation, PlanningTask
 
 Fact = tuple[str, ...]
 

@@ -1,1 +1,47 @@
-"""Planning: tasks, the exact built-in planner, VAL validation and results (SPEC §3)."""
+"""Planning: tasks, the exact and feasible built-in planners, VAL validation and results (SPEC §3)."""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from planhrc.model.task import Formulation, PlanningTask
+    from planhrc.planning.backend import BuiltinPlanner, PlannerBackend
+    from planhrc.planning.exact import plan_exact
+    from planhrc.planning.result import PlanResult, Status
+    from planhrc.planning.service import plan_and_validate
+    from planhrc.planning.val import validate_plan
+
+#: Where each public name lives; imported on first use, so that importing one module of
+#: the package does not load the others.
+_HOME = {
+    "BuiltinPlanner": "planhrc.planning.backend",
+    "PlannerBackend": "planhrc.planning.backend",
+    "plan_exact": "planhrc.planning.exact",
+    "PlanResult": "planhrc.planning.result",
+    "Status": "planhrc.planning.result",
+    "plan_and_validate": "planhrc.planning.service",
+    "validate_plan": "planhrc.planning.val",
+    "Formulation": "planhrc.model.task",
+    "PlanningTask": "planhrc.model.task",
+}
+__all__ = [
+    "BuiltinPlanner",
+    "Formulation",
+    "PlanResult",
+    "PlannerBackend",
+    "PlanningTask",
+    "Status",
+    "plan_and_validate",
+    "plan_exact",
+    "validate_plan",
+]
+
+
+def __getattr__(name: str) -> Any:
+    """The public name ``name`` of ``planhrc.planning``, imported from its module."""
+    home = _HOME.get(name)
+    if home is None:
+        raise AttributeError(f"module 'planhrc.planning' has no attribute {name!r}")
+    return getattr(importlib.import_module(home), name)

@@ -7,11 +7,11 @@ import time
 from dataclasses import dataclass, field
 from typing import Protocol
 
+from planhrc.model.task import Formulation
 from planhrc.pddl.actions import render_plan
 from planhrc.pddl.encoding import Encoding
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.result import Physical, PlanResult, Status
-from planhrc.planning.task import Formulation
 
 ADL_REQUIREMENTS = frozenset(
     {

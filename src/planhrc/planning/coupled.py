@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from planhrc.model.orientations import JointRange
+from planhrc.model.task import PlanningTask
 from planhrc.planning.exact import Deadline, Targets, own_steps, signed_min
 from planhrc.planning.minplus import (
     INF,
@@ -30,7 +31,6 @@ from planhrc.planning.minplus import (
     joint_choices,
     kernel,
 )
-from planhrc.planning.task import PlanningTask
 
 
 def solve_coupled(

@@ -21,7 +21,7 @@ from planhrc.model.chain import ChainState
 from planhrc.model.configuration import Frame
 from planhrc.model.orientations import JointRange
 from planhrc.model.rotation import Direction, MovingSide, Rotation
-from planhrc.planning.task import PlanningTask
+from planhrc.model.task import PlanningTask
 
 
 @dataclass(frozen=True)

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from planhrc.model.configuration import Frame
 from planhrc.model.rotation import Direction, MovingSide, Rotation
+from planhrc.model.task import PlanningTask
 from planhrc.planning.feasible.space import Space, check_plan, check_plan_from
-from planhrc.planning.task import PlanningTask
 
 
 def via_straight(task: PlanningTask, space: Space) -> tuple[Rotation, ...] | None:

@@ -8,6 +8,7 @@ import time
 from planhrc.model.configuration import Frame
 from planhrc.model.geometry import Feasibility
 from planhrc.model.rotation import replay
+from planhrc.model.task import PlanningTask
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.feasible.orders import reorderings, via_straight
 from planhrc.planning.feasible.search import astar, greedy
@@ -20,7 +21,6 @@ from planhrc.planning.feasible.space import (
     check_plan,
     rotations_of,
 )
-from planhrc.planning.task import PlanningTask
 
 
 def plan_feasible(

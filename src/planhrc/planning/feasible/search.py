@@ -8,6 +8,7 @@ import time
 from collections.abc import Callable
 
 from planhrc.model.rotation import MovingSide, Rotation
+from planhrc.model.task import PlanningTask
 from planhrc.planning.feasible.orders import unfolds
 from planhrc.planning.feasible.space import (
     Bound,
@@ -19,7 +20,6 @@ from planhrc.planning.feasible.space import (
     state_key,
     unwind,
 )
-from planhrc.planning.task import PlanningTask
 
 
 def expand(

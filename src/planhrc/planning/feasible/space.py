@@ -11,7 +11,7 @@ from planhrc.model.configuration import Configuration, Frame
 from planhrc.model.geometry import Contact, Feasibility
 from planhrc.model.rotation import Direction, MovingSide, Rotation
 from planhrc.model.sweep import Array
-from planhrc.planning.task import PlanningTask
+from planhrc.model.task import PlanningTask
 
 #: Default cap on configurations A* takes off its open list (memory guard).
 NODE_LIMIT = 400_000
