@@ -1,0 +1,39 @@
+"""The decision-latency benchmark measures what it says: ontology, camera, rendering taken out."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("cv2", reason="the camera extra is not installed: pip install '.[camera]'")
+pytest.importorskip(
+    "owlready2", reason="the ontology extra is not installed: pip install '.[ontology]'"
+)
+
+SCRIPT = Path(__file__).resolve().parent.parent / "benchmarks" / "decision_latency.py"
+
+
+def _module():  # type: ignore[no-untyped-def]
+    spec = importlib.util.spec_from_file_location("decision_latency", SCRIPT)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["decision_latency"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_benchmark_times_ontology_and_camera_without_rendering() -> None:
+    bench = _module()
+    from planhrc.execution.scenario import load_scenario
+
+    lat = bench.measure(load_scenario("demo"), 1)
+    assert lat.reached == 1 and lat.decisions >= 10
+    assert lat.render_ms_per_decision > 0 and lat.read_ms_per_decision > 0
+    assert lat.knowledge_ms_per_decision > 0
+    assert 0 < lat.median_ms <= lat.p95_ms <= lat.max_ms
+    # the decision time holds the reading but not the rendering, which is measured apart
+    assert lat.mean_ms >= lat.read_ms_per_decision
+    assert "median" in lat.describe() and "p95" in lat.describe()
