@@ -119,7 +119,8 @@ def _object(args: argparse.Namespace) -> Any:
 
 
 def cmd_plan(args: argparse.Namespace, console: Console) -> int:
-    """``planhrc ontology plan``: the exact planner's plan and its expected states into the KB."""
+    """``planhrc ontology plan``: the built-in planner's plan of the ontology's PDDL (TBox domain,
+    ABox problem) and its expected states into the KB."""
     from planhrc.cli.commands import task_from_args
 
     task = task_from_args(args)
@@ -128,10 +129,9 @@ def cmd_plan(args: argparse.Namespace, console: Console) -> int:
 
 
 def _plan_into(task: Any, args: argparse.Namespace, console: Console) -> int:
-    from planhrc.model.geometry import Feasibility
+    """Plan the task into the knowledge base at ``args.db`` (held exclusively by the caller)."""
     from planhrc.ontology.kb import OntologyKnowledgeBase
-    from planhrc.planning.exact import plan_exact
-    from planhrc.planning.feasible import plan_feasible
+    from planhrc.planning.backend import BuiltinPlanner
 
     kb = OntologyKnowledgeBase(
         task.object,
@@ -143,15 +143,10 @@ def _plan_into(task: Any, args: argparse.Namespace, console: Console) -> int:
     try:
         kb.set_goal(task.goal, task.formulation)
         kb.perceive(task.initial, 0.0)
-        if task.geometry is not None:
-            found = plan_feasible(task, Feasibility(task.object, task.geometry), args.timeout)
-            plan, reason = found.plan, found.reason
-        else:
-            outcome = plan_exact(task)
-            plan, reason = outcome.plan, outcome.reason
-        if plan is None:
-            raise UnsupportedError(f"no plan exists: {reason}")
-        kb.store_plan(task.initial, plan)
+        result = BuiltinPlanner().solve(kb.encoding(task), args.timeout)
+        if not result.has_plan:
+            raise UnsupportedError(f"no plan exists: {result.reason or result.status.value}")
+        kb.store_plan(task.initial, result.plan, result.actions)
         console.print(
             f"{args.db}: plan of {len(kb.plan())} steps, {len(kb.expected())} expected states"
         )
