@@ -44,6 +44,8 @@ def test_demo(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["physical"] and summary["contacts"] == 0
     assert summary["feasible_plans"] == summary["plans"] >= 2
+    median, p95, worst = (summary[f"decision_ms_{k}"] for k in ("median", "p95", "max"))
+    assert 0 < median <= p95 <= worst and summary["decision_ms_mean"] > 0
     rows = {" ".join(line.split()) for line in capsys.readouterr().out.splitlines()}
     assert f"│ feasible plans │ {summary['plans']}/{summary['plans']} │" in rows
     assert "│ contacts │ 0 (conflicts refused: 0) │" in rows
