@@ -14,7 +14,7 @@ from planhrc.execution.trace import decision_json
 from planhrc.knowledge.base import MemoryKnowledgeBase
 from planhrc.model.rotation import replay
 from planhrc.model.task import Formulation
-from planhrc.pddl.actions import GroundAction
+from planhrc.pddl.actions import GroundAction, render_plan
 from planhrc.pddl.native import DomainOptions, generate_domain, generate_problem
 from planhrc.planning.backend import BuiltinPlanner
 from planhrc.planning.service import plan_and_validate
@@ -46,10 +46,9 @@ def test_stored_actions_must_perform_the_plan() -> None:
     kb.set_goal(task.goal, task.formulation)
     plan = plan_and_validate(kb.encoding(task), BuiltinPlanner(), 60.0, validate=False).plan
     assert len(plan) >= 2
-    wrong = list(
-        kb.encoding(task).vocabulary.render(r, c)
-        for r, c in zip(plan, replay(task.initial, plan), strict=False)
-    )
+    vocabulary = kb.encoding(task).vocabulary
+    assert vocabulary is not None
+    wrong = list(render_plan(vocabulary, task.initial, plan))
     wrong[0], wrong[1] = wrong[1], wrong[0]
     if wrong[0] != wrong[1]:
         with pytest.raises(InvalidValueError, match="does not perform"):
