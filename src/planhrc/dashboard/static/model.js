@@ -24,10 +24,12 @@ export function nearestIndex(orientations, angle) {
   return best;
 }
 
-// Relative angles of a configuration JSON ({frame, angles}).
+// Relative angles of a configuration JSON: the codec's {frame, indices, degrees}, or the
+// first trace format's {frame, angles} (a trace recorded before the one codec).
 export function relativeAngles(config) {
-  if (config.frame === "relative") return config.angles.slice();
-  return config.angles.map((a, i) => mod(a - (i ? config.angles[i - 1] : 0), 360));
+  const deg = config.degrees || config.angles;
+  if (config.frame === "relative") return deg.slice();
+  return deg.map((a, i) => mod(a - (i ? deg[i - 1] : 0), 360));
 }
 
 export function absoluteFromRelative(rel) {
@@ -109,10 +111,11 @@ export function reduce(s, ev) {
       s.uncertain = {};
       m.forEach((a, i) => { if (a === null) s.uncertain[i + 1] = "marker not seen"; });
       for (const issue of ev.issues || []) {
-        const k = linkOf(issue);
+        if (issue && typeof issue === "object") { s.uncertain[issue.link] = issue.reason; continue; }
+        const k = linkOf(issue);  // the first trace format: "l3: reason"
         if (k !== null) s.uncertain[k] = issue.slice(issue.indexOf(":") + 1).trim();
       }
-      s.perceived = ev.state;
+      s.perceived = ev.configuration !== undefined ? ev.configuration : ev.state;
       s.live = null;
       break;
     }
