@@ -333,7 +333,7 @@ def test_the_pages_model_agrees_with_the_core(cell: Cell) -> None:
     """The page's expected states (eq. 6-7 replayed in JavaScript) are the core's ``replay``."""
     import random
 
-    from planhrc.execution.trace import _config, _rotation
+    from planhrc.execution.codec import configuration_doc, rotation_doc
     from planhrc.model.articulated import ArticulatedObject
     from planhrc.model.configuration import Configuration, Frame
     from planhrc.model.orientations import OrientationSet
@@ -356,7 +356,7 @@ def test_the_pages_model_agrees_with_the_core(cell: Cell) -> None:
         ]
         want = [c.absolute_degrees() for c in replay(start, plan)]
         meta = {"object": {"orientations": [float(a) for a in obj.orientations.angles]}}
-        cases.append((meta, _config(start), [_rotation(r) for r in plan], want))
+        cases.append((meta, configuration_doc(start), [rotation_doc(r) for r in plan], want))
     got = cell.page.evaluate(
         """async (cases) => {
              const m = await import('/static/model.js');
