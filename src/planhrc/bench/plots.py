@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -53,61 +53,65 @@ def time_chart(rows: Sequence[Row], formulation: str, planner: str, out: Path) -
     return path
 
 
-def solved_chart(items: Sequence[Summary], out: Path) -> Path:
-    """Solved instances per planner, one group of bars per formulation."""
+def _grouped_bars(
+    items: Sequence[Summary],
+    value: Callable[[Summary], float],
+    path: Path,
+    ylabel: str,
+    title: str,
+    fmt: str = "%g",
+    ylim: float | None = None,
+) -> Path:
+    """One bar per planner in a group per formulation, labelled with its value."""
     plt = _pyplot()
     formulations = list(dict.fromkeys(s.formulation for s in items))
     planners = list(dict.fromkeys(s.planner for s in items))
     fig, ax = plt.subplots(figsize=(6.5, 3.4))
     width = 0.8 / max(1, len(planners))
     for j, p in enumerate(planners):
-        counts = [
-            next((s.solved for s in items if s.formulation == f and s.planner == p), 0)
+        heights = [
+            next((value(s) for s in items if s.formulation == f and s.planner == p), 0.0)
             for f in formulations
         ]
         xs = [i + j * width for i in range(len(formulations))]
-        bars = ax.bar(xs, counts, width=width, label=p)
-        ax.bar_label(bars, fontsize=7)
+        bars = ax.bar(xs, heights, width=width, label=p)
+        ax.bar_label(bars, fmt=fmt, fontsize=7)
     ax.set_xticks([i + width * (len(planners) - 1) / 2 for i in range(len(formulations))])
     ax.set_xticklabels(formulations)
-    total = max((s.instances for s in items), default=0)
-    ax.set_ylabel(f"instances solved (of {total})")
-    ax.set_title("Solved instances")
+    if ylim is not None:
+        ax.set_ylim(0, ylim)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    path = out / "solved.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def solved_chart(items: Sequence[Summary], out: Path) -> Path:
+    """Solved instances per planner, one group of bars per formulation."""
+    total = max((s.instances for s in items), default=0)
+    return _grouped_bars(
+        items,
+        lambda s: s.solved,
+        out / "solved.png",
+        f"instances solved (of {total})",
+        "Solved instances",
+    )
 
 
 def feasible_chart(items: Sequence[Summary], out: Path) -> Path:
     """The share of solved runs whose plan is physically feasible, per planner and formulation."""
-    plt = _pyplot()
-    formulations = list(dict.fromkeys(s.formulation for s in items))
-    planners = list(dict.fromkeys(s.planner for s in items))
-    fig, ax = plt.subplots(figsize=(6.5, 3.4))
-    width = 0.8 / max(1, len(planners))
-    for j, p in enumerate(planners):
-        shares = [
-            next((s.feasible_share for s in items if s.formulation == f and s.planner == p), 0.0)
-            for f in formulations
-        ]
-        shares = [0.0 if x != x else 100 * x for x in shares]
-        xs = [i + j * width for i in range(len(formulations))]
-        bars = ax.bar(xs, shares, width=width, label=p)
-        ax.bar_label(bars, fmt="%.0f%%", fontsize=7)
-    ax.set_xticks([i + width * (len(planners) - 1) / 2 for i in range(len(formulations))])
-    ax.set_xticklabels(formulations)
-    ax.set_ylim(0, 110)
-    ax.set_ylabel("solved runs physically feasible (%)")
-    ax.set_title("Plans a real object can follow (no link through another)")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    path = out / "feasible.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _grouped_bars(
+        items,
+        lambda s: 0.0 if math.isnan(s.feasible_share) else 100 * s.feasible_share,
+        out / "feasible.png",
+        "solved runs physically feasible (%)",
+        "Plans a real object can follow (no link through another)",
+        fmt="%.0f%%",
+        ylim=110,
+    )
 
 
 def quality_chart(rows: Sequence[Row], items: Sequence[Summary], out: Path) -> Path:

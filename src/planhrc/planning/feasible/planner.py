@@ -53,29 +53,15 @@ def _plan_feasible(
     space = Space(feasibility, task.initial)
     space.base_matters = task.moves.has_upstream and feasibility.geometry.has_workspace
     rel0 = task.initial_relative.indices
-    angles0, base0 = space.pose(rel0, space.base0)
-    contact = feasibility.state_contact(angles0, base0)
-    if contact is not None:
-        return FeasibleOutcome(
-            SearchStatus.UNSOLVABLE,
-            None,
-            f"the initial configuration is infeasible: {contact.describe()}",
-            len(relaxed.plan),
-            None,
-            contact,
-        )
+    ends = [("initial", rel0)]
     if task.goal.is_full and not space.base_matters:
-        goal_rel = task.goal.to(Frame.RELATIVE).full_indices()
-        ga, gb = space.pose(goal_rel, space.base0)
-        contact = feasibility.state_contact(ga, gb)
+        ends.append(("goal", task.goal.to(Frame.RELATIVE).full_indices()))
+    for which, rel in ends:
+        contact = feasibility.state_contact(*space.pose(rel, space.base0))
         if contact is not None:
+            reason = f"the {which} configuration is infeasible: {contact.describe()}"
             return FeasibleOutcome(
-                SearchStatus.UNSOLVABLE,
-                None,
-                f"the goal configuration is infeasible: {contact.describe()}",
-                len(relaxed.plan),
-                None,
-                contact,
+                SearchStatus.UNSOLVABLE, None, reason, len(relaxed.plan), None, contact
             )
     lower = len(relaxed.plan)
     if check_plan(feasibility, task.initial, relaxed.plan) is None:
