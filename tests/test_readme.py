@@ -37,9 +37,11 @@ SNIPPETS = _snippets()
 
 def test_readme_has_commands() -> None:
     assert len(SNIPPETS) >= 8
-    assert (ROOT / "README.md").read_text().splitlines()[3:5] == [
+    assert (ROOT / "README.md").read_text().splitlines()[2:6] == [  # exactly two commands
+        "```bash",
         "./dev demo    # sets up .venv on first use, then runs the simulated cooperation demo",
         "./dev test    # sets up .venv on first use, then lint, type check and every test (what CI runs)",
+        "```",
     ]
 
 
