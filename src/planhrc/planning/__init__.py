@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from planhrc.lazy import lazy_getattr
 
 if TYPE_CHECKING:
     from planhrc.model.task import Formulation, PlanningTask
@@ -39,9 +40,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    """The public name ``name`` of ``planhrc.planning``, imported from its module."""
-    home = _HOME.get(name)
-    if home is None:
-        raise AttributeError(f"module 'planhrc.planning' has no attribute {name!r}")
-    return getattr(importlib.import_module(home), name)
+__getattr__ = lazy_getattr(__name__, _HOME)
