@@ -9,7 +9,6 @@ here, and any contact present at a sample is caught.
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Sequence
 
 import numpy as np
@@ -17,9 +16,9 @@ import shapely
 
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame
-from planhrc.model.rotation import MovingSide, Rotation, apply_rotation, can_apply
+from planhrc.model.rotation import MovingSide, Rotation, apply_rotation
 from planhrc.model.task import PlanningTask
-from tests.bfs import all_rotations
+from tests.bfs import bfs_length
 
 TOL = 0.001
 SAMPLE_DEG = 0.5
@@ -112,19 +111,4 @@ def bfs_feasible_length(task: PlanningTask, limit: int = 50_000) -> int | None:
     start = task.initial.to(Frame.RELATIVE)
     if not state_ok(start.object, abs_degrees(start)):
         return None
-    moves = all_rotations(task)
-    seen = {start.indices}
-    queue: deque[tuple[Configuration, int]] = deque([(start, 0)])
-    while queue and len(seen) < limit:
-        c, d = queue.popleft()
-        if task.goal.satisfied_by(c):
-            return d
-        for r in moves:
-            if not can_apply(c, r):
-                continue
-            nxt = apply_rotation(c, r)
-            if nxt.indices in seen or not motion_ok(c, r, sample_deg=1.0):
-                continue
-            seen.add(nxt.indices)
-            queue.append((nxt, d + 1))
-    return None
+    return bfs_length(task, lambda c, r: motion_ok(c, r, sample_deg=1.0), limit)
