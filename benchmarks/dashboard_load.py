@@ -25,7 +25,7 @@ from planhrc.dashboard.live import LiveOptions, LiveSession
 from planhrc.dashboard.security import new_token
 from planhrc.dashboard.serve import DashboardServer
 from planhrc.dashboard.server import DashboardConfig
-from planhrc.execution.scenario import parse_scenario
+from planhrc.sim.scenario import parse_scenario
 
 SCENARIO = """
 name: dashboard-load

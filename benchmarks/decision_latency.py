@@ -1,6 +1,6 @@
 """Per-decision time of the cooperation loop with the ontology knowledge base and camera perception.
 
-Runs whole simulated episodes (``planhrc.execution.episode``) with the OWL knowledge base and the
+Runs whole simulated episodes (``planhrc.sim.episode``) with the OWL knowledge base and the
 camera perceiver (rendered images read by ArUco) and reports, per decision, the monitor's own
 time minus the simulator's rendering of the camera images (the render time is measured around
 every frame grab and subtracted through the monitor's injected timer). Prints one line per
@@ -21,12 +21,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from planhrc.execution.episode import build_episode, percentile
-from planhrc.execution.scenario import Scenario, load_scenario, parse_scenario
+from planhrc.app.episode import build_episode
 from planhrc.ontology.kb import OntologyKnowledgeBase
 from planhrc.perception.analysis import Reading, SceneReader
 from planhrc.perception.camera import CameraPerceiver
 from planhrc.perception.sources import Frame, FrameSource
+from planhrc.sim.episode import percentile
+from planhrc.sim.scenario import Scenario, load_scenario, parse_scenario
 
 #: The 20-link, 12-orientation workload: a long chain with a human who changes it mid-plan.
 LONG = """

@@ -51,7 +51,8 @@ def test_plan_json_loads_neither_rich_nor_numpy_nor_the_other_subcommands(physic
         f" '--goal', ','.join(['0'] + ['30'] * 19), '--no-validate', '--json'{extra}])\n"
         f"print(sorted(m for m in sys.modules if m.split('.')[0] in ({heavy},"
         " 'owlready2', 'rclpy', 'jsonschema', 'matplotlib') or m.startswith('planhrc.cli.cmd_')"
-        " or m.startswith('planhrc.execution') or m.startswith('planhrc.planners')))\n"
+        " or m.startswith(('planhrc.execution', 'planhrc.sim', 'planhrc.app'))"
+        " or (m.startswith('planhrc.planners.') and m != 'planhrc.planners.registry')))\n"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60

@@ -7,12 +7,12 @@ from pathlib import Path
 
 import pytest
 
+from planhrc.app.episode import build_episode
 from planhrc.errors import InvalidValueError
 from planhrc.execution import codec
-from planhrc.execution.episode import build_episode
-from planhrc.execution.scenario import load_scenario
 from planhrc.execution.trace import DecisionKind, decode_trace, read_trace
 from planhrc.ros import codec as ros_codec
+from planhrc.sim.scenario import load_scenario
 
 V1 = Path(__file__).parent / "fixtures" / "trace-v1-paper-fig17.jsonl"
 

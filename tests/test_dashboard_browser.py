@@ -20,7 +20,7 @@ from planhrc.dashboard.backend import LiveBackend
 from planhrc.dashboard.live import LiveOptions, LiveSession
 from planhrc.dashboard.serve import DashboardServer
 from planhrc.dashboard.server import DashboardConfig
-from planhrc.execution.scenario import parse_scenario
+from planhrc.sim.scenario import parse_scenario
 
 sync_api = pytest.importorskip("playwright.sync_api", reason="playwright (the dev extra)")
 CHROMIUM = Path("/usr/bin/chromium")

@@ -26,7 +26,7 @@ from planhrc.dashboard.live import LiveOptions, LiveSession
 from planhrc.dashboard.probe import watch_many
 from planhrc.dashboard.serve import DashboardServer
 from planhrc.dashboard.server import STATIC, DashboardConfig
-from planhrc.execution.scenario import parse_scenario
+from planhrc.sim.scenario import parse_scenario
 
 SCENARIO = """
 name: http

@@ -33,7 +33,7 @@ from planhrc.dashboard.ros import attach  # noqa: E402
 from planhrc.dashboard.serve import DashboardServer  # noqa: E402
 from planhrc.dashboard.server import DashboardConfig  # noqa: E402
 from planhrc.execution.monitor import PAUSED  # noqa: E402
-from planhrc.execution.scenario import load_scenario  # noqa: E402
+from planhrc.sim.scenario import load_scenario  # noqa: E402
 
 pytestmark = pytest.mark.integration
 TOKEN = "ros-dashboard-token"

@@ -27,7 +27,7 @@ def _module():  # type: ignore[no-untyped-def]
 
 def test_the_benchmark_times_ontology_and_camera_without_rendering() -> None:
     bench = _module()
-    from planhrc.execution.scenario import load_scenario
+    from planhrc.sim.scenario import load_scenario
 
     lat = bench.measure(load_scenario("demo"), 1)
     assert lat.reached == 1 and lat.decisions >= 10

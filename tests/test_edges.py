@@ -11,17 +11,17 @@ from pathlib import Path
 import pytest
 import yaml
 
+from planhrc.app.episode import build_episode
 from planhrc.cli.guard import run_guarded
 from planhrc.cli.main import main
-from planhrc.execution.episode import build_episode
-from planhrc.execution.human import Act, Intervention, Trigger
-from planhrc.execution.resume import ResumePoint, read_events, remaining_script, resume_point
-from planhrc.execution.scenario import load_scenario, parse_scenario
 from planhrc.locks import StoreBusyError, exclusive
 from planhrc.model.pose import ObjectPose
 from planhrc.planners.command import CommandPlanner
 from planhrc.planning.process import MAX_CAPTURE, run_process
 from planhrc.planning.result import Status
+from planhrc.sim.human import Act, Intervention, Trigger
+from planhrc.sim.resume import ResumePoint, read_events, remaining_script, resume_point
+from planhrc.sim.scenario import load_scenario, parse_scenario
 from tests.corpus import make_task
 
 PLAN = ["plan", "--links", "3", "--orientations", "4"]

@@ -8,22 +8,23 @@ import random
 
 import pytest
 
-from planhrc.execution.episode import Episode, build_episode
-from planhrc.execution.human import Act, Intervention, OperatorSettings, Trigger
+from planhrc.app.episode import build_episode
 from planhrc.execution.robot import Arm, MotionCommand, MotionOutcome, MotionStatus, command_for
-from planhrc.execution.scenario import Scenario, parse_scenario
-from planhrc.execution.simrobot import Fault, FaultKind, SimulatedRobot
-from planhrc.execution.soak import random_scenario, run_soak
 from planhrc.execution.trace import DecisionKind as K
-from planhrc.execution.world import World
 from planhrc.knowledge.base import MemoryKnowledgeBase
 from planhrc.knowledge.state import compatible, state_of
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.orientations import OrientationSet
+from planhrc.model.perception import quantize, safe_tolerance
 from planhrc.model.pose import ObjectPose
 from planhrc.model.rotation import Direction, MovingSide, Rotation
-from planhrc.perception.types import quantize, safe_tolerance
+from planhrc.sim.episode import Episode
+from planhrc.sim.human import Act, Intervention, OperatorSettings, Trigger
+from planhrc.sim.robot import Fault, FaultKind, SimulatedRobot
+from planhrc.sim.scenario import Scenario, parse_scenario
+from planhrc.sim.soak import random_scenario, run_soak
+from planhrc.sim.world import World
 
 THREE = """
 name: t
@@ -295,7 +296,7 @@ def test_episodes_are_deterministic() -> None:
 
 
 def test_random_operator_helps_with_a_partial_rotation() -> None:
-    from planhrc.execution.human import RandomOperator
+    from planhrc.sim.human import RandomOperator
 
     w, _ = _execute(Fault(FaultKind.STOPS_PARTWAY, 1, 0.3))
     op = RandomOperator(OperatorSettings(budget=0, help_delay_s=1.0), random.Random(0))

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 
+from planhrc.app.episode import build_episode, make_perceiver
 from planhrc.cli.main import main
-from planhrc.execution.episode import build_episode, make_perceiver
-from planhrc.execution.scenario import load_scenario
 from planhrc.execution.trace import DecisionKind as K
 from planhrc.execution.trace import read_trace
+from planhrc.sim.scenario import load_scenario
 
 FAST = ["--quiet", "--kb", "memory", "--perception", "simulated"]
 
@@ -96,7 +96,7 @@ def test_soak_json(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_the_loop_on_the_ontology() -> None:
     pytest.importorskip("owlready2", reason="the ontology extra is not installed")
-    from planhrc.execution.episode import ontology_knowledge_base
+    from planhrc.app.episode import ontology_knowledge_base
 
     sc = dataclasses.replace(load_scenario("paper-fig16"), perception_mode="simulated")
     ep = build_episode(sc, ontology_knowledge_base(sc), knowledge_label="ontology")

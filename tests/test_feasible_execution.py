@@ -12,15 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from planhrc.app.episode import HandPlacer, build_episode, camera_perceiver
 from planhrc.errors import InvalidValueError
-from planhrc.execution.episode import Episode, HandPlacer, build_episode, camera_perceiver
-from planhrc.execution.human import OperatorSettings, RandomOperator
 from planhrc.execution.robot import MotionStatus, command_for
-from planhrc.execution.scenario import ScenarioError, load_scenario, parse_scenario
-from planhrc.execution.simrobot import SimulatedRobot
-from planhrc.execution.soak import random_scenario, run_soak
 from planhrc.execution.trace import DecisionKind as K
-from planhrc.execution.world import EventKind, World
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.geometry import Feasibility, Geometry, Region
@@ -30,6 +25,12 @@ from planhrc.model.rotation import Direction, Rotation, replay
 from planhrc.perception.objectfile import load_object_geometry
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.feasible import check_plan
+from planhrc.sim.episode import Episode
+from planhrc.sim.human import OperatorSettings, RandomOperator
+from planhrc.sim.robot import SimulatedRobot
+from planhrc.sim.scenario import ScenarioError, load_scenario, parse_scenario
+from planhrc.sim.soak import random_scenario, run_soak
+from planhrc.sim.world import EventKind, World
 
 # l3 turning up about j3 from the straight pose sweeps over the box: the one-step optimum of the
 # abstract model hits it, a three-step plan (l2 down, l3 up, l2 back) goes round it.

@@ -7,9 +7,8 @@ import json
 
 import pytest
 
+from planhrc.app.episode import build_episode
 from planhrc.errors import InvalidValueError, PDDLError
-from planhrc.execution.episode import build_episode
-from planhrc.execution.scenario import parse_scenario
 from planhrc.execution.trace import decision_json
 from planhrc.knowledge.base import MemoryKnowledgeBase
 from planhrc.model.rotation import replay
@@ -18,6 +17,7 @@ from planhrc.pddl.actions import GroundAction, render_plan
 from planhrc.pddl.native import DomainOptions, generate_domain, generate_problem
 from planhrc.planning.backend import BuiltinPlanner
 from planhrc.planning.service import plan_and_validate
+from planhrc.sim.scenario import parse_scenario
 from tests.corpus import EXAMPLES
 
 SCENARIO = (

@@ -10,6 +10,7 @@ cv2 = pytest.importorskip("cv2", reason="perception needs the camera extra (open
 from planhrc.model.articulated import ArticulatedObject, Link  # noqa: E402
 from planhrc.model.configuration import Configuration, Frame  # noqa: E402
 from planhrc.model.orientations import OrientationSet  # noqa: E402
+from planhrc.model.perception import LinkIssue, Perception  # noqa: E402
 from planhrc.model.pose import ObjectPose  # noqa: E402
 from planhrc.perception.analysis import SceneReader  # noqa: E402
 from planhrc.perception.bench import bench_object, random_pose, self_overlapping  # noqa: E402
@@ -17,7 +18,6 @@ from planhrc.perception.camera import CameraPerceiver  # noqa: E402
 from planhrc.perception.convention import Homography, marker_axis, marker_corners  # noqa: E402
 from planhrc.perception.filtering import TemporalFilter  # noqa: E402
 from planhrc.perception.render import Camera, Hand, Imaging, Scene, render  # noqa: E402
-from planhrc.perception.types import LinkIssue, Perception  # noqa: E402
 
 O8 = OrientationSet.uniform(8)
 PAPER = ArticulatedObject.chain(5, O8)

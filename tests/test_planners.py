@@ -17,7 +17,6 @@ from planhrc.planners.command import CommandPlanner
 from planhrc.planners.fast_downward import FastDownwardPlanner, _verdict, fast_downward_missing
 from planhrc.planners.lapkt import lapkt_missing
 from planhrc.planners.registry import availability, get_planner, list_planners
-from planhrc.planning.backend import available_planners
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.process import Exit, ProcessResult
 from planhrc.planning.result import PlanResult, Status
@@ -58,7 +57,7 @@ def test_registry_lists_every_backend_with_availability() -> None:
     names = {a.name for a in list_planners()}
     assert {"builtin", "fast-downward", "lapkt", "probe", "madagascar", "external"} <= names
     assert availability("builtin").available
-    assert set(available_planners()) == names
+    assert len(names) == len(list_planners())  # one entry a name
 
 
 @pytest.mark.parametrize("name", ["probe", "madagascar"])

@@ -23,9 +23,9 @@ from planhrc.knowledge.state import state_of
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.orientations import OrientationSet
+from planhrc.model.perception import quantize
 from planhrc.model.rotation import Direction, MovingSide, Rotation
 from planhrc.model.task import Formulation
-from planhrc.perception.types import quantize
 from planhrc.ros import codec
 from planhrc.ros.dispatch import Dispatch, Feedback, FeedbackStatus
 from planhrc.ros.network import (
@@ -176,7 +176,7 @@ def test_the_core_and_the_ros_cli_never_load_rclpy() -> None:
     code = (
         "import sys\n"
         "from planhrc.cli.main import main\n"
-        "import planhrc.execution.episode, planhrc.planning.service, planhrc.knowledge.base\n"
+        "import planhrc.sim.episode, planhrc.planning.service, planhrc.knowledge.base\n"
         "import planhrc.ros.codec, planhrc.ros.dispatch, planhrc.ros.proxies, planhrc.ros.loop\n"
         "assert main(['ros', 'topics']) == 0\n"
         "assert not [m for m in sys.modules if m.split('.')[0] in ('rclpy', 'std_msgs')], 'ROS loaded'\n"

@@ -15,8 +15,8 @@ if importlib.util.find_spec("geometry_msgs") is None:
 
 from planhrc.model.articulated import ArticulatedObject, Link
 from planhrc.model.orientations import OrientationSet
+from planhrc.model.perception import quantize
 from planhrc.model.pose import ObjectPose
-from planhrc.perception.types import quantize
 from planhrc.ros.messages import (
     TABLE_FRAME,
     doc_of,

@@ -11,8 +11,8 @@ from planhrc.execution.robot import MotionStatus, command_for
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame
 from planhrc.model.orientations import OrientationSet
+from planhrc.model.perception import quantize
 from planhrc.model.rotation import Direction, Rotation
-from planhrc.perception.types import quantize
 from planhrc.ros.codec import perception_doc
 from planhrc.ros.dispatch import Dispatch, Feedback, FeedbackStatus
 from planhrc.ros.proxies import DispatchingRobot, LatestPerception, PublishedHelp

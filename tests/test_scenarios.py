@@ -5,15 +5,16 @@ from __future__ import annotations
 
 import pytest
 
-from planhrc.execution.episode import Episode, build_episode
+from planhrc.app.episode import build_episode
 from planhrc.execution.robot import MotionStatus
-from planhrc.execution.scenario import (
+from planhrc.execution.trace import DecisionKind as K
+from planhrc.sim.episode import Episode
+from planhrc.sim.scenario import (
     ScenarioError,
     load_scenario,
     parse_scenario,
     shipped_scenarios,
 )
-from planhrc.execution.trace import DecisionKind as K
 
 
 def run(name: str, **changes: object) -> Episode:

@@ -15,7 +15,8 @@ from rich.table import Table
 from planhrc.cli.parsing import csv_values, int_range
 from planhrc.errors import InvalidValueError
 from planhrc.model.task import Formulation
-from planhrc.planning.backend import PlannerBackend, get_planner
+from planhrc.planners.registry import get_planner
+from planhrc.planning.backend import PlannerBackend
 
 DEFAULT_SCALE = (10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000)
 

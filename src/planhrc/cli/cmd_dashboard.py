@@ -10,9 +10,9 @@ from typing import IO, Any
 from rich.console import Console
 
 from planhrc.errors import PlanhrcError, UnsupportedError
-from planhrc.execution.episode import Episode, EpisodeSummary
-from planhrc.execution.scenario import Scenario
 from planhrc.knowledge.base import KnowledgeBase
+from planhrc.sim.episode import Episode, EpisodeSummary
+from planhrc.sim.scenario import Scenario
 
 
 class DashboardError(PlanhrcError, RuntimeError):
@@ -140,8 +140,8 @@ def _attach_ros(args: argparse.Namespace) -> Any:
     import os
 
     from planhrc.errors import InvalidValueError
-    from planhrc.execution.scenario import load_scenario
     from planhrc.ros.network import NetworkSettings, configure
+    from planhrc.sim.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     domain = args.domain_id

@@ -18,8 +18,8 @@ from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Frame
 from planhrc.model.geometry import Feasibility, Geometry
 from planhrc.model.orientations import OrientationSet
+from planhrc.model.perception import Perception
 from planhrc.perception.objectfile import load_object, load_object_geometry
-from planhrc.perception.types import Perception
 
 
 def register(sub: Any) -> None:

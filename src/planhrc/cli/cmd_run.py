@@ -15,21 +15,16 @@ from rich.live import Live
 from rich.progress import Progress
 from rich.table import Table
 
+from planhrc.app.episode import build_episode, default_knowledge_base, ontology_knowledge_base
 from planhrc.cli.cmd_dashboard import add_live_options, run_live
 from planhrc.cli.rundir import RunPlan, apply_overrides, fresh_run, open_trace, resumed_run
 from planhrc.errors import InvalidValueError, UnsupportedError
-from planhrc.execution.episode import (
-    Episode,
-    EpisodeSummary,
-    build_episode,
-    default_knowledge_base,
-    ontology_knowledge_base,
-)
-from planhrc.execution.scenario import Scenario, shipped_scenarios
 from planhrc.execution.trace import Decision, DecisionKind
 from planhrc.knowledge.base import KnowledgeBase, MemoryKnowledgeBase
 from planhrc.locks import exclusive
 from planhrc.planning.signals import signal_name
+from planhrc.sim.episode import Episode, EpisodeSummary
+from planhrc.sim.scenario import Scenario, shipped_scenarios
 
 _COLOURS = {
     DecisionKind.EXECUTE: "green",
@@ -249,7 +244,7 @@ def _print_summary(s: EpisodeSummary, console: Console) -> None:
 
 def cmd_soak(args: argparse.Namespace, console: Console) -> int:
     """``planhrc soak --episodes N --seed S``."""
-    from planhrc.execution.soak import run_soak
+    from planhrc.sim.soak import run_soak
 
     stream = args.out.open("w") if args.out else None
     try:

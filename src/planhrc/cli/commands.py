@@ -13,7 +13,7 @@ from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel, replay
 from planhrc.model.task import Formulation, PlanningTask
 from planhrc.pddl.encoding import Encoding
-from planhrc.planning.backend import get_planner
+from planhrc.planners.registry import get_planner
 from planhrc.planning.service import plan_and_validate
 
 if TYPE_CHECKING:

@@ -7,11 +7,10 @@ import re
 import sys
 from typing import Any, NoReturn
 
-from planhrc.errors import shorten
+from planhrc.errors import InvalidValueError, shorten
 from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH
+from planhrc.model.configuration import MAX_ITEM, MAX_VALUES, split_values
 
-MAX_VALUES = 1000  # items in one comma-separated value
-MAX_ITEM = 64  # characters of one item
 # A value that starts with "-" and a digit is a value, not an option: -90,270,180 and -90:90.
 _NEGATIVE_VALUE = re.compile(r"^-\.?\d[\w.,:+\-*=]*$")
 
@@ -31,17 +30,10 @@ class ArgumentParser(argparse.ArgumentParser):
 
 def csv_values(text: str) -> list[str]:
     """``0,90,*`` → ["0", "90", "*"] (empty, overlong and too many items rejected)."""
-    if text.count(",") >= MAX_VALUES:
-        raise argparse.ArgumentTypeError(f"more than {MAX_VALUES} comma-separated values")
-    items = [t.strip() for t in text.split(",")]
-    if any(not t for t in items):
-        raise argparse.ArgumentTypeError(f"{text!r} has an empty value; write A1,A2,...,An")
-    long = next((t for t in items if len(t) > MAX_ITEM), None)
-    if long is not None:
-        raise argparse.ArgumentTypeError(
-            f"value {long[:20]!r}... is longer than {MAX_ITEM} characters"
-        )
-    return items
+    try:
+        return split_values(text)
+    except InvalidValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def int_range(text: str) -> list[int]:

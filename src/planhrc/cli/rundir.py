@@ -14,7 +14,10 @@ from pathlib import Path
 from typing import IO, Any
 
 from planhrc.errors import InvalidValueError, PlanhrcError
-from planhrc.execution.resume import (
+from planhrc.files import read_input_text
+from planhrc.locks import exclusive
+from planhrc.planners.registry import get_planner
+from planhrc.sim.resume import (
     ResumePoint,
     read_events,
     read_run_record,
@@ -22,10 +25,7 @@ from planhrc.execution.resume import (
     resume_point,
     run_record,
 )
-from planhrc.execution.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
-from planhrc.files import read_input_text
-from planhrc.locks import exclusive
-from planhrc.planning.backend import get_planner
+from planhrc.sim.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
 
 
 def run_label(name: str) -> str:

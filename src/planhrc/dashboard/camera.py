@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from planhrc.perception.types import Perceiver, Perception
+from planhrc.model.perception import Perceiver, Perception
 
 
 @dataclass(frozen=True)

@@ -2,17 +2,15 @@
 
 from __future__ import annotations
 
-import argparse
 import math
 import queue
 import threading
 from dataclasses import dataclass
 from typing import Any
 
-from planhrc.cli.parsing import csv_values
 from planhrc.errors import PlanhrcError
 from planhrc.model.articulated import ArticulatedObject
-from planhrc.model.configuration import Frame, Goal
+from planhrc.model.configuration import Frame, Goal, split_values
 
 #: The smallest turn of a joint a drag may ask for (degrees).
 MIN_TURN_DEG = 0.01
@@ -46,8 +44,8 @@ def parse_goal(obj: ArticulatedObject, body: Any) -> Goal | Refusal:
     if frame not in ("relative", "absolute"):
         return Refusal(f"frame {frame!r} is not relative or absolute")
     try:
-        return Goal.from_angles(obj, Frame(frame), csv_values(body["goal"]))
-    except (argparse.ArgumentTypeError, PlanhrcError) as exc:
+        return Goal.from_angles(obj, Frame(frame), split_values(body["goal"]))
+    except PlanhrcError as exc:
         return Refusal(f"goal {body['goal']!r}: {exc}")
 
 

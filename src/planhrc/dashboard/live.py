@@ -10,15 +10,16 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import IO, Any
 
+from planhrc.app.episode import build_episode
 from planhrc.dashboard.bus import EventBus
 from planhrc.dashboard.camera import CameraTap
 from planhrc.dashboard.control import OperatorControls, take_all
-from planhrc.execution.episode import Episode, EpisodeSummary, build_episode
-from planhrc.execution.scenario import Scenario
-from planhrc.execution.simrobot import SimulatedRobot
 from planhrc.execution.trace import goal_json
-from planhrc.execution.world import World
 from planhrc.knowledge.base import KnowledgeBase
+from planhrc.sim.episode import Episode, EpisodeSummary
+from planhrc.sim.robot import SimulatedRobot
+from planhrc.sim.scenario import Scenario
+from planhrc.sim.world import World
 
 
 @dataclass(frozen=True)

@@ -30,12 +30,12 @@ from planhrc.dashboard.bus import EventBus
 from planhrc.dashboard.camera import CameraTap
 from planhrc.dashboard.control import Refusal, parse_drag, parse_goal
 from planhrc.errors import PlanhrcError
-from planhrc.execution.scenario import Scenario
 from planhrc.execution.trace import goal_json, motion_json, object_json, perception_json
 from planhrc.ros import graph
 from planhrc.ros.codec import dumps, goal_of, loads, outcome_of, perception_of
 from planhrc.ros.core import EVENTS, LATCHED, READINGS
 from planhrc.ros.messages import image_pixels
+from planhrc.sim.scenario import Scenario
 
 #: Camera frames per second the dashboard reads from the image topic (each is an ArUco pass).
 CAMERA_HZ = 2.0

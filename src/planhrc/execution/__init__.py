@@ -1,4 +1,5 @@
-"""Execution and monitoring: the cooperation loop of Figure 5, the robot contract, the trace, the simulator."""
+"""Execution and monitoring: the cooperation loop of Figure 5, the robot contract, the trace and
+the one JSON codec. The simulator is ``planhrc.sim``; the wiring of an episode ``planhrc.app``."""
 
 from __future__ import annotations
 
@@ -9,10 +10,8 @@ from planhrc.lazy import lazy_getattr
 if TYPE_CHECKING:
     from planhrc.execution.codec import decision_doc, decision_of, perception_doc, perception_of
     from planhrc.execution.decision import Decision, DecisionKind
-    from planhrc.execution.episode import Episode, EpisodeSummary, build_episode
     from planhrc.execution.monitor import Monitor, MonitorSettings
     from planhrc.execution.robot import MotionCommand, MotionOutcome, MotionStatus, Robot
-    from planhrc.execution.scenario import Scenario, load_scenario, parse_scenario
     from planhrc.execution.trace import Trace, decode_trace, read_trace
 
 #: Where each public name lives; imported on first use, so that importing one module of
@@ -24,18 +23,12 @@ _HOME = {
     "perception_of": "planhrc.execution.codec",
     "Decision": "planhrc.execution.decision",
     "DecisionKind": "planhrc.execution.decision",
-    "Episode": "planhrc.execution.episode",
-    "EpisodeSummary": "planhrc.execution.episode",
-    "build_episode": "planhrc.execution.episode",
     "Monitor": "planhrc.execution.monitor",
     "MonitorSettings": "planhrc.execution.monitor",
     "MotionCommand": "planhrc.execution.robot",
     "MotionOutcome": "planhrc.execution.robot",
     "MotionStatus": "planhrc.execution.robot",
     "Robot": "planhrc.execution.robot",
-    "Scenario": "planhrc.execution.scenario",
-    "load_scenario": "planhrc.execution.scenario",
-    "parse_scenario": "planhrc.execution.scenario",
     "Trace": "planhrc.execution.trace",
     "decode_trace": "planhrc.execution.trace",
     "read_trace": "planhrc.execution.trace",
@@ -43,22 +36,16 @@ _HOME = {
 __all__ = [
     "Decision",
     "DecisionKind",
-    "Episode",
-    "EpisodeSummary",
     "Monitor",
     "MonitorSettings",
     "MotionCommand",
     "MotionOutcome",
     "MotionStatus",
     "Robot",
-    "Scenario",
     "Trace",
-    "build_episode",
     "decision_doc",
     "decision_of",
     "decode_trace",
-    "load_scenario",
-    "parse_scenario",
     "perception_doc",
     "perception_of",
     "read_trace",

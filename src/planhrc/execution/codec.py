@@ -26,8 +26,8 @@ from planhrc.execution.robot import (
 from planhrc.knowledge.state import Fact, State
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
+from planhrc.model.perception import LinkIssue, Perception
 from planhrc.model.rotation import Direction, MovingSide, Rotation
-from planhrc.perception.types import LinkIssue, Perception
 
 Document = dict[str, Any]
 

@@ -18,6 +18,7 @@ from planhrc.knowledge.base import KnowledgeBase, first_compatible
 from planhrc.knowledge.state import State, compatible
 from planhrc.model.configuration import Configuration, Goal
 from planhrc.model.geometry import Feasibility, Geometry
+from planhrc.model.perception import Perceiver
 from planhrc.model.rotation import (
     MotionModel,
     Rotation,
@@ -26,7 +27,6 @@ from planhrc.model.rotation import (
     merge_rotations,
 )
 from planhrc.model.task import Formulation, PlanningTask
-from planhrc.perception.types import Perceiver
 from planhrc.planning.backend import BuiltinPlanner, PlannerBackend
 from planhrc.planning.result import PlanResult
 from planhrc.planning.service import plan_and_validate

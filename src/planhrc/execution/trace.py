@@ -19,10 +19,9 @@ from planhrc.execution.codec import (
 )
 from planhrc.execution.decision import Decision, DecisionKind
 from planhrc.execution.robot import MotionOutcome
-from planhrc.execution.world import WorldEvent
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Goal
-from planhrc.perception.types import Perception
+from planhrc.model.perception import Perception
 
 __all__ = [
     "DURABLE",
@@ -39,7 +38,6 @@ __all__ = [
     "perception_json",
     "read_trace",
     "sync",
-    "world_json",
 ]
 
 
@@ -114,20 +112,6 @@ def goal_json(goal: Goal) -> dict[str, Any]:
     o = goal.object.orientations
     targets = [None if t is None else float(o.angle(t)) for t in goal.targets]
     return {"frame": goal.frame.value, "targets": targets, "text": goal.describe()}
-
-
-def world_json(e: WorldEvent) -> dict[str, Any]:
-    """A ground-truth world event (not seen by the monitor) as a JSON object."""
-    return {
-        "event": "world",
-        "t": round(e.time, 6),
-        "actor": e.actor,
-        "kind": e.kind.value,
-        "what": e.what,
-        "angles": [round(a, 3) for a in e.pose.angles],
-        "base": [round(v, 4) for v in e.pose.base],
-        **({"contact": e.contact.as_dict()} if e.contact is not None else {}),
-    }
 
 
 DURABLE = frozenset({"episode", "decision", "interrupted", "resume", "summary"})

@@ -11,6 +11,23 @@ from planhrc.errors import InvalidValueError, OrientationError, UnsupportedError
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.orientations import format_angle, to_angle
 
+MAX_VALUES = 1000  # items in one comma-separated list of angles
+MAX_ITEM = 64  # characters of one item
+
+
+def split_values(text: str) -> list[str]:
+    """``0,90,*`` → ["0", "90", "*"]; an empty item, an overlong item or too many items is an
+    InvalidValueError naming it (the command line and the dashboard read goals through this)."""
+    if text.count(",") >= MAX_VALUES:
+        raise InvalidValueError(f"more than {MAX_VALUES} comma-separated values")
+    items = [t.strip() for t in text.split(",")]
+    if any(not t for t in items):
+        raise InvalidValueError(f"{text!r} has an empty value; write A1,A2,...,An")
+    long = next((t for t in items if len(t) > MAX_ITEM), None)
+    if long is not None:
+        raise InvalidValueError(f"value {long[:20]!r}... is longer than {MAX_ITEM} characters")
+    return items
+
 
 class Frame(StrEnum):
     """Which angles a configuration lists: θa (table frame) or θr (joint angles)."""

@@ -11,6 +11,7 @@ import numpy.typing as npt
 
 from planhrc.errors import InvalidValueError
 from planhrc.model.articulated import ArticulatedObject
+from planhrc.model.perception import LinkIssue, Perception, quantize, safe_tolerance
 from planhrc.perception.convention import (
     DEFAULT_CONVENTION,
     Homography,
@@ -19,7 +20,6 @@ from planhrc.perception.convention import (
     marker_size,
 )
 from planhrc.perception.detect import MarkerDetector, MarkerObservation, calibrate_homography
-from planhrc.perception.types import LinkIssue, Perception, quantize, safe_tolerance
 
 
 @dataclass(frozen=True)

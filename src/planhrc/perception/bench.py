@@ -15,11 +15,11 @@ from planhrc.errors import InvalidValueError
 from planhrc.model.articulated import ArticulatedObject, Link
 from planhrc.model.configuration import Configuration, Frame
 from planhrc.model.orientations import OrientationSet, wrap180
+from planhrc.model.perception import Perception
 from planhrc.model.pose import ObjectPose
 from planhrc.perception.analysis import SceneReader
 from planhrc.perception.convention import FloatArray, MarkerConvention, marker_corners, marker_size
 from planhrc.perception.render import Camera, Hand, Imaging, Scene, link_rect, render
-from planhrc.perception.types import Perception
 
 
 def bench_object(n: int, orientations: int = 8) -> ArticulatedObject:

@@ -6,12 +6,12 @@ import numpy as np
 
 from planhrc.errors import InvalidValueError
 from planhrc.model.articulated import ArticulatedObject
+from planhrc.model.perception import Perception
 from planhrc.perception.analysis import Reading, SceneReader
 from planhrc.perception.convention import DEFAULT_CONVENTION, Homography, MarkerConvention
 from planhrc.perception.filtering import TemporalFilter
 from planhrc.perception.render import Camera, Imaging
 from planhrc.perception.sources import FrameSource, SceneFn, SimulatedFrames
-from planhrc.perception.types import Perception
 
 #: The simulated camera's default degradations: mild sensor noise, slight blur, uneven light.
 CAMERA_LIKE = Imaging(noise=3.0, blur=0.6, light=0.2)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections import deque
 
 from planhrc.errors import InvalidValueError
-from planhrc.perception.types import LinkIssue, Perception
+from planhrc.model.perception import LinkIssue, Perception
 
 
 class TemporalFilter:

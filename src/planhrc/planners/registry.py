@@ -11,14 +11,17 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal
 
 from planhrc.errors import PlannerError
-from planhrc.planners.command import CommandPlanner, PlanRule, madagascar, probe
-from planhrc.planners.fast_downward import FastDownwardPlanner, fast_downward_missing
-from planhrc.planners.lapkt import PLANNERS as LAPKT_PLANNERS
-from planhrc.planners.lapkt import LapktPlanner, lapkt_missing
-from planhrc.planners.portfolio import Mode, Portfolio
 from planhrc.planning.backend import BUILTIN_DESCRIPTION, BuiltinPlanner, PlannerBackend
+
+if TYPE_CHECKING:
+    from planhrc.planners.portfolio import Portfolio
+
+# The external backends are imported when one is asked for, so that ``builtin`` (the command
+# line's default) does not pay for subprocess, tempfile and the backends' modules.
+ModeName = Literal["first", "shortest"]  # planhrc.planners.portfolio.Mode's values
 
 
 @dataclass(frozen=True)
@@ -49,11 +52,60 @@ def _nothing_missing() -> str | None:
     return None
 
 
+def _fast_downward() -> PlannerBackend:
+    from planhrc.planners.fast_downward import FastDownwardPlanner
+
+    return FastDownwardPlanner()
+
+
+def _fast_downward_opt() -> PlannerBackend:
+    from planhrc.planners.fast_downward import FastDownwardPlanner
+
+    return FastDownwardPlanner("fast-downward-opt", alias=None, search="astar(blind())")
+
+
+def _fast_downward_missing() -> str | None:
+    from planhrc.planners.fast_downward import fast_downward_missing
+
+    return fast_downward_missing()
+
+
+def _lapkt(name: str = "lapkt", planner: str | None = None) -> Callable[[], PlannerBackend]:
+    def build() -> PlannerBackend:
+        from planhrc.planners.lapkt import LapktPlanner
+
+        return LapktPlanner() if planner is None else LapktPlanner(name, planner)
+
+    return build
+
+
+def _lapkt_missing() -> str | None:
+    from planhrc.planners.lapkt import lapkt_missing
+
+    return lapkt_missing()
+
+
+def _probe() -> PlannerBackend:
+    from planhrc.planners.command import probe
+
+    return probe()
+
+
+def _madagascar() -> PlannerBackend:
+    from planhrc.planners.command import madagascar
+
+    return madagascar()
+
+
 def _probe_missing() -> str | None:
+    from planhrc.planners.command import probe
+
     return probe().missing()
 
 
 def _madagascar_missing() -> str | None:
+    from planhrc.planners.command import madagascar
+
     return madagascar().missing()
 
 
@@ -72,36 +124,31 @@ ENTRIES: dict[str, Entry] = {
         Entry(
             "fast-downward",
             "Fast Downward, alias lama-first (conditional effects; satisficing)",
-            FastDownwardPlanner,
-            fast_downward_missing,
+            _fast_downward,
+            _fast_downward_missing,
         ),
         Entry(
             "fast-downward-opt",
             "Fast Downward, astar(blind()) (optimal, conditional effects)",
-            lambda: FastDownwardPlanner("fast-downward-opt", alias=None, search="astar(blind())"),
-            fast_downward_missing,
+            _fast_downward_opt,
+            _fast_downward_missing,
         ),
-        Entry("lapkt", "LAPKT BFWS (DUAL-BFWS)", LapktPlanner, lapkt_missing),
+        Entry("lapkt", "LAPKT BFWS (DUAL-BFWS)", _lapkt(), _lapkt_missing),
         Entry(
             "lapkt-siw",
             "LAPKT SIW (incomplete)",
-            lambda: LapktPlanner("lapkt-siw", "SIW_Planner"),
-            lapkt_missing,
+            _lapkt("lapkt-siw", "SIW_Planner"),
+            _lapkt_missing,
         ),
-        Entry(
-            "lapkt-bfsf",
-            "LAPKT BFS(f)",
-            lambda: LapktPlanner("lapkt-bfsf", "BFS_f_Planner"),
-            lapkt_missing,
-        ),
-        Entry("probe", "Probe (the paper's; anytime, plan.N)", probe, _probe_missing),
-        Entry("madagascar", "Madagascar MpC/Mp/M (the paper's)", madagascar, _madagascar_missing),
+        Entry("lapkt-bfsf", "LAPKT BFS(f)", _lapkt("lapkt-bfsf", "BFS_f_Planner"), _lapkt_missing),
+        Entry("probe", "Probe (the paper's; anytime, plan.N)", _probe, _probe_missing),
+        Entry("madagascar", "Madagascar MpC/Mp/M (the paper's)", _madagascar, _madagascar_missing),
     )
 }
 
-PRESETS: dict[str, tuple[Mode, tuple[str, ...]]] = {
-    "external": (Mode.FIRST, ("fast-downward", "lapkt")),
-    "paper": (Mode.FIRST, ("probe", "madagascar")),
+PRESETS: dict[str, tuple[ModeName, tuple[str, ...]]] = {
+    "external": ("first", ("fast-downward", "lapkt")),
+    "paper": ("first", ("probe", "madagascar")),
 }
 
 
@@ -109,7 +156,7 @@ def list_planners() -> list[Availability]:
     """Every registered name and preset with its availability (nothing hidden)."""
     out = [Availability(e.name, e.description, e.missing()) for e in ENTRIES.values()]
     for name, (mode, members) in PRESETS.items():
-        desc = f"portfolio ({mode.value} valid plan) of " + ", ".join(members)
+        desc = f"portfolio ({mode} valid plan) of " + ", ".join(members)
         out.append(Availability(name, desc, _all_missing(*members)()))
     return out
 
@@ -130,7 +177,9 @@ def _unknown(name: str) -> str:
     )
 
 
-def _portfolio(name: str, mode: Mode, specs: list[str]) -> Portfolio:
+def _portfolio(name: str, mode: ModeName, specs: list[str]) -> Portfolio:
+    from planhrc.planners.portfolio import Mode, Portfolio
+
     if specs and all(not s.strip() for s in specs):
         raise PlannerError(f"portfolio {name!r} names no planners")
     if any(not s.strip() for s in specs):
@@ -138,26 +187,35 @@ def _portfolio(name: str, mode: Mode, specs: list[str]) -> Portfolio:
     members = tuple(get_planner(s.strip()) for s in specs)
     if len(members) < 1:
         raise PlannerError(f"portfolio {name!r} names no planners")
-    return Portfolio(name, members, mode)
+    return Portfolio(name, members, Mode(mode))
 
 
 def get_planner(name: str) -> PlannerBackend:
     """The backend a name denotes; raises PlannerError naming the valid forms."""
     spec = name.strip()
+    if spec == "builtin":
+        return BuiltinPlanner()
     if spec.startswith("command:") or spec.startswith("command+numbered:"):
+        from planhrc.planners.command import CommandPlanner, PlanRule
+
         head, _, template = spec.partition(":")
         rule = PlanRule.NUMBERED if head == "command+numbered" else PlanRule.FILE
         return CommandPlanner.from_template(template, rule)
     if spec.startswith("shortest:"):
-        return _portfolio(spec, Mode.SHORTEST, spec.removeprefix("shortest:").split(","))
+        return _portfolio(spec, "shortest", spec.removeprefix("shortest:").split(","))
     if "," in spec:
-        return _portfolio(spec, Mode.FIRST, spec.split(","))
+        return _portfolio(spec, "first", spec.split(","))
     if spec in PRESETS:
         mode, members = PRESETS[spec]
         return _portfolio(spec, mode, list(members))
     if spec.startswith("fast-downward:"):
+        from planhrc.planners.fast_downward import FastDownwardPlanner
+
         return FastDownwardPlanner.from_spec(spec.partition(":")[2])
     if spec.startswith("lapkt:"):
+        from planhrc.planners.lapkt import PLANNERS as LAPKT_PLANNERS
+        from planhrc.planners.lapkt import LapktPlanner
+
         planner = spec.partition(":")[2]
         if planner not in LAPKT_PLANNERS:
             raise PlannerError(

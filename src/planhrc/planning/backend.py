@@ -156,22 +156,3 @@ def _solve_feasible(name: str, encoding: Encoding, timeout_s: float) -> PlanResu
 BUILTIN_DESCRIPTION = (
     "exact dynamic programme over the joints, A* over collision-free motions (optimal)"
 )
-
-
-def available_planners() -> dict[str, str]:
-    """Registered planner names and a one-line description each (unavailable ones say why)."""
-    from planhrc.planners.registry import list_planners
-
-    return {
-        a.name: a.description if a.available else f"{a.description} [unavailable: {a.reason}]"
-        for a in list_planners()
-    }
-
-
-def get_planner(name: str) -> PlannerBackend:
-    """The backend of a name, a portfolio ``a,b`` or a ``command:`` template (see the registry)."""
-    if name.strip() == "builtin":  # without importing every external backend
-        return BuiltinPlanner()
-    from planhrc.planners.registry import get_planner as lookup
-
-    return lookup(name)

@@ -21,8 +21,8 @@ from std_srvs.srv import Trigger
 from planhrc.errors import PlanhrcError
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Goal
+from planhrc.model.perception import Perception, quantize, safe_tolerance
 from planhrc.perception.convention import Homography
-from planhrc.perception.types import Perception, quantize, safe_tolerance
 from planhrc.ros import graph
 from planhrc.ros.codec import Document, dumps, parse_goal, perception_doc
 from planhrc.ros.dispatch import Dispatch, Feedback

@@ -17,7 +17,7 @@ from planhrc.execution.trace import Decision, DecisionKind, Observer, decision_j
 from planhrc.knowledge.base import KnowledgeBase, MemoryKnowledgeBase
 from planhrc.knowledge.state import state_of
 from planhrc.model.configuration import Configuration, Goal
-from planhrc.perception.types import Perceiver, Perception
+from planhrc.model.perception import Perceiver, Perception
 from planhrc.ros.codec import Document, configuration_doc, goal_doc, rotation_doc, state_doc
 
 _NEW_PLAN = (DecisionKind.PLAN, DecisionKind.REPLAN, DecisionKind.RESTORE)

@@ -18,7 +18,7 @@ from typing import Any
 from planhrc.errors import PlanhrcError
 from planhrc.execution.robot import MotionCommand, MotionOutcome, MotionStatus
 from planhrc.model.articulated import ArticulatedObject
-from planhrc.perception.types import LinkIssue, Perception
+from planhrc.model.perception import LinkIssue, Perception
 from planhrc.ros.codec import perception_of
 from planhrc.ros.dispatch import Dispatch, Feedback, FeedbackStatus
 

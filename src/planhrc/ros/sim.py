@@ -23,11 +23,7 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import String
 
 from planhrc.errors import InvalidValueError, PlanhrcError
-from planhrc.execution.human import Act, Intervention, Trigger
-from planhrc.execution.perceiver import PerceptionNoise, SimulatedPerceiver
 from planhrc.execution.robot import MotionCommand
-from planhrc.execution.simrobot import SimulatedRobot
-from planhrc.execution.world import World
 from planhrc.model.configuration import Goal
 from planhrc.model.geometry import Feasibility
 from planhrc.model.geometry_spec import ANCHORED_NO_UPSTREAM
@@ -36,6 +32,10 @@ from planhrc.ros import graph
 from planhrc.ros.core import EVENTS, LATCHED, READINGS
 from planhrc.ros.dispatch import CANCEL, Dispatch, Feedback, FeedbackStatus
 from planhrc.ros.messages import doc_of, image_msg, markers_of_pose, string_msg
+from planhrc.sim.human import Act, Intervention, Trigger
+from planhrc.sim.perceiver import PerceptionNoise, SimulatedPerceiver
+from planhrc.sim.robot import SimulatedRobot
+from planhrc.sim.world import World
 
 if TYPE_CHECKING:
     from planhrc.perception.render import Camera

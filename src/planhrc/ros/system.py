@@ -20,21 +20,21 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node as RclNode
 from rclpy.signals import SignalHandlerOptions
 
-from planhrc.execution.human import RandomOperator, ScriptedHuman
 from planhrc.execution.monitor import MonitorSettings
-from planhrc.execution.scenario import Scenario
-from planhrc.execution.simrobot import Fault, SimulatedRobot
 from planhrc.execution.trace import DecisionKind, Trace
 from planhrc.knowledge.base import KnowledgeBase
 from planhrc.model.geometry import Feasibility
 from planhrc.model.pose import ObjectPose
-from planhrc.planning.backend import get_planner
+from planhrc.planners.registry import get_planner
 from planhrc.ros import graph
 from planhrc.ros.camera import object_base, overhead_camera
 from planhrc.ros.core import ExecutorNode, KnowledgeBaseNode, PerceptionNode
 from planhrc.ros.loop import MonitorLoop
 from planhrc.ros.proxies import WallClock
 from planhrc.ros.sim import PacedWorld, QueuedHuman, RobotNode, WorldNode, run_world
+from planhrc.sim.human import RandomOperator, ScriptedHuman
+from planhrc.sim.robot import Fault, SimulatedRobot
+from planhrc.sim.scenario import Scenario
 
 
 @dataclass(frozen=True)

@@ -9,11 +9,6 @@ import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from planhrc.execution.episode import EpisodeSummary, build_episode
-from planhrc.execution.human import OperatorSettings
-from planhrc.execution.perceiver import PerceptionNoise
-from planhrc.execution.scenario import Scenario, Timing
-from planhrc.execution.simrobot import FaultRates
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.geometry import Feasibility, Geometry
@@ -23,6 +18,11 @@ from planhrc.model.rotation import MotionModel
 from planhrc.model.task import Formulation, PlanningTask
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.feasible import plan_feasible
+from planhrc.sim.episode import EpisodeSummary, build_episode
+from planhrc.sim.human import OperatorSettings
+from planhrc.sim.perceiver import PerceptionNoise
+from planhrc.sim.robot import FaultRates
+from planhrc.sim.scenario import Scenario, Timing
 
 
 def random_scenario(

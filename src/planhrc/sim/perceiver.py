@@ -7,9 +7,9 @@ import random
 from dataclasses import dataclass, field
 
 from planhrc.errors import InvalidValueError
-from planhrc.execution.world import World
 from planhrc.model.orientations import OrientationSet
-from planhrc.perception.types import Perception, quantize, safe_tolerance
+from planhrc.model.perception import Perception, quantize, safe_tolerance
+from planhrc.sim.world import World
 
 
 @dataclass(frozen=True)

@@ -5,15 +5,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import Protocol
+from typing import Any, Protocol
 
 from planhrc.errors import InvalidValueError
 from planhrc.execution.robot import MotionCommand
 from planhrc.model.configuration import Configuration, Goal
 from planhrc.model.geometry import Contact, Feasibility
 from planhrc.model.orientations import wrap180
+from planhrc.model.perception import quantize
 from planhrc.model.pose import ObjectPose
-from planhrc.perception.types import quantize
 
 
 class EventKind(StrEnum):
@@ -34,6 +34,20 @@ class WorldEvent:
     pose: ObjectPose
     kind: EventKind = EventKind.CHANGE
     contact: Contact | None = None
+
+
+def world_json(e: WorldEvent) -> dict[str, Any]:
+    """A ground-truth world event (not seen by the monitor) as a JSON object."""
+    return {
+        "event": "world",
+        "t": round(e.time, 6),
+        "actor": e.actor,
+        "kind": e.kind.value,
+        "what": e.what,
+        "angles": [round(a, 3) for a in e.pose.angles],
+        "base": [round(v, 4) for v in e.pose.base],
+        **({"contact": e.contact.as_dict()} if e.contact is not None else {}),
+    }
 
 
 @dataclass(frozen=True)

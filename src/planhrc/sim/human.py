@@ -7,9 +7,9 @@ from dataclasses import dataclass
 from enum import StrEnum
 
 from planhrc.errors import InvalidValueError
-from planhrc.execution.world import World, heading_fix, partial_rest
 from planhrc.model.orientations import wrap180
 from planhrc.model.pose import ObjectPose
+from planhrc.sim.world import World, heading_fix, partial_rest
 
 #: Step (metres) at which a slide is checked against obstacles and the table's edge: below the
 #: contact tolerance, so a slide cannot pass through a contact between two checks.

@@ -15,10 +15,10 @@ from pathlib import Path
 from typing import Any
 
 from planhrc.errors import InvalidValueError
-from planhrc.execution.human import Intervention, Trigger
-from planhrc.execution.scenario import Scenario
 from planhrc.files import read_input_bytes
 from planhrc.model.pose import ObjectPose
+from planhrc.sim.human import Intervention, Trigger
+from planhrc.sim.scenario import Scenario
 
 
 @dataclass(frozen=True)

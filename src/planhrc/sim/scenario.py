@@ -11,9 +11,6 @@ import jsonschema
 import yaml
 
 from planhrc.errors import InvalidValueError, PlanhrcError, shorten
-from planhrc.execution.human import Act, Intervention, OperatorSettings, Trigger
-from planhrc.execution.perceiver import PerceptionNoise
-from planhrc.execution.simrobot import Durations, Fault, FaultKind, FaultRates
 from planhrc.files import read_input_text
 from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH, ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
@@ -29,6 +26,9 @@ from planhrc.model.geometry_spec import (
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel
 from planhrc.model.task import Formulation, PlanningTask
+from planhrc.sim.human import Act, Intervention, OperatorSettings, Trigger
+from planhrc.sim.perceiver import PerceptionNoise
+from planhrc.sim.robot import Durations, Fault, FaultKind, FaultRates
 from planhrc.yamlinput import YAMLInputError, check_numbers, load_yaml
 
 #: The planner's default budget per decision: the feasible search returns its best plan by then.

@@ -1,8 +1,9 @@
-"""One cooperation episode: a scenario's world, robot, human, perceiver, knowledge and monitor."""
+"""One simulated cooperation episode: a scenario's world, robot, human, perceiver, knowledge and
+monitor. The knowledge base and the perceiver are given (``planhrc.app`` picks the ontology or the
+camera); without them the episode uses the in-memory knowledge base and the simulated perceiver."""
 
 from __future__ import annotations
 
-import importlib
 import math
 import random
 import time
@@ -11,106 +12,40 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import IO, Any
 
-from planhrc.errors import UnsupportedError
-from planhrc.execution.human import RandomOperator, ScriptedHuman
 from planhrc.execution.monitor import Monitor, MonitorSettings
-from planhrc.execution.perceiver import SimulatedPerceiver
-from planhrc.execution.scenario import Scenario
-from planhrc.execution.simrobot import SimulatedRobot
 from planhrc.execution.trace import (
     Decision,
     DecisionKind,
     Trace,
     goal_json,
     object_json,
-    world_json,
 )
-from planhrc.execution.world import EventKind, Human, World, WorldEvent
 from planhrc.knowledge.base import KnowledgeBase, MemoryKnowledgeBase
 from planhrc.model.configuration import Configuration
 from planhrc.model.geometry import Feasibility
+from planhrc.model.perception import Perceiver
 from planhrc.model.pose import ObjectPose
 from planhrc.model.rotation import Rotation
 from planhrc.model.task import PlanningTask
-from planhrc.perception.types import Perceiver
-from planhrc.planning.backend import get_planner
+from planhrc.planners.registry import get_planner
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.feasible import plan_feasible
+from planhrc.sim.human import RandomOperator, ScriptedHuman
+from planhrc.sim.perceiver import SimulatedPerceiver
+from planhrc.sim.robot import SimulatedRobot
+from planhrc.sim.scenario import Scenario
+from planhrc.sim.world import EventKind, Human, World, WorldEvent, world_json
+
+PerceiverFactory = Callable[[World], tuple[Perceiver, str]]
+"""Builds an episode's perceiver, with a label for the trace, once its world exists."""
+
+SIMULATED_LABEL = "simulated (true pose + noise through quantize)"
 
 
-def ontology_knowledge_base(scenario: Scenario) -> KnowledgeBase:
-    """The OWL knowledge base of ``planhrc.ontology`` (owlready2); ImportError when missing."""
-    module = importlib.import_module("planhrc.ontology.kb")
-    task = scenario.task
-    kb: KnowledgeBase = module.OntologyKnowledgeBase(
-        task.object,
-        formulation=task.formulation,
-        motion=task.moves,
-        ignore_collisions=task.geometry is None,
-    )
-    return kb
-
-
-def default_knowledge_base(scenario: Scenario) -> tuple[KnowledgeBase, str]:
-    """The ontology when ``planhrc.ontology`` imports and builds, else the in-memory one (why)."""
-    try:
-        return ontology_knowledge_base(scenario), "ontology (owlready2)"
-    except ImportError as exc:
-        return MemoryKnowledgeBase(scenario.task.formulation), f"memory (no ontology: {exc})"
-    except Exception as exc:  # an optional integration's failure is reported, not hidden
-        return MemoryKnowledgeBase(scenario.task.formulation), f"memory (ontology failed: {exc})"
-
-
-def camera_perceiver(scenario: Scenario, world: World) -> Perceiver:
-    """``planhrc.perception.camera.CameraPerceiver`` on rendered images of the world's true pose,
-    with the scenario's ``occlusion`` drawn as a human hand over a link (SPEC §6)."""
-    module = importlib.import_module("planhrc.perception.camera")  # needs OpenCV
-    render = importlib.import_module("planhrc.perception.render")
-    hands = HandPlacer(scenario.noise.occlusion, random.Random(f"{scenario.seed}-hand"))
-
-    def scene() -> Any:
-        hand = hands.place(world.pose)
-        return render.Scene(world.pose, None if hand is None else render.Hand(*hand))
-
-    perceiver: Perceiver = module.CameraPerceiver.simulated(
-        scenario.task.object, scene, seed=scenario.seed, tolerance_deg=scenario.noise.tolerance_deg
-    )
-    return perceiver
-
-
-@dataclass
-class HandPlacer:
-    """Where a hand covers the camera's view in a frame: with the chance that at least one of
-    the n markers is hidden when each is hidden with probability ``occlusion`` (as in simulated
-    perception), a hand over a random link; the fingers point away from the robot's side."""
-
-    occlusion: float
-    rng: random.Random
-
-    def place(self, pose: ObjectPose) -> tuple[tuple[float, float], float] | None:
-        """Palm centre and finger direction (degrees), or None for a frame without a hand."""
-        n = pose.object.n
-        if self.occlusion <= 0 or self.rng.random() >= 1 - (1 - self.occlusion) ** n:
-            return None
-        cx, cy = pose.link_centres()[self.rng.randrange(n)]
-        return (cx, cy - 0.02), 90.0 + self.rng.uniform(-30, 30)
-
-
-def make_perceiver(scenario: Scenario, world: World) -> tuple[Perceiver, str]:
-    """The scenario's perceiver: ``simulated``, ``camera``, or ``auto`` (camera when it can)."""
+def simulated_perceiver(scenario: Scenario, world: World) -> tuple[Perceiver, str]:
+    """The simulated perceiver: the world's true pose with the scenario's noise (SPEC §6)."""
     rng = random.Random(f"{scenario.seed}-perception")
-    simulated = SimulatedPerceiver(world, scenario.noise, rng)
-    if scenario.perception_mode == "simulated":
-        return simulated, "simulated (true pose + noise through quantize)"
-    try:
-        return camera_perceiver(scenario, world), "camera (rendered images + ArUco, OpenCV)"
-    except ImportError as exc:
-        if scenario.perception_mode == "camera":
-            raise UnsupportedError(
-                f"perception mode 'camera' needs planhrc.perception.camera and OpenCV "
-                f"(pip install planhrc[camera]): {exc}"
-            ) from None
-        return simulated, f"simulated (camera perception unavailable: {exc})"
+    return SimulatedPerceiver(world, scenario.noise, rng), SIMULATED_LABEL
 
 
 @dataclass(frozen=True)
@@ -309,9 +244,12 @@ def build_episode(
     extra_humans: tuple[Human, ...] = (),
     knowledge_label: str | None = None,
     start: tuple[ObjectPose, float] | None = None,
+    perceiver_for: PerceiverFactory | None = None,
 ) -> Episode:
     """Wire a scenario's components; knowledge base and perceiver are injectable.
 
+    ``perceiver_for``: builds the perceiver (and its label) once the world exists, e.g. a camera
+    looking at it; without it and without ``perceiver``, the simulated perceiver.
     ``start``: the true pose and simulated time to begin at (a resumed run), else the initial.
     """
     task = scenario.task
@@ -337,8 +275,10 @@ def build_episode(
         knowledge, kb_label = MemoryKnowledgeBase(task.formulation), "memory"
     else:
         kb_label = knowledge_label or type(knowledge).__name__
-    if perceiver is None:
-        perceiver, p_label = make_perceiver(scenario, world)
+    if perceiver is None and perceiver_for is not None:
+        perceiver, p_label = perceiver_for(world)
+    elif perceiver is None:
+        perceiver, p_label = simulated_perceiver(scenario, world)
     else:
         p_label = type(perceiver).__name__
     trace = Trace(stream)

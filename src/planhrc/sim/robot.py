@@ -17,9 +17,9 @@ from planhrc.execution.robot import (
     MotionOutcome,
     MotionStatus,
 )
-from planhrc.execution.world import World
 from planhrc.model.geometry import Contact
 from planhrc.model.orientations import wrap180
+from planhrc.sim.world import World
 
 #: Statuses after which some of the rotation may have been carried out.
 _SOME_DONE = (MotionStatus.PARTIAL, MotionStatus.OBSTRUCTED, MotionStatus.DISTURBED)

@@ -1,0 +1,121 @@
+"""The composition root of a simulated episode: which knowledge base and which perceiver.
+
+The ontology (owlready2) and the camera (OpenCV) are optional extras, so they are imported where
+they are chosen, by plain imports inside the functions that choose them: a machine without an
+extra still runs episodes with the in-memory knowledge base and the simulated perceiver, and the
+layering contract (``tests/test_layers.py``) sees every one of these imports.
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass
+from typing import IO
+
+from planhrc.errors import UnsupportedError
+from planhrc.knowledge.base import KnowledgeBase, MemoryKnowledgeBase
+from planhrc.model.perception import Perceiver
+from planhrc.model.pose import ObjectPose
+from planhrc.sim.episode import Episode, simulated_perceiver
+from planhrc.sim.episode import build_episode as assemble
+from planhrc.sim.scenario import Scenario
+from planhrc.sim.world import Human, World
+
+CAMERA_LABEL = "camera (rendered images + ArUco, OpenCV)"
+
+
+def ontology_knowledge_base(scenario: Scenario) -> KnowledgeBase:
+    """The OWL knowledge base of ``planhrc.ontology`` (owlready2); ImportError when missing."""
+    from planhrc.ontology.kb import OntologyKnowledgeBase
+
+    task = scenario.task
+    return OntologyKnowledgeBase(
+        task.object,
+        formulation=task.formulation,
+        motion=task.moves,
+        ignore_collisions=task.geometry is None,
+    )
+
+
+def default_knowledge_base(scenario: Scenario) -> tuple[KnowledgeBase, str]:
+    """The ontology when ``planhrc.ontology`` imports and builds, else the in-memory one (why)."""
+    try:
+        return ontology_knowledge_base(scenario), "ontology (owlready2)"
+    except ImportError as exc:
+        return MemoryKnowledgeBase(scenario.task.formulation), f"memory (no ontology: {exc})"
+    except Exception as exc:  # an optional integration's failure is reported, not hidden
+        return MemoryKnowledgeBase(scenario.task.formulation), f"memory (ontology failed: {exc})"
+
+
+def camera_perceiver(scenario: Scenario, world: World) -> Perceiver:
+    """``planhrc.perception.camera.CameraPerceiver`` on rendered images of the world's true pose,
+    with the scenario's ``occlusion`` drawn as a human hand over a link (SPEC §6)."""
+    from planhrc.perception.camera import CameraPerceiver  # needs OpenCV
+    from planhrc.perception.render import Hand, Scene
+
+    hands = HandPlacer(scenario.noise.occlusion, random.Random(f"{scenario.seed}-hand"))
+
+    def scene() -> Scene:
+        hand = hands.place(world.pose)
+        return Scene(world.pose, None if hand is None else Hand(*hand))
+
+    return CameraPerceiver.simulated(
+        scenario.task.object, scene, seed=scenario.seed, tolerance_deg=scenario.noise.tolerance_deg
+    )
+
+
+@dataclass
+class HandPlacer:
+    """Where a hand covers the camera's view in a frame: with the chance that at least one of
+    the n markers is hidden when each is hidden with probability ``occlusion`` (as in simulated
+    perception), a hand over a random link; the fingers point away from the robot's side."""
+
+    occlusion: float
+    rng: random.Random
+
+    def place(self, pose: ObjectPose) -> tuple[tuple[float, float], float] | None:
+        """Palm centre and finger direction (degrees), or None for a frame without a hand."""
+        n = pose.object.n
+        if self.occlusion <= 0 or self.rng.random() >= 1 - (1 - self.occlusion) ** n:
+            return None
+        cx, cy = pose.link_centres()[self.rng.randrange(n)]
+        return (cx, cy - 0.02), 90.0 + self.rng.uniform(-30, 30)
+
+
+def make_perceiver(scenario: Scenario, world: World) -> tuple[Perceiver, str]:
+    """The scenario's perceiver: ``simulated``, ``camera``, or ``auto`` (camera when it can)."""
+    if scenario.perception_mode == "simulated":
+        return simulated_perceiver(scenario, world)
+    try:
+        return camera_perceiver(scenario, world), CAMERA_LABEL
+    except ImportError as exc:
+        if scenario.perception_mode == "camera":
+            raise UnsupportedError(
+                f"perception mode 'camera' needs planhrc.perception.camera and OpenCV "
+                f"(pip install planhrc[camera]): {exc}"
+            ) from None
+        simulated, _ = simulated_perceiver(scenario, world)
+        return simulated, f"simulated (camera perception unavailable: {exc})"
+
+
+def build_episode(
+    scenario: Scenario,
+    knowledge: KnowledgeBase | None = None,
+    perceiver: Perceiver | None = None,
+    stream: IO[str] | None = None,
+    extra_humans: tuple[Human, ...] = (),
+    knowledge_label: str | None = None,
+    start: tuple[ObjectPose, float] | None = None,
+) -> Episode:
+    """A scenario's episode with its perception mode honoured (camera when it asks or can);
+    the knowledge base is the in-memory one unless given (see ``default_knowledge_base``)."""
+    return assemble(
+        scenario,
+        knowledge,
+        perceiver,
+        stream,
+        extra_humans,
+        knowledge_label,
+        start,
+        perceiver_for=None if perceiver is not None else lambda w: make_perceiver(scenario, w),
+    )
