@@ -26,7 +26,7 @@ from planhrc.perception.objectfile import load_object_geometry
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.feasible import check_plan
 from planhrc.sim.episode import Episode
-from planhrc.sim.human import OperatorSettings, RandomOperator
+from planhrc.sim.human import OperatorSettings, RandomOperator, untangle
 from planhrc.sim.robot import SimulatedRobot
 from planhrc.sim.scenario import ScenarioError, load_scenario, parse_scenario
 from planhrc.sim.soak import random_scenario, run_soak
@@ -220,6 +220,45 @@ def test_a_perceived_contact_asks_the_human_and_names_the_links() -> None:
     assert waits and "in contact (l3 overlaps l1)" in waits[0].reason
     assert ep.trace.motions[0].start > waits[0].time
     assert summary.reached and summary.contacts == 1  # the start's, from ground truth
+
+
+@pytest.mark.parametrize(
+    ("links", "initial", "goal"),
+    [
+        (3, "[0, 135, 135]", "[0, 90, 0]"),  # l3 across l1
+        (5, "[0, 90, 135, 135, 0]", "[0, 0, 0, 0, 0]"),  # l4 across l2
+        (4, "[0, 0, 180, 0]", "[0, 0, 90, 0]"),  # j3 folded flat back
+    ],
+)
+def test_the_random_human_asked_for_help_lifts_a_crossed_object_free(
+    links: int, initial: str, goal: str
+) -> None:
+    """A crossed start: the monitor waits and asks; the random operator lifts the links free
+    (the one change it makes that is not a planar motion) and the robot then reaches the goal."""
+    text = f"name: c\nobject: {{links: {links}, orientations: 8, length: 0.1}}\n"
+    text += f"initial: {initial}\ngoal: {goal}\nperception: {{mode: simulated}}\n"
+    text += "human: {random: {rate_per_s: 0.0, budget: 0, helps: true, help_delay_s: 1.0}}\n"
+    ep = _episode(text)
+    summary = ep.run()
+    lifts = [e for e in ep.world.events if e.what.startswith("lift the links free")]
+    feas = ep.world.feasibility
+    assert feas is not None and len(lifts) == 1
+    assert feas.pose_contact(lifts[0].pose) is None  # by the same check as the world's
+    waits = [d for d in ep.trace.decisions if d.kind is K.WAIT]
+    assert waits and "in contact" in waits[0].reason
+    assert summary.reached and summary.contacts == 1  # the start's, none after
+
+
+def test_untangling_leaves_a_held_or_free_object_alone() -> None:
+    text = "name: c\nobject: {links: 3, orientations: 8, length: 0.1}\n"
+    text += "initial: [0, 90, 0]\ngoal: [0, 0, 0]\nperception: {mode: simulated}\n"
+    world = _episode(text).world
+    assert not untangle(world, "human")  # free of contact: nothing to do
+    crossed = _episode(text.replace("[0, 90, 0]", "[0, 135, 135]")).world
+    crossed.grip(2, "left")
+    assert not untangle(crossed, "human") and not any(
+        e.what.startswith("lift") for e in crossed.events
+    )
 
 
 def test_the_random_human_never_makes_a_contact() -> None:

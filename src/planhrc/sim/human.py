@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from enum import StrEnum
 
 from planhrc.errors import InvalidValueError
+from planhrc.model.geometry import ContactKind
 from planhrc.model.orientations import wrap180
 from planhrc.model.pose import ObjectPose
 from planhrc.sim.world import World, heading_fix, partial_rest
@@ -171,9 +172,11 @@ class RandomOperator:
             self.left -= int(self.meddle(world))
 
     def help(self, world: World) -> None:
-        """Finish a partial rotation, square the links up, give l1 the goal's heading — each
-        only when it is free of contact (SPEC §8)."""
+        """Untangle an object in contact; finish a partial rotation, square the links up, give l1
+        the goal's heading — each only when it is free of contact (SPEC §8)."""
         helper = "human (helping)"
+        if untangle(world, helper):
+            return
         if world.partial is not None:
             k, turn = partial_rest(world)
             upstream = world.partial.moving_link < world.partial.held_link
@@ -275,3 +278,55 @@ def snap_free(world: World, actor: str) -> None:
             if rotation_free(world, k, d):
                 world.rotate_joint(k, d, actor)
                 break
+
+
+def untangle(world: World, actor: str) -> bool:
+    """A human asked for help with an object in contact lifts links free, as hands can: the
+    nearest configuration on the grid of O that changes one joint, else two, of those between
+    the links in contact (the fold's joint, or l1..lk for an obstacle or the table's edge), and
+    is free of contact. Lifting is not a planar motion, so only the result is checked. False
+    when the object is not in contact, a gripper holds it, or no such configuration exists."""
+    feas = world.feasibility
+    if feas is None or world.activity is not None or world.held:
+        return False
+    pose = world.pose
+    contact = feas.pose_contact(pose)
+    if contact is None:
+        return False
+    obj = pose.object
+    o = obj.orientations
+    links = contact.links
+    if contact.kind in (ContactKind.OBSTACLE, ContactKind.TABLE):
+        joints = list(range(1, max(links) + 1))
+    else:
+        joints = list(range(min(links) + 1, max(links) + 1)) or [min(links)]
+    rel = pose.relative_angles()
+
+    def turns(k: int) -> list[float]:
+        return sorted(
+            (wrap180(float(o.angle(i)) - rel[k - 1]) for i in obj.range(k).positions),
+            key=abs,
+        )
+
+    singles = [((k, d),) for k in joints for d in turns(k) if abs(d) > 1e-6]
+    pairs = [
+        ((a, da), (b, db))
+        for ai, a in enumerate(joints)
+        for b in joints[ai + 1 :]
+        for da in turns(a)
+        for db in turns(b)
+        if abs(da) > 1e-6 and abs(db) > 1e-6
+    ]
+    for changes in sorted(singles, key=_effort) + sorted(pairs, key=_effort):
+        lifted = pose
+        for k, d in changes:
+            lifted = lifted.rotated(k, d)
+        if feas.pose_contact(lifted) is None:
+            what = "lift the links free: " + ", ".join(f"j{k} by {d:+.1f} deg" for k, d in changes)
+            world.set_pose(lifted, actor, what)
+            return True
+    return False
+
+
+def _effort(changes: tuple[tuple[int, float], ...]) -> float:
+    return sum(abs(d) for _, d in changes)
