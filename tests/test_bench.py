@@ -13,6 +13,7 @@ from planhrc.bench.runner import COLUMNS, BenchConfig, read_rows, run_bench
 from planhrc.bench.summary import markdown_table, summaries, summarise
 from planhrc.cli.main import main
 from planhrc.errors import InvalidValueError
+from planhrc.locks import StoreBusyError
 from planhrc.model.task import Formulation
 from planhrc.planners.fast_downward import fast_downward_missing
 from planhrc.planning.backend import BuiltinPlanner
@@ -85,6 +86,44 @@ def test_cli_bench_summarises_only_the_requested_runs(
     assert main([*argv, "--runs", "1"]) == 0
     assert "| relative | builtin | 1/1 | 1/1 |" in (tmp_path / "s.md").read_text()
     capsys.readouterr()
+
+
+def test_a_second_writer_of_the_same_table_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """One writer per CSV: while another process holds the table, ``bench`` refuses with one
+    line and exit 2 (as every refused input), and the rows already there are untouched."""
+    import subprocess
+    import sys
+
+    path = tmp_path / "b.csv"
+    run_bench(SMALL, path, {"builtin": BuiltinPlanner()})
+    before = path.read_bytes()
+    holder = subprocess.Popen(
+        [sys.executable, "-c", HOLD, str(path)], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert holder.stdout is not None and holder.stdout.readline().strip() == "held"
+        with pytest.raises(StoreBusyError, match="benchmark table"):
+            run_bench(SMALL, path, {"builtin": BuiltinPlanner()})
+        argv = ["bench", "--links", "4", "--orientations", "3", "--no-plots", "--csv", str(path)]
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "being written by another planhrc process" in err[0]
+    finally:
+        holder.kill()
+        holder.wait()
+    assert path.read_bytes() == before
+
+
+HOLD = """
+import sys, time
+from pathlib import Path
+from planhrc.locks import exclusive
+with exclusive(Path(sys.argv[1]), "the benchmark table"):
+    print("held", flush=True)
+    time.sleep(60)
+"""
 
 
 def test_foreign_csv_is_refused(tmp_path: Path) -> None:

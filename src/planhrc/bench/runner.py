@@ -17,6 +17,7 @@ from pathlib import Path
 from planhrc.bench.grid import Instance, grid
 from planhrc.errors import InvalidValueError
 from planhrc.files import read_input_text
+from planhrc.locks import exclusive
 from planhrc.model.geometry import Geometry
 from planhrc.model.task import Formulation
 from planhrc.pddl.encoding import Encoding
@@ -109,8 +110,8 @@ def _complete(row: Row) -> bool:
 
 
 def read_rows(path: Path) -> list[Row]:
-    """The rows of a benchmark CSV (none when it does not exist yet)."""
-    if not path.exists():
+    """The rows of a benchmark CSV (none when it does not exist yet or is empty)."""
+    if not path.exists() or path.stat().st_size == 0:
         return []
     text = read_input_text(path, "benchmark CSV", limit=256 * 1024 * 1024)
     with io.StringIO(text, newline="") as fh:
@@ -206,7 +207,20 @@ def run_bench(
     backends: Mapping[str, PlannerBackend],
     on_row: Callable[[Job, Row], None] | None = None,
 ) -> list[Row]:
-    """Run every pending job, appending each row to the CSV as it finishes; all rows returned."""
+    """Run every pending job, appending each row to the CSV as it finishes; all rows returned.
+
+    One writer per table: a second ``bench`` on the same CSV is refused (StoreBusyError) rather
+    than interleaving its rows with this one's or running the same jobs twice."""
+    with exclusive(csv_path, "the benchmark table"):
+        return _run_locked(config, csv_path, backends, on_row)
+
+
+def _run_locked(
+    config: BenchConfig,
+    csv_path: Path,
+    backends: Mapping[str, PlannerBackend],
+    on_row: Callable[[Job, Row], None] | None,
+) -> list[Row]:
     rows = read_rows(csv_path)
     done = {key_of(r) for r in rows}
     csv_path.parent.mkdir(parents=True, exist_ok=True)
