@@ -156,7 +156,8 @@ def test_decision_log_grows(cell: Cell) -> None:
     until(lambda: lines() >= 2, what="two log entries")
     first, shown = logged(), page.inner_text("#counters")
     until(lambda: logged() > first, what="the log to grow")
-    assert page.inner_text("#counters") != shown
+    # the counters follow decisions; the log also holds events, so it may grow first
+    until(lambda: page.inner_text("#counters") != shown, what="the counters to change")
     assert "plan" in log_kinds(cell.page) and "execute" in log_kinds(cell.page)
     assert page.evaluate("window.planhrc.lost") == 0
 
