@@ -68,10 +68,12 @@ class TimedReader:
         self.inner = inner
         self.read_s = 0.0
 
-    def read(self, image: Any, time_s: float = 0.0, homography: Any = None) -> Reading:
+    def read(
+        self, image: Any, time_s: float = 0.0, homography: Any = None, near: Any = None
+    ) -> Reading:
         """The inner reader's reading, timed."""
         t0 = time.perf_counter()
-        reading = self.inner.read(image, time_s, homography)
+        reading = self.inner.read(image, time_s, homography, near)
         self.read_s += time.perf_counter() - t0
         return reading
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,15 +21,18 @@ from planhrc.perception.convention import (
     marker_size,
 )
 from planhrc.perception.detect import MarkerDetector, MarkerObservation, calibrate_homography
+from planhrc.perception.tracking import predict, track
 
 
 @dataclass(frozen=True)
 class Reading:
-    """One analysed frame: the perception, the markers seen and the homography used."""
+    """One analysed frame: the perception, the markers seen and the homography used; ``tracked``
+    when the markers were found around an earlier frame's (``SceneReader.read(near=...)``)."""
 
     perception: Perception
     markers: tuple[MarkerObservation, ...]
     homography: Homography | None
+    tracked: bool = False
 
 
 class SceneReader:
@@ -60,14 +64,54 @@ class SceneReader:
         self.tolerance_deg = safe_tolerance(obj.orientations, tolerance_deg)
         self.max_spread_deg = max_spread_deg
         self.detector = detector or MarkerDetector(convention.dictionary)
+        self._links = tuple(ids)
 
     def read(
-        self, image: npt.NDArray[np.uint8], time: float = 0.0, homography: Homography | None = None
+        self,
+        image: npt.NDArray[np.uint8],
+        time: float = 0.0,
+        homography: Homography | None = None,
+        near: Reading | None = None,
     ) -> Reading:
-        """Detect, measure and quantize; ``homography`` overrides the reader's for this frame."""
+        """Detect, measure and quantize; ``homography`` overrides the reader's for this frame.
+
+        ``near``: an earlier reading. When it found every marker this frame needs, they are
+        followed from there (``tracking.track``); those not found again are looked for in a
+        half-size copy of the frame and fitted at full size; when any is still missing (or
+        the half-size copy shows one twice), the whole frame is read, as without ``near``.
+        """
+        given = homography or self.homography
+        calibrate = given is None
+        if near is not None and self._complete(near.markers, calibrate):
+            wanted = self._wanted(calibrate)
+            guess = predict(
+                [m for m in near.markers if m.marker_id in wanted], near.homography, given
+            )
+            markers = track(image, guess, self.convention.dictionary)
+            if not self._complete(markers, calibrate):
+                # some moved: find them in a half-size copy, then fit them at full size
+                found = {m.marker_id for m in markers}
+                located = self.detector.locate(image)
+                seen = [m.marker_id for m in located]
+                if all(seen.count(i) <= 1 for i in wanted):  # a second copy: read it all
+                    lost = [m for m in located if m.marker_id in wanted - found]
+                    markers += track(image, lost, self.convention.dictionary)
+            if self._complete(markers, calibrate):
+                hom = given or calibrate_homography(markers, self.convention)
+                if hom is not None:
+                    return Reading(self.interpret(markers, hom, time), tuple(markers), hom, True)
         markers = self.detector.detect(image)
-        hom = homography or self.homography or calibrate_homography(markers, self.convention)
+        hom = given or calibrate_homography(markers, self.convention)
         return Reading(self.interpret(markers, hom, time), tuple(markers), hom)
+
+    def _wanted(self, calibrate: bool) -> set[int]:
+        """The marker ids a frame needs: every link's, and the table's corners to calibrate."""
+        return set(self._links) | (set(self.convention.table.corner_ids) if calibrate else set())
+
+    def _complete(self, markers: Sequence[MarkerObservation], calibrate: bool) -> bool:
+        """True when every needed marker is among ``markers`` exactly once."""
+        seen = [m.marker_id for m in markers]
+        return all(seen.count(i) == 1 for i in self._wanted(calibrate))
 
     def interpret(
         self, markers: list[MarkerObservation], hom: Homography | None, time: float

@@ -18,7 +18,13 @@ CAMERA_LIKE = Imaging(noise=3.0, blur=0.6, light=0.2)
 
 
 class CameraPerceiver:
-    """Grabs ``burst`` frames per call, reads each, and reports what ``agreement`` frames agree on."""
+    """Grabs ``burst`` frames per call, reads each, and reports what ``agreement`` frames agree on.
+
+    A frame is searched around the markers of the frame before it (``SceneReader.read(near=)``),
+    and read whole when a marker is not found there, when the frame before it missed one, and
+    at least every ``full_every`` frames (a marker id shown twice is then noticed); ``track=False``
+    reads every frame whole.
+    """
 
     def __init__(
         self,
@@ -30,6 +36,8 @@ class CameraPerceiver:
         tolerance_deg: float = 10.0,
         agreement: int = 3,
         burst: int | None = None,
+        track: bool = True,
+        full_every: int = 30,
     ) -> None:
         self.reader = SceneReader(
             obj, convention, homography=homography, tolerance_deg=tolerance_deg
@@ -39,7 +47,12 @@ class CameraPerceiver:
         self.burst = agreement if burst is None else burst
         if self.burst < 1:
             raise InvalidValueError(f"burst must be at least 1 frame, got {self.burst}")
+        if full_every < 1:
+            raise InvalidValueError(f"full_every must be at least 1 frame, got {full_every}")
+        self.track = track
+        self.full_every = full_every
         self.last: Reading | None = None
+        self._tracked = 0  # frames read around the markers since the last whole frame
 
     @classmethod
     def simulated(
@@ -71,7 +84,9 @@ class CameraPerceiver:
         result: Perception | None = None
         for _ in range(self.burst):
             frame = self.frames.grab()
-            self.last = self.reader.read(frame.image, time, frame.homography)
+            near = self.last if self.track and self._tracked < self.full_every - 1 else None
+            self.last = self.reader.read(frame.image, time, frame.homography, near)
+            self._tracked = self._tracked + 1 if self.last.tracked else 0
             result = self.filter.push(self.last.perception)
         assert result is not None  # burst >= 1
         return result

@@ -14,17 +14,30 @@ WINDOW_PX = 1.5  # half-width of the gradient centroid window
 
 
 def refine_corners(grey: npt.NDArray[np.uint8], quads: FloatArray, cells: int = 6) -> FloatArray:
-    """Refined TL, TR, BR, BL corners of M markers (M×4×2), all markers in one pass.
+    """Refined TL, TR, BR, BL corners of M markers (M×4×2); a marker that cannot be fitted keeps
+    its input corners (see ``fit_corners``)."""
+    fitted, ok = fit_corners(grey, quads, cells)
+    return np.where(
+        ok[:, None, None], fitted, np.asarray(quads, dtype=np.float64).reshape(-1, 4, 2)
+    )
+
+
+def fit_corners(
+    grey: npt.NDArray[np.uint8], quads: FloatArray, cells: int = 6
+) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
+    """TL, TR, BR, BL corners of M markers (M×4×2) fitted to their edges near the given ones, and
+    for each marker whether the fit succeeded (all markers in one pass).
 
     Along each edge, the dark-to-light step on the outward normal (within the black border
     cell) is located as the centroid of the rising intensity gradient around its peak,
     which is unbiased for the ramps that antialiasing and bilinear sampling produce; a
     total-least-squares line through those points, intersected with its neighbours, gives
-    each corner. A marker whose edges cannot be fitted keeps its input corners.
+    each corner. A marker fails when an edge has fewer than 4 usable points or a corner would
+    move by more than a cell (at least 2 px).
     """
     q = np.asarray(quads, dtype=np.float64).reshape(-1, 4, 2)
     if len(q) == 0:
-        return q
+        return q, np.zeros(0, dtype=bool)
     nxt = np.roll(q, -1, axis=1)
     sides = np.linalg.norm(nxt - q, axis=2)  # M×4
     cell = sides.mean(axis=1) / cells  # M
@@ -39,14 +52,8 @@ def refine_corners(grey: npt.NDArray[np.uint8], quads: FloatArray, cells: int = 
     n = np.where((np.sum(n * mid, axis=-1) < 0)[..., None], -n, n)
     base = q[:, :, None, :] + ts[None, None, :, None] * (nxt - q)[:, :, None, :]  # M×4×T×2
     pts = base[:, :, :, None, :] + offsets[:, None, None, :, None] * n[:, :, None, None, :]
-    flat = pts.reshape(-1, SAMPLES_ACROSS, 2).astype(np.float32)
-    prof = cv2.remap(
-        grey.astype(np.float32),
-        flat[..., 0],
-        flat[..., 1],
-        cv2.INTER_LINEAR,
-        borderMode=cv2.BORDER_REPLICATE,
-    )
+    flat = pts.reshape(len(q), -1, 2).astype(np.float32)
+    prof = sample(grey, flat).reshape(-1, SAMPLES_ACROSS)
     grad = np.diff(prof, axis=1)  # R×(S−1), R = M·4·T
     rows = grad.shape[0]
     per_row_step = np.repeat(step, 4 * SAMPLES_ALONG)
@@ -67,7 +74,43 @@ def refine_corners(grey: npt.NDArray[np.uint8], quads: FloatArray, cells: int = 
         & np.all(np.isfinite(out), axis=(1, 2))
         & (np.abs(out - q).max(axis=(1, 2)) <= np.maximum(2.0, cell))
     )
-    return np.where(ok[:, None, None], out, q)
+    return out, ok
+
+
+def sample(grey: npt.NDArray[np.uint8], points: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]:
+    """Bilinear grey levels at M groups of points (M×K×2; edge pixels replicated outside the
+    image), converting to float only the pixels around each group."""
+    h, w = grey.shape
+    out = np.zeros(points.shape[:-1], dtype=np.float32)
+    if np.isfinite(points).all():
+        some = np.ones(len(points), dtype=bool)
+        lo, hi = points.min(axis=1), points.max(axis=1)  # M×2
+    else:
+        xs, ys = points[..., 0], points[..., 1]
+        finite = np.isfinite(xs) & np.isfinite(ys)
+        some = np.asarray(finite.any(axis=1))
+        lo = np.stack([np.where(finite, c, np.inf).min(axis=1) for c in (xs, ys)], axis=1)
+        hi = np.stack([np.where(finite, c, -np.inf).max(axis=1) for c in (xs, ys)], axis=1)
+    lo = np.floor(np.where(some[:, None], lo, 0.0)) - 1
+    hi = np.ceil(np.where(some[:, None], hi, 0.0)) + 2
+    x0s = np.clip(lo[:, 0], 0, w - 1).astype(int)
+    y0s = np.clip(lo[:, 1], 0, h - 1).astype(int)
+    x1s = np.minimum(np.maximum(hi[:, 0], x0s + 1), w).astype(int)
+    y1s = np.minimum(np.maximum(hi[:, 1], y0s + 1), h).astype(int)
+    for k, group in enumerate(points):
+        if not some[k]:
+            continue
+        x0, y0, x1, y1 = int(x0s[k]), int(y0s[k]), int(x1s[k]), int(y1s[k])
+        crop = grey[y0:y1, x0:x1].astype(np.float32)
+        values = cv2.remap(
+            crop,
+            (group[:, 0] - np.float32(x0)).reshape(1, -1),
+            (group[:, 1] - np.float32(y0)).reshape(1, -1),
+            cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_REPLICATE,
+        )
+        out[k] = values.ravel()
+    return out
 
 
 def _fit_lines(points: FloatArray, mask: npt.NDArray[np.bool_]) -> tuple[FloatArray, FloatArray]:

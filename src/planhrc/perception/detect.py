@@ -48,9 +48,7 @@ class MarkerDetector:
 
     def detect(self, image: npt.NDArray[np.uint8]) -> list[MarkerObservation]:
         """Every marker of the dictionary in a BGR or grey image."""
-        grey = np.asarray(
-            cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) if image.ndim == 3 else image, dtype=np.uint8
-        )
+        grey = to_grey(image)
         search = grey
         if self.denoise_above is not None and noise_sigma(grey) > self.denoise_above:
             # a grainy image floods the detector with candidate contours: search a smoothed
@@ -63,6 +61,26 @@ class MarkerDetector:
         if self.refine:
             quads = refine_corners(grey, quads, self.cells)
         return [MarkerObservation(int(i), quads[k]) for k, i in enumerate(ids.ravel())]
+
+    def locate(self, image: npt.NDArray[np.uint8], scale: float = 0.5) -> list[MarkerObservation]:
+        """Every marker found in a copy of the image scaled down by ``scale``, with ArUco's own
+        corners scaled back up (unrefined: a first guess for ``tracking.track``)."""
+        grey = to_grey(image)
+        h, w = grey.shape
+        size = (max(1, round(w * scale)), max(1, round(h * scale)))
+        small = cv2.resize(grey, size, interpolation=cv2.INTER_AREA)
+        corners, ids, _ = self._detector.detectMarkers(small)
+        if ids is None:
+            return []
+        quads = (np.asarray(corners, dtype=np.float64).reshape(-1, 4, 2) + 0.5) / scale - 0.5
+        return [MarkerObservation(int(i), quads[k]) for k, i in enumerate(ids.ravel())]
+
+
+def to_grey(image: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
+    """A BGR image in grey levels; a grey one as it is."""
+    return np.asarray(
+        cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) if image.ndim == 3 else image, dtype=np.uint8
+    )
 
 
 def noise_sigma(grey: npt.NDArray[np.uint8]) -> float:

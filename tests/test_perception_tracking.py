@@ -1,0 +1,180 @@
+"""Markers followed from the frame before: the same readings, and never a missing marker guessed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+cv2 = pytest.importorskip("cv2", reason="perception needs the camera extra (opencv)")
+
+from planhrc.model.articulated import ArticulatedObject  # noqa: E402
+from planhrc.model.configuration import Configuration, Frame  # noqa: E402
+from planhrc.model.orientations import OrientationSet  # noqa: E402
+from planhrc.model.pose import ObjectPose  # noqa: E402
+from planhrc.perception.analysis import SceneReader  # noqa: E402
+from planhrc.perception.bench import random_pose  # noqa: E402
+from planhrc.perception.camera import CAMERA_LIKE, CameraPerceiver  # noqa: E402
+from planhrc.perception.corners import fit_corners, refine_corners  # noqa: E402
+from planhrc.perception.detect import MarkerObservation  # noqa: E402
+from planhrc.perception.render import Camera, Hand, Scene, render  # noqa: E402
+from planhrc.perception.sources import Frame as ImageFrame  # noqa: E402
+from planhrc.perception.tracking import predict, track  # noqa: E402
+
+O8 = OrientationSet.uniform(8)
+PAPER = ArticulatedObject.chain(5, O8)
+
+
+def _error(a: float | None, b: float) -> float:
+    assert a is not None
+    return abs((a - b + 180.0) % 360.0 - 180.0)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_a_followed_frame_reads_as_the_whole_frame_does(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    pose = random_pose(PAPER, rng)
+    if seed == 4:  # the whole table in view, the homography calibrated from its corners
+        pts = np.array(pose.joints())
+        pose = ObjectPose(PAPER, tuple(-(pts.min(axis=0) + pts.max(axis=0)) / 2), pose.angles)
+        camera, given = Camera.overhead((0.0, 0.0), 1.7), None
+    else:
+        camera = Camera.framing(pose, margin=0.1)
+        given = camera.homography
+    reader = SceneReader(PAPER)
+    first = reader.read(render(Scene(pose), camera, imaging=CAMERA_LIKE, rng=rng).image, 0, given)
+    assert first.perception.certain and not first.tracked
+    frame = render(Scene(pose), camera, imaging=CAMERA_LIKE, rng=rng)
+    followed = reader.read(frame.image, 1.0, given, near=first)
+    whole = reader.read(frame.image, 1.0, given)
+    assert followed.tracked and not whole.tracked
+    assert followed.perception.configuration == whole.perception.configuration
+    for a, b, truth in zip(
+        followed.perception.measured, whole.perception.measured, pose.angles, strict=True
+    ):
+        assert _error(a, truth) < 1.0 and _error(b, truth) < 1.0
+        assert b is not None and _error(a, b) < 0.3
+
+
+def test_a_moved_link_is_found_again_and_read_where_it_is_now() -> None:
+    before = ObjectPose.of(Configuration.from_angles(PAPER, Frame.RELATIVE, [0, 45, 45, 315, 90]))
+    after = ObjectPose.of(Configuration.from_angles(PAPER, Frame.RELATIVE, [0, 45, 90, 315, 90]))
+    camera = Camera.framing(before, margin=0.2)
+    reader = SceneReader(PAPER)
+    first = reader.read(render(Scene(before), camera).image, 0.0, camera.homography)
+    frame = render(Scene(after), camera)
+    p = reader.read(frame.image, 1.0, camera.homography, near=first).perception
+    assert p.certain and p.configuration == Configuration.from_angles(
+        PAPER, Frame.RELATIVE, [0, 45, 90, 315, 90]
+    ).to(p.configuration.frame)
+    assert max(_error(m, t) for m, t in zip(p.measured, after.angles, strict=True)) < 1.0
+
+
+def test_a_covered_marker_is_missing_not_remembered() -> None:
+    pose = ObjectPose.of(Configuration.from_angles(PAPER, Frame.RELATIVE, [0, 45, 45, 315, 90]))
+    camera = Camera.framing(pose, margin=0.1)
+    reader = SceneReader(PAPER)
+    first = reader.read(render(Scene(pose), camera).image, 0.0, camera.homography)
+    assert first.perception.certain
+    covered = render(Scene(pose, Hand(pose.link_centres()[2], 0.0)), camera)
+    reading = reader.read(covered.image, 1.0, camera.homography, near=first)
+    p = reading.perception
+    assert not reading.tracked  # the whole frame was read, and it lacks the marker too
+    assert not p.certain and [i.link for i in p.issues] == [3]
+    assert "marker 2 not visible" in p.issues[0].reason and p.measured[2] is None
+
+
+def test_the_code_must_be_the_markers_own() -> None:
+    pose = ObjectPose.of(Configuration.from_angles(PAPER, Frame.RELATIVE, [0, 45, 45, 315, 90]))
+    camera = Camera.framing(pose, margin=0.1)
+    frame = render(Scene(pose), camera)
+    read = SceneReader(PAPER).read(frame.image, 0.0, camera.homography).markers
+    seen = [m for m in read if m.marker_id < 5]
+    assert {m.marker_id for m in track(frame.image, seen, "DICT_4X4_50")} == {0, 1, 2, 3, 4}
+    swapped = [MarkerObservation((m.marker_id + 1) % 5, m.corners) for m in seen]
+    assert track(frame.image, swapped, "DICT_4X4_50") == []  # right place, wrong code
+    turned = [MarkerObservation(m.marker_id, np.roll(m.corners, 1, axis=0)) for m in seen]
+    assert track(frame.image, turned, "DICT_4X4_50") == []  # a quarter turn reads another code
+    blank = np.full_like(frame.image, 200)
+    assert track(blank, seen, "DICT_4X4_50") == []
+
+
+def test_prediction_follows_a_reframing_camera_through_the_table() -> None:
+    pose = ObjectPose.of(Configuration.from_angles(PAPER, Frame.RELATIVE, [0, 45, 45, 315, 90]))
+    a, b = Camera.framing(pose, margin=0.1), Camera.framing(pose, margin=0.3)
+    seen = SceneReader(PAPER).read(render(Scene(pose), a).image, 0.0, a.homography).markers
+    moved = predict(seen, a.homography, b.homography)
+    found = SceneReader(PAPER).read(render(Scene(pose), b).image, 0.0, b.homography).markers
+    by_id = {m.marker_id: m.corners for m in found}
+    assert max(np.abs(m.corners - by_id[m.marker_id]).max() for m in moved) < 0.5
+    assert predict(seen, a.homography, a.homography) == list(seen)
+
+
+def test_fit_reports_the_markers_it_could_not_fit() -> None:
+    pose = ObjectPose.of(Configuration.from_angles(PAPER, Frame.RELATIVE, [0, 45, 45, 315, 90]))
+    camera = Camera.framing(pose, margin=0.1)
+    frame = render(Scene(pose), camera)
+    grey = cv2.cvtColor(frame.image, cv2.COLOR_BGR2GRAY)
+    seen = SceneReader(PAPER).read(frame.image, 0.0, camera.homography).markers
+    quads = np.stack([m.corners for m in seen if m.marker_id < 5])
+    far = quads.copy()
+    far[0] += 200.0  # nowhere near a marker
+    _, ok = fit_corners(grey, far, 6)
+    assert not ok[0] and ok[1:].all()
+    assert np.array_equal(refine_corners(grey, far, 6)[0], far[0])  # the old contract holds
+
+
+class _Frames:
+    """The same scene every grab, with fresh noise; optionally a second copy of one marker."""
+
+    def __init__(self, pose: ObjectPose, copy_from: int | None = None) -> None:
+        self.pose, self.camera = pose, Camera.framing(pose, margin=0.15)
+        self.rng = np.random.default_rng(3)
+        self.copy_from = copy_from
+
+    def grab(self) -> ImageFrame:
+        frame = render(Scene(self.pose), self.camera, imaging=CAMERA_LIKE, rng=self.rng)
+        image = frame.image.copy()
+        if self.copy_from is not None:  # paste the marker's patch into an empty corner
+            c = self.camera.homography.to_image([self.pose.link_centres()[self.copy_from]])[0]
+            x, y, r = int(c[0]), int(c[1]), 28
+            image[8 : 8 + 2 * r, 8 : 8 + 2 * r] = frame.image[y - r : y + r, x - r : x + r]
+        return ImageFrame(image, frame.homography)
+
+
+def test_the_perceiver_reads_a_whole_frame_every_so_often() -> None:
+    pose = ObjectPose.of(Configuration.from_angles(PAPER, Frame.RELATIVE, [0, 45, 45, 315, 90]))
+    perceiver = CameraPerceiver(PAPER, _Frames(pose), full_every=4)
+    whole = []
+    original = perceiver.reader.read
+
+    def spy(*args: object, **kwargs: object) -> object:
+        reading = original(*args, **kwargs)  # type: ignore[arg-type]
+        whole.append(not reading.tracked)
+        return reading
+
+    perceiver.reader.read = spy  # type: ignore[method-assign]
+    for t in range(4):
+        assert perceiver.perceive(float(t)).certain
+    assert whole == [True, False, False, False] * 3  # 4 bursts of 3 frames
+
+
+def test_a_second_copy_of_a_marker_is_noticed_by_the_next_whole_frame() -> None:
+    pose = ObjectPose.of(Configuration.from_angles(PAPER, Frame.RELATIVE, [0, 45, 45, 315, 90]))
+    frames = _Frames(pose)
+    perceiver = CameraPerceiver(PAPER, frames, full_every=6)
+    assert perceiver.perceive(0.0).certain
+    frames.copy_from = 1  # marker 1 now shows twice; the followed frames look only at l2's
+    results = [perceiver.perceive(float(t)) for t in range(1, 3)]
+    assert not all(p.certain for p in results)
+    worst = next(p for p in results if not p.certain)
+    assert any("marker 1 seen 2 times" in i.reason for i in worst.issues), worst.describe()
+
+
+def test_tracking_can_be_switched_off() -> None:
+    pose = ObjectPose.of(Configuration.from_angles(PAPER, Frame.RELATIVE, [0, 45, 45, 315, 90]))
+    perceiver = CameraPerceiver(PAPER, _Frames(pose), track=False)
+    for t in range(2):
+        assert perceiver.perceive(float(t)).certain
+        assert perceiver.last is not None and not perceiver.last.tracked
+    with pytest.raises(ValueError, match="full_every"):
+        CameraPerceiver(PAPER, _Frames(pose), full_every=0)
