@@ -48,9 +48,9 @@ def test_object_file_yaml_and_json(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("data", "message"),
     [
-        ({"links": 3}, "needs 'links' and 'orientations'"),
-        ({"links": 3, "orientations": 8, "colour": "red"}, "unknown keys"),
-        ({"links": 3, "orientations": 8, "markers": [0, 1]}, "must list 3 marker ids"),
+        ({"links": 3}, "orientations: missing; give"),
+        ({"links": 3, "orientations": 8, "colour": "red"}, "colour: unknown key; valid keys"),
+        ({"links": 3, "orientations": 8, "markers": [0, 1]}, "a list of 3 marker ids"),
         ({"links": 3, "orientations": 8, "limits": {"j9": "-90:90"}}, "j9 is not in j1..j3"),
     ],
 )

@@ -31,6 +31,11 @@ class ExternalToolError(PlanhrcError, RuntimeError):
     """An external binary that is missing or could not be run."""
 
 
+class DeprecatedInputWarning(FutureWarning):
+    """An old form of a file's key, still read: the one-line message says what to write instead
+    (a FutureWarning, so that users of the command line see it, not only developers)."""
+
+
 def shorten(message: str, limit: int = MAX_MESSAGE) -> str:
     """One line of at most ``limit`` characters (newlines folded, the middle elided)."""
     line = " ".join(message.split())

@@ -7,7 +7,7 @@ from typing import Any
 
 import yaml
 
-from planhrc.errors import InvalidValueError
+from planhrc.errors import InvalidValueError, shorten
 
 MAX_NODES = 100_000  # scalars, lists and mappings after alias expansion
 MAX_NUMBER = 1e12  # any number in a description of one tabletop episode
@@ -98,3 +98,28 @@ def check_numbers(data: Any, src: str, path: list[Any] | None = None) -> None:
     elif isinstance(data, list):
         for i, v in enumerate(data):
             check_numbers(v, src, [*path, i])
+
+
+def schema_problem(schema: dict[str, Any], data: Any) -> str | None:
+    """The first violation of a JSON schema as ``key: what is wrong; what is valid``, or None.
+
+    An unknown key lists the valid ones; a value of the wrong type or out of range adds the
+    ``description`` the schema gives for that key.
+    """
+    import jsonschema  # only files checked by a schema need it
+
+    validator = jsonschema.Draft202012Validator(schema)
+    error = jsonschema.exceptions.best_match(validator.iter_errors(data))
+    if error is None:
+        return None
+    where = _where(list(error.absolute_path))
+    if error.validator == "additionalProperties" and isinstance(error.instance, dict):
+        allowed = sorted(error.schema.get("properties", {}))
+        extra = sorted(str(k) for k in error.instance if k not in allowed)
+        valid = ", ".join(allowed) if allowed else "keys of the form jK"
+        return f"{where}: unknown key {extra[0]!r}; valid keys: {valid}"
+    hint = error.schema.get("description") if isinstance(error.schema, dict) else None
+    if hint is None and error.parent is not None and isinstance(error.parent.schema, dict):
+        hint = error.parent.schema.get("description")
+    valid = f"; valid: {hint}" if hint else ""
+    return f"{where}: {shorten(error.message, 300)}{valid}"

@@ -7,6 +7,7 @@ import importlib
 import os
 import pkgutil
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
@@ -133,9 +134,29 @@ def _console(command: str) -> Console:
     return Console(stderr=False)
 
 
+def _warning_line(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    line: str | None = None,
+) -> str:
+    """A deprecated form of an input file, in one line; other warnings as Python shows them."""
+    from planhrc.errors import DeprecatedInputWarning, shorten
+
+    if issubclass(category, DeprecatedInputWarning):
+        return shorten(f"planhrc: warning: {message}") + "\n"
+    return _python_warning(message, category, filename, lineno, line)
+
+
+_python_warning = warnings.formatwarning
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point: every bad input ends in one line on stderr and exit code 2."""
     from planhrc.cli.guard import run_guarded
+
+    warnings.formatwarning = _warning_line
 
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv  # accepted anywhere on the line, not only before the subcommand

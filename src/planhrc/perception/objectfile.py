@@ -1,17 +1,17 @@
-"""The object-description file (YAML or JSON) that ``planhrc perceive --object`` reads.
+"""The object file (YAML or JSON) that ``planhrc perceive --object`` reads.
 
-links: 5                  # a count, or a list of {length, width, marker}
-length: 0.155             # metres, default for every link (the paper's wooden object)
-width: 0.03
-markers: [0, 1, 2, 3, 4]  # optional: marker id of l1..ln (default k−1)
-orientations: 8           # |O| (uniform, resolution 360/|O|), or a list of angles
-circular: true            # only for an explicit list (default: a full ring or not)
-anchored: false
-limits: {j2: "-90:90"}    # optional joint limits, LO:HI in degrees
-max_fold: 120             # optional (SPEC §8): |θr_k| limit, or {j3: 90}; no joint folds flat
-table: [[-0.5, -0.4], [0.5, -0.4], [0.5, 0.4], [-0.5, 0.4]]   # optional outline, metres
-obstacles: [{name: box, points: [[0.1, 0.1], [0.2, 0.1], [0.2, 0.2]]}]  # optional polygons
-ignore_collisions: false  # true: the paper's abstract model (no geometry)
+It holds a scenario's ``object:`` section (``planhrc.model.objectspec``: links, length, width,
+markers, orientations, circular, anchored, limits, max_fold, base), and optionally the
+scenario's physical keys ``table``, ``obstacles`` and ``ignore_collisions``
+(``planhrc.model.geometry_spec``)::
+
+    links: 5
+    orientations: 8           # |O|, or a list of angles
+    length: 0.155
+    width: 0.03
+    table: [[-0.5, -0.4], [0.5, -0.4], [0.5, 0.4], [-0.5, 0.4]]   # optional outline, metres
+    obstacles: [{name: box, points: [[0.1, 0.1], [0.2, 0.1], [0.2, 0.2]]}]  # optional polygons
+    ignore_collisions: false  # true: the paper's abstract model (no geometry)
 """
 
 from __future__ import annotations
@@ -22,22 +22,19 @@ from typing import Any
 
 from planhrc.errors import InvalidValueError, shorten
 from planhrc.files import read_input_text
-from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH, ArticulatedObject, Link
+from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.geometry import Geometry
 from planhrc.model.geometry_spec import GEOMETRY_KEYS, geometry_of
-from planhrc.model.orientations import JointLimits, OrientationSet
-from planhrc.yamlinput import YAMLInputError, check_numbers, load_yaml
+from planhrc.model.objectspec import OBJECT_KEYS, OBJECT_SCHEMA, base_of, object_of
+from planhrc.yamlinput import YAMLInputError, check_numbers, load_yaml, schema_problem
 
-KEYS = {
-    "links",
-    "length",
-    "width",
-    "markers",
-    "orientations",
-    "circular",
-    "anchored",
-    "limits",
-    *GEOMETRY_KEYS,
+KEYS = (*OBJECT_KEYS, *(k for k in GEOMETRY_KEYS if k not in OBJECT_KEYS))
+
+#: The file's JSON schema: the object section's, and the physical keys (``geometry_of`` checks
+#: those, with the same messages as for a scenario file).
+SCHEMA: dict[str, Any] = {
+    **OBJECT_SCHEMA,
+    "properties": {**OBJECT_SCHEMA["properties"], **{k: {} for k in GEOMETRY_KEYS}},
 }
 
 
@@ -58,65 +55,26 @@ def load_object_geometry(path: Path) -> tuple[ArticulatedObject, Geometry | None
             raise InvalidValueError(str(exc)) from None
         raise InvalidValueError(f"{path}: not valid JSON: {shorten(str(exc), 200)}") from None
     if not isinstance(data, dict):
-        raise InvalidValueError(f"{path}: the object file must be a mapping of {sorted(KEYS)}")
+        raise InvalidValueError(f"{path}: the object file must be a mapping of {', '.join(KEYS)}")
+    problem = schema_problem(SCHEMA, data)
+    if problem is not None:
+        raise InvalidValueError(f"{path}: {problem}")
+    obj = _object(data, str(path))
     try:
-        obj = object_from_dict(data)
-        return obj, geometry_of(data, obj)
+        return obj, geometry_of(data, obj, base_of(data) or (0.0, 0.0))
     except InvalidValueError as exc:
         raise InvalidValueError(f"{path}: {exc}") from None
 
 
 def object_from_dict(data: dict[str, Any]) -> ArticulatedObject:
     """Build the object a description mapping describes (see the module docstring)."""
-    unknown = set(data) - KEYS
+    return _object(data, "")
+
+
+def _object(data: dict[str, Any], src: str) -> ArticulatedObject:
+    """The object of the file's object keys; the physical keys are left to ``geometry_of``."""
+    unknown = sorted(str(k) for k in data if k not in KEYS)
     if unknown:
-        raise InvalidValueError(f"unknown keys {sorted(unknown)}; known: {sorted(KEYS)}")
-    if "links" not in data or "orientations" not in data:
-        raise InvalidValueError("an object needs 'links' and 'orientations'")
-    length = float(data.get("length", DEFAULT_LENGTH))
-    width = float(data.get("width", DEFAULT_WIDTH))
-    spec = data["links"]
-    if isinstance(spec, int) and not isinstance(spec, bool):
-        markers = data.get("markers", list(range(spec)))
-        if not isinstance(markers, list) or len(markers) != spec:
-            raise InvalidValueError(f"'markers' must list {spec} marker ids, one per link")
-        links = tuple(Link(length, width, int(m)) for m in markers)
-    elif isinstance(spec, list) and spec:
-        links = tuple(_link(item, k, length, width) for k, item in enumerate(spec))
-    else:
-        raise InvalidValueError("'links' must be a positive count or a list of links")
-    orient = data["orientations"]
-    if isinstance(orient, int) and not isinstance(orient, bool):
-        o = OrientationSet.uniform(orient)
-    elif isinstance(orient, list):
-        circular = data.get("circular")
-        o = OrientationSet.from_angles(orient, None if circular is None else bool(circular))
-    else:
-        raise InvalidValueError("'orientations' must be |O| or a list of angles")
-    anchored = bool(data.get("anchored", False))
-    return ArticulatedObject(links, o, anchored, _limits(data.get("limits") or {}, len(links)))
-
-
-def _link(item: Any, k: int, length: float, width: float) -> Link:
-    if not isinstance(item, dict) or set(item) - {"length", "width", "marker"}:
-        raise InvalidValueError(f"link l{k + 1} must be a mapping of length, width, marker")
-    return Link(
-        float(item.get("length", length)),
-        float(item.get("width", width)),
-        int(item.get("marker", k)),
-    )
-
-
-def _limits(spec: Any, n: int) -> tuple[JointLimits | None, ...]:
-    if not isinstance(spec, dict):
-        raise InvalidValueError("'limits' must map joints to LO:HI, e.g. {j2: '-90:90'}")
-    out: list[JointLimits | None] = [None] * n
-    for joint, text in spec.items():
-        try:
-            k = int(str(joint).lstrip("jJ"))
-        except ValueError:
-            raise InvalidValueError(f"limits: {joint!r} is not a joint jK") from None
-        if not 1 <= k <= n:
-            raise InvalidValueError(f"limits: joint j{k} is not in j1..j{n}")
-        out[k - 1] = JointLimits.parse(str(text))
-    return tuple(out) if any(out) else ()
+        where = f"{src}: " if src else ""
+        raise InvalidValueError(f"{where}{unknown[0]}: unknown key; valid keys: {', '.join(KEYS)}")
+    return object_of({k: v for k, v in data.items() if k in OBJECT_KEYS}, src)

@@ -7,29 +7,27 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import jsonschema
 import yaml
 
-from planhrc.errors import InvalidValueError, PlanhrcError, shorten
+from planhrc.errors import InvalidValueError, PlanhrcError
 from planhrc.files import read_input_text
-from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH, ArticulatedObject
+from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.geometry import Geometry
 from planhrc.model.geometry_spec import (
     ANCHORED_UPSTREAM,
-    MAX_FOLD_SCHEMA,
     OBSTACLES_SCHEMA,
     POLYGON_SCHEMA,
     centred_base,
     geometry_of,
 )
-from planhrc.model.orientations import JointLimits, OrientationSet
+from planhrc.model.objectspec import OBJECT_SCHEMA, base_of, object_of
 from planhrc.model.rotation import MotionModel
 from planhrc.model.task import Formulation, PlanningTask
 from planhrc.sim.human import Act, Intervention, OperatorSettings, Trigger
 from planhrc.sim.perceiver import PerceptionNoise
 from planhrc.sim.robot import Durations, Fault, FaultKind, FaultRates
-from planhrc.yamlinput import YAMLInputError, check_numbers, load_yaml
+from planhrc.yamlinput import YAMLInputError, check_numbers, load_yaml, schema_problem
 
 #: The planner's default budget per decision: the feasible search returns its best plan by then.
 PLAN_BUDGET_S = 5.0
@@ -88,24 +86,7 @@ SCHEMA: dict[str, Any] = _obj(
         "name": {"type": "string"},
         "description": {"type": "string"},
         "seed": {"type": "integer", "minimum": 0, "maximum": 2**32 - 1},
-        "object": _obj(
-            {
-                "links": {"type": "integer", "minimum": 1, "maximum": 64},
-                "length": _POS,
-                "width": _POS,
-                "anchored": {"type": "boolean"},
-                "orientations": {"type": "integer", "minimum": 3, "maximum": 360},
-                "angles": _ANGLES,
-                "limits": {
-                    "type": "object",
-                    "patternProperties": {"^j[0-9]+$": {"type": "string"}},
-                    "additionalProperties": False,
-                },
-                "base": {"type": "array", "items": _NUM, "minItems": 2, "maxItems": 2},
-                "max_fold": MAX_FOLD_SCHEMA,
-            },
-            ("links",),
-        ),
+        "object": OBJECT_SCHEMA,
         "ignore_collisions": {"type": "boolean"},
         "table": POLYGON_SCHEMA,
         "obstacles": OBSTACLES_SCHEMA,
@@ -221,37 +202,20 @@ class Scenario:
         return self.base if self.base is not None else centred_base(self.task.object)
 
 
-def _key(path: Any) -> str:
-    out = ""
-    for p in path:
-        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
-    return out or "(top level)"
-
-
 def schema_error(data: Any) -> str | None:
     """The first schema violation as ``key: what is wrong; what is valid``, or None."""
-    validator = jsonschema.Draft202012Validator(SCHEMA)
-    error = jsonschema.exceptions.best_match(validator.iter_errors(data))
-    if error is None:
-        return None
-    where = _key(error.absolute_path)
-    if error.validator == "additionalProperties" and isinstance(error.instance, dict):
-        allowed = sorted(error.schema.get("properties", {}))
-        extra = sorted(k for k in error.instance if k not in allowed)
-        valid = ", ".join(allowed) if allowed else "keys of the form jK"
-        return f"{where}: unknown key {extra[0]!r}; valid keys: {valid}"
-    return f"{where}: {shorten(error.message, 300)}"
+    return schema_problem(SCHEMA, data)
 
 
 def _build(d: dict[str, Any], src: str) -> Scenario:
     o = d["object"]
-    if ("orientations" in o) == ("angles" in o):
-        raise ScenarioError(
-            f"{src}: object: give exactly one of 'orientations' (a count) or 'angles'"
-        )
-    where = "object"
     try:
-        obj = _object(o)
+        obj = object_of(o, src, "object")
+        base = base_of(o, src, "object")
+    except InvalidValueError as exc:  # the message names the file and the key
+        raise ScenarioError(str(exc)) from None
+    where = "frame"
+    try:
         frame = Frame(d.get("frame", "relative"))
         where = "initial"
         init = Configuration.from_angles(obj, frame, d["initial"])
@@ -260,8 +224,7 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
         where = "upstream"
         if obj.anchored and d.get("upstream", False) and not d.get("ignore_collisions", False):
             raise ScenarioError(ANCHORED_UPSTREAM)
-        base = o.get("base")
-        start = (float(base[0]), float(base[1])) if base else centred_base(obj)
+        start = base or centred_base(obj)
         geometry = _geometry(d, obj, start, src)
         where = "formulation"
         task = PlanningTask(
@@ -302,7 +265,7 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
         planner=d.get("planner", "builtin"),
         timeout_s=d.get("timeout_s", PLAN_BUDGET_S),
         validate=d.get("validate", True),
-        base=(float(base[0]), float(base[1])) if base else None,
+        base=base,
         durations=Durations(**r.get("durations", {})),
         faults=faults,
         fault_rates=FaultRates(**r.get("random_faults", {})),
@@ -326,32 +289,6 @@ def _geometry(
         return geometry_of(spec, obj, base)
     except InvalidValueError as exc:  # the message names the key
         raise ScenarioError(f"{src}: {exc}") from None
-
-
-def _object(o: dict[str, Any]) -> ArticulatedObject:
-    """The scenario's ``object`` section (already schema-checked) as an articulated object."""
-    orient = (
-        OrientationSet.uniform(o["orientations"])
-        if "orientations" in o
-        else OrientationSet.from_angles(o["angles"])
-    )
-    n = o["links"]
-    limits: list[JointLimits | None] | None = None
-    if "limits" in o:
-        limits = [None] * n
-        for name, text in o["limits"].items():
-            k = int(name[1:])
-            if not 1 <= k <= n:
-                raise ScenarioError(f"joint {name} is not in j1..j{n}")
-            limits[k - 1] = JointLimits.parse(text)
-    return ArticulatedObject.chain(
-        n,
-        orient,
-        anchored=o.get("anchored", False),
-        limits=limits,
-        length=o.get("length", DEFAULT_LENGTH),
-        width=o.get("width", DEFAULT_WIDTH),
-    )
 
 
 def _intervention(iv: dict[str, Any], i: int, n: int) -> Intervention:
