@@ -178,3 +178,26 @@ def test_tracking_can_be_switched_off() -> None:
         assert perceiver.last is not None and not perceiver.last.tracked
     with pytest.raises(ValueError, match="full_every"):
         CameraPerceiver(PAPER, _Frames(pose), full_every=0)
+
+
+def test_the_batched_marker_measure_is_the_single_one() -> None:
+    from planhrc.perception.convention import marker_axes, marker_axis, marker_size
+
+    rng = np.random.default_rng(1)
+    quads = np.stack(
+        [
+            marker_corners_jittered(rng, float(a))
+            for a in rng.uniform(0, 360, 12)  # any angle, slightly distorted
+        ]
+    )
+    angles, spreads, sides = marker_axes(quads)
+    for k, q in enumerate(quads):
+        a, s = marker_axis(q)
+        assert angles[k] == pytest.approx(a, abs=1e-9) and spreads[k] == pytest.approx(s, abs=1e-9)
+        assert sides[k] == pytest.approx(marker_size(q), abs=1e-12)
+
+
+def marker_corners_jittered(rng: np.random.Generator, angle: float) -> np.ndarray:  # type: ignore[type-arg]
+    from planhrc.perception.convention import marker_corners
+
+    return marker_corners((0.1, 0.2), angle, 0.03) + rng.normal(0, 0.0005, (4, 2))

@@ -157,11 +157,16 @@ class OrientationSet:
     def nearest(self, value: float) -> tuple[int, float]:
         """The index of the value of O nearest to a (continuous) angle and the distance in degrees."""
         best, best_d = 0, 360.0
-        for i, a in enumerate(self.angles):
-            d = abs(wrap180(value - float(a)))
+        for i, a in enumerate(self._degrees):
+            d = abs(wrap180(value - a))
             if d < best_d:
                 best, best_d = i, d
         return best, best_d
+
+    @cached_property
+    def _degrees(self) -> tuple[float, ...]:
+        """The angles as floats (``nearest`` runs for every link of every camera frame)."""
+        return tuple(float(a) for a in self.angles)
 
     def angle(self, index: int) -> Fraction:
         """The angle at a position of O."""

@@ -17,8 +17,7 @@ from planhrc.perception.convention import (
     DEFAULT_CONVENTION,
     Homography,
     MarkerConvention,
-    marker_axis,
-    marker_size,
+    marker_axes,
 )
 from planhrc.perception.detect import MarkerDetector, MarkerObservation, calibrate_homography
 from planhrc.perception.tracking import predict, track
@@ -128,6 +127,13 @@ class SceneReader:
             by_id.setdefault(m.marker_id, []).append(m)
         measured: list[float | None] = []
         own: list[LinkIssue] = []
+        once = [
+            by_id[link.marker_id][0].corners
+            for link in obj.links
+            if len(by_id.get(link.marker_id, [])) == 1
+        ]  # every marker seen once, measured in one batch
+        axes = marker_axes(hom.to_table(np.concatenate(once)).reshape(-1, 4, 2)) if once else None
+        row = 0
         for k, link in enumerate(obj.links, start=1):
             seen = by_id.get(link.marker_id, [])
             if len(seen) > 1:
@@ -137,8 +143,9 @@ class SceneReader:
             if not seen:
                 measured.append(None)
                 continue
-            corners = hom.to_table(seen[0].corners)
-            angle, spread = marker_axis(corners)
+            assert axes is not None  # this link's marker is one of ``once``
+            angle, spread, side = (float(v[row]) for v in axes)
+            row += 1
             measured.append(angle)
             if spread > self.max_spread_deg:
                 own.append(
@@ -148,7 +155,7 @@ class SceneReader:
                     )
                 )
             if hom.metric:
-                side, expected = marker_size(corners), self.convention.marker_side(link.width)
+                expected = self.convention.marker_side(link.width)
                 if not 0.75 <= side / expected <= 1.33:
                     own.append(
                         LinkIssue(

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import numpy.typing as npt
@@ -159,7 +160,14 @@ class Homography:
 
     def to_table(self, points: npt.ArrayLike) -> FloatArray:
         """Pixels (N×2) to table points (N×2)."""
-        return _apply(np.linalg.inv(self.array()).astype(np.float64), points)
+        return _apply(self._inverse, points)
+
+    @cached_property
+    def _inverse(self) -> FloatArray:
+        """The inverse matrix, computed once (every marker of every frame goes through it)."""
+        inverse = np.linalg.inv(self.array()).astype(np.float64)
+        inverse.setflags(write=False)
+        return inverse
 
     def as_list(self) -> list[list[float]]:
         """Row-major nested lists, for JSON."""
@@ -194,6 +202,24 @@ def marker_axis(corners: FloatArray) -> tuple[float, float]:
     angle = math.degrees(math.atan2(mean[1], mean[0])) % 360.0
     spread = max(abs(wrap180(math.degrees(math.atan2(u[1], u[0])) - angle)) for u in units)
     return angle, spread
+
+
+def marker_axes(corners: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``marker_axis`` and ``marker_size`` of M quads at once (M×4×2): angles, spreads, sides."""
+    tl, tr, br, bl = (corners[:, i] for i in range(4))
+    edges = np.stack([tr - tl, br - bl, _left_all(bl - tl), _left_all(br - tr)], axis=1)  # M×4×2
+    units = edges / np.maximum(np.hypot(edges[..., 0], edges[..., 1]), 1e-12)[..., None]
+    mean = units.sum(axis=1)
+    angle = np.degrees(np.arctan2(mean[:, 1], mean[:, 0])) % 360.0
+    each = np.degrees(np.arctan2(units[..., 1], units[..., 0]))
+    spread = np.abs((each - angle[:, None] + 180.0) % 360.0 - 180.0).max(axis=1)
+    sides = corners[:, [1, 2, 3, 0]] - corners
+    return angle, spread, np.hypot(sides[..., 0], sides[..., 1]).mean(axis=1)
+
+
+def _left_all(v: FloatArray) -> FloatArray:
+    """Each row of v (M×2) turned by +90°."""
+    return np.stack([-v[:, 1], v[:, 0]], axis=1)
 
 
 def marker_size(corners: FloatArray) -> float:

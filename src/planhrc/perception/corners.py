@@ -79,12 +79,14 @@ def fit_corners(
 
 def sample(grey: npt.NDArray[np.uint8], points: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]:
     """Bilinear grey levels at M groups of points (M×K×2; edge pixels replicated outside the
-    image), converting to float only the pixels around each group."""
-    h, w = grey.shape
+    image), converting to float only the pixels around each group. A BGR image is converted to
+    grey around each group only (the same values as converting it whole)."""
+    h, w = grey.shape[:2]
     out = np.zeros(points.shape[:-1], dtype=np.float32)
     if np.isfinite(points).all():
         some = np.ones(len(points), dtype=bool)
-        lo, hi = points.min(axis=1), points.max(axis=1)  # M×2
+        by_axis = np.ascontiguousarray(points.transpose(0, 2, 1))  # M×2×K: fast reductions
+        lo, hi = by_axis.min(axis=2), by_axis.max(axis=2)  # M×2
     else:
         xs, ys = points[..., 0], points[..., 1]
         finite = np.isfinite(xs) & np.isfinite(ys)
@@ -101,7 +103,10 @@ def sample(grey: npt.NDArray[np.uint8], points: npt.NDArray[np.float32]) -> npt.
         if not some[k]:
             continue
         x0, y0, x1, y1 = int(x0s[k]), int(y0s[k]), int(x1s[k]), int(y1s[k])
-        crop = grey[y0:y1, x0:x1].astype(np.float32)
+        region = grey[y0:y1, x0:x1]
+        if region.ndim == 3:
+            region = np.asarray(cv2.cvtColor(region, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
+        crop = region.astype(np.float32)
         values = cv2.remap(
             crop,
             (group[:, 0] - np.float32(x0)).reshape(1, -1),

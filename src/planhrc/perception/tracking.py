@@ -21,7 +21,7 @@ import numpy.typing as npt
 
 from planhrc.perception.convention import FloatArray, Homography
 from planhrc.perception.corners import fit_corners, sample
-from planhrc.perception.detect import MarkerObservation, to_grey
+from planhrc.perception.detect import MarkerObservation
 
 #: Where each cell is read, in cells from its centre (a 3×3 pattern, averaged).
 _SPOTS = (-0.25, 0.0, 0.25)
@@ -60,12 +60,11 @@ def track(
     """The predicted markers found again in this frame (fitted corners), the others left out."""
     if not predicted:
         return []
-    grey = to_grey(image)
     cells = int(marker_code(dictionary, predicted[0].marker_id).shape[0])
     quads = np.stack([m.corners for m in predicted]).astype(np.float64)
-    fitted, ok = fit_corners(grey, quads, cells)
+    fitted, ok = fit_corners(image, quads, cells)  # BGR is made grey around each marker only
     codes = np.stack([marker_code(dictionary, m.marker_id) for m in predicted])
-    ok &= _code_matches(grey, fitted, codes)
+    ok &= _code_matches(image, fitted, codes)
     return [
         MarkerObservation(m.marker_id, fitted[k]) for k, m in enumerate(predicted) if bool(ok[k])
     ]
