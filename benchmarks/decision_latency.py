@@ -7,6 +7,7 @@ every frame grab and subtracted through the monitor's injected timer). Prints on
 workload and the machine; exits 1 when a target is missed.
 
     .venv/bin/python benchmarks/decision_latency.py [--episodes 3] [--median-ms 10 --p95-ms 50]
+        [--clock wall|cpu]
 """
 
 from __future__ import annotations
@@ -46,18 +47,24 @@ human:
 """
 
 
+#: The clocks a decision can be timed with: wall time, or this process's CPU time (all its
+#: threads), which another job on a shared machine does not inflate as much.
+CLOCKS: dict[str, Callable[[], float]] = {"wall": time.perf_counter, "cpu": time.process_time}
+
+
 class TimedFrames:
     """A frame source that adds the time spent rendering each frame to a running total."""
 
-    def __init__(self, inner: FrameSource) -> None:
+    def __init__(self, inner: FrameSource, clock: Callable[[], float] = time.perf_counter) -> None:
         self.inner = inner
+        self.clock = clock
         self.render_s = 0.0
 
     def grab(self) -> Frame:
         """The inner source's frame, timed."""
-        t0 = time.perf_counter()
+        t0 = self.clock()
         frame = self.inner.grab()
-        self.render_s += time.perf_counter() - t0
+        self.render_s += self.clock() - t0
         return frame
 
 
@@ -130,10 +137,10 @@ class Latency:
 
 def _timer(frames: TimedFrames) -> Callable[[], float]:
     """The monitor's clock with the rendering time taken out."""
-    return lambda: time.perf_counter() - frames.render_s
+    return lambda: frames.clock() - frames.render_s
 
 
-def measure(scenario: Scenario, episodes: int) -> Latency:
+def measure(scenario: Scenario, episodes: int, clock: str = "wall") -> Latency:
     """Run the episodes with the ontology and the camera; decision times without rendering."""
     ms: list[float] = []
     render = read = knowledge = 0.0
@@ -157,7 +164,7 @@ def measure(scenario: Scenario, episodes: int) -> Latency:
             raise SystemExit(
                 f"{scenario.name}: camera perception is unavailable ({episode.perceiver_label})"
             )
-        frames = TimedFrames(perceiver.frames)
+        frames = TimedFrames(perceiver.frames, CLOCKS[clock])
         perceiver.frames = frames
         reader = TimedReader(perceiver.reader)
         perceiver.reader = reader
@@ -170,7 +177,7 @@ def measure(scenario: Scenario, episodes: int) -> Latency:
         knowledge += timed_kb.spent_s
         kb.close()
     return Latency(
-        scenario.name,
+        f"{scenario.name} ({clock})",
         len(ms),
         statistics.median(ms),
         percentile(ms, 95),
@@ -201,14 +208,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=3)
     ap.add_argument("--median-ms", type=float, default=10.0)
     ap.add_argument("--p95-ms", type=float, default=50.0)
+    ap.add_argument("--clock", choices=sorted(CLOCKS), default="wall", help="what a decision costs")
     args = ap.parse_args(argv)
-    print(f"machine: {_machine()}")
+    print(f"machine: {_machine()}; load average {os.getloadavg()[0]:.2f} at the start")
     ok = True
     for scenario in (load_scenario("demo"), parse_scenario(LONG, "long-20x12")):
-        lat = measure(scenario, args.episodes)
+        lat = measure(scenario, args.episodes, args.clock)
         met = lat.median_ms <= args.median_ms and lat.p95_ms <= args.p95_ms
         ok &= met
         print(lat.describe() + ("" if met else "  <- target missed"))
+    print(f"load average {os.getloadavg()[0]:.2f} at the end")
     return 0 if ok else 1
 
 

@@ -37,3 +37,13 @@ def test_the_benchmark_times_ontology_and_camera_without_rendering() -> None:
     # the decision time holds the reading but not the rendering, which is measured apart
     assert lat.mean_ms >= lat.read_ms_per_decision
     assert "median" in lat.describe() and "p95" in lat.describe()
+
+
+def test_the_benchmark_can_count_cpu_time_instead() -> None:
+    bench = _module()
+    from planhrc.execution.scenario import load_scenario
+
+    lat = bench.measure(load_scenario("paper-fig14"), 1, "cpu")
+    assert lat.name == "paper-fig14 (cpu)" and lat.reached == 1
+    assert 0 < lat.median_ms <= lat.p95_ms <= lat.max_ms
+    assert lat.render_ms_per_decision > 0  # CPU time spent rendering, taken out

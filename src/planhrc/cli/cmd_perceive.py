@@ -261,6 +261,10 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
         ("median_ms", "{:.1f}"),
         ("p95_ms", "{:.1f}"),
         ("median_cpu_ms", "{:.1f}"),
+        ("followed_rate", "{:.2f}"),
+        ("followed_mean_err_deg", "{:.2f}"),
+        ("followed_max_err_deg", "{:.2f}"),
+        ("followed_median_cpu_ms", "{:.1f}"),
     ]
     table = Table(*(c for c, _ in cols))
     for r in rows:

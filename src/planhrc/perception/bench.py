@@ -104,19 +104,20 @@ class Result:
     hidden_frames: int = 0
     hidden_reported: int = 0
     silently_wrong: int = 0
+    followed: int = 0
     errors: list[float] = field(default_factory=list, repr=False)
     times_ms: list[float] = field(default_factory=list, repr=False)
     cpu_ms: list[float] = field(default_factory=list, repr=False)
     sides_px: list[float] = field(default_factory=list, repr=False)
+    followed_errors: list[float] = field(default_factory=list, repr=False)
+    followed_cpu_ms: list[float] = field(default_factory=list, repr=False)
 
     def row(self) -> dict[str, object]:
         """The summary row (rates, error statistics and time)."""
         errs = sorted(self.errors) or [math.nan]
-        d = {
-            k: v
-            for k, v in asdict(self).items()
-            if k not in ("errors", "times_ms", "cpu_ms", "sides_px")
-        }
+        lists = ("errors", "times_ms", "cpu_ms", "sides_px", "followed_errors", "followed_cpu_ms")
+        d = {k: v for k, v in asdict(self).items() if k not in lists}
+        followed = self.followed_errors or [math.nan]
         d.update(
             detection_rate=self.detected / self.visible if self.visible else math.nan,
             within_1deg_rate=self.within_1deg / self.visible if self.visible else math.nan,
@@ -128,6 +129,12 @@ class Result:
             mean_ms=statistics.fmean(self.times_ms),
             p95_ms=sorted(self.times_ms)[int(0.95 * (len(self.times_ms) - 1))],
             median_cpu_ms=statistics.median(self.cpu_ms),
+            followed_rate=self.followed / self.frames if self.frames else math.nan,
+            followed_mean_err_deg=statistics.fmean(followed),
+            followed_max_err_deg=max(followed),
+            followed_median_cpu_ms=(
+                statistics.median(self.followed_cpu_ms) if self.followed_cpu_ms else math.nan
+            ),
         )
         return d
 
@@ -154,7 +161,7 @@ def run_condition(cond: Condition, frames: int, seed: int) -> Result:
     conv = MarkerConvention()
     reader = SceneReader(obj, conv)
     res = Result(cond.sweep, cond.value, cond.links, frames)
-    for _ in range(frames):
+    for k in range(frames):
         pose = random_pose(obj, rng)
         pts = np.array(pose.joints())
         if cond.view == "table":
@@ -173,6 +180,20 @@ def run_condition(cond: Condition, frames: int, seed: int) -> Result:
         res.cpu_ms.append((time.process_time() - c0) * 1000)
         res.sides_px.extend(marker_size(m.corners) for m in reading.markers if m.marker_id < obj.n)
         _score(res, pose, reading.perception, frame.visibility)
+        # the same scene again, fresh noise (its own generator: the frames above do not change),
+        # read by following the markers of the first frame, as the loop's perceiver does
+        again = render(
+            Scene(pose, hand), camera, conv, cond.imaging, np.random.default_rng([seed, k])
+        )
+        c0 = time.process_time()
+        second = reader.read(again.image, 0.0, again.homography, near=reading)
+        if second.tracked:
+            res.followed_cpu_ms.append((time.process_time() - c0) * 1000)
+            res.followed += 1
+            measured = second.perception.measured
+            for truth, seen, vis in zip(pose.angles, measured, again.visibility, strict=True):
+                if seen is not None and vis >= 0.999:  # visible links, as for the first frame
+                    res.followed_errors.append(abs(wrap180(seen - truth)))
     return res
 
 
