@@ -41,7 +41,7 @@ def test_the_benchmark_times_ontology_and_camera_without_rendering() -> None:
 
 def test_the_benchmark_can_count_cpu_time_instead() -> None:
     bench = _module()
-    from planhrc.execution.scenario import load_scenario
+    from planhrc.sim.scenario import load_scenario
 
     lat = bench.measure(load_scenario("paper-fig14"), 1, "cpu")
     assert lat.name == "paper-fig14 (cpu)" and lat.reached == 1

@@ -8,10 +8,10 @@ from pathlib import Path
 import pytest
 
 from planhrc.errors import DeprecatedInputWarning, InvalidValueError
-from planhrc.execution.scenario import ScenarioError, load_scenario, parse_scenario
 from planhrc.model.objectspec import OBJECT_KEYS, base_of, object_of
 from planhrc.model.orientations import OrientationSet
 from planhrc.perception.objectfile import load_object, load_object_geometry
+from planhrc.sim.scenario import ScenarioError, load_scenario, parse_scenario
 
 REST = "initial: [0, 90, 90]\ngoal: [0, 0, 0]\n"
 
@@ -93,7 +93,7 @@ def test_old_joint_names_still_read_with_a_notice(tmp_path: Path) -> None:
 
 
 def test_every_shipped_scenario_is_in_the_new_form() -> None:
-    from planhrc.execution.scenario import shipped_scenarios
+    from planhrc.sim.scenario import shipped_scenarios
 
     with warnings.catch_warnings():
         warnings.simplefilter("error", DeprecatedInputWarning)
