@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import resource
 import statistics
 import sys
 import time
@@ -49,7 +50,13 @@ human:
 
 #: The clocks a decision can be timed with: wall time, or this process's CPU time (all its
 #: threads), which another job on a shared machine does not inflate as much.
-CLOCKS: dict[str, Callable[[], float]] = {"wall": time.perf_counter, "cpu": time.process_time}
+def _cpu_time() -> float:
+    """This process's CPU time and that of the children it waited for (VAL, the planners)."""
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + children.ru_utime + children.ru_stime
+
+
+CLOCKS: dict[str, Callable[[], float]] = {"wall": time.perf_counter, "cpu": _cpu_time}
 
 
 class TimedFrames:
@@ -71,25 +78,29 @@ class TimedFrames:
 class TimedReader:
     """A scene reader that adds the time spent reading each frame (ArUco and after) to a total."""
 
-    def __init__(self, inner: SceneReader) -> None:
+    def __init__(self, inner: SceneReader, clock: Callable[[], float] = time.perf_counter) -> None:
         self.inner = inner
+        self.clock = clock
         self.read_s = 0.0
 
     def read(
         self, image: Any, time_s: float = 0.0, homography: Any = None, near: Any = None
     ) -> Reading:
         """The inner reader's reading, timed."""
-        t0 = time.perf_counter()
+        t0 = self.clock()
         reading = self.inner.read(image, time_s, homography, near)
-        self.read_s += time.perf_counter() - t0
+        self.read_s += self.clock() - t0
         return reading
 
 
 class TimedKnowledge:
     """The ontology knowledge base, with the time spent in each of its calls added to a total."""
 
-    def __init__(self, inner: OntologyKnowledgeBase) -> None:
+    def __init__(
+        self, inner: OntologyKnowledgeBase, clock: Callable[[], float] = time.perf_counter
+    ) -> None:
         self.inner = inner
+        self.clock = clock
         self.spent_s = 0.0
 
     def __getattr__(self, name: str) -> Any:
@@ -98,11 +109,11 @@ class TimedKnowledge:
             return attr
 
         def timed(*args: Any, **kwargs: Any) -> Any:
-            t0 = time.perf_counter()
+            t0 = self.clock()
             try:
                 return attr(*args, **kwargs)
             finally:
-                self.spent_s += time.perf_counter() - t0
+                self.spent_s += self.clock() - t0
 
         return timed
 
@@ -153,7 +164,7 @@ def measure(scenario: Scenario, episodes: int, clock: str = "wall") -> Latency:
             motion=task.moves,
             ignore_collisions=task.geometry is None,
         )
-        timed_kb = TimedKnowledge(kb)
+        timed_kb = TimedKnowledge(kb, CLOCKS[clock])
         episode = build_episode(
             scenario,
             knowledge=timed_kb,
@@ -166,7 +177,7 @@ def measure(scenario: Scenario, episodes: int, clock: str = "wall") -> Latency:
             )
         frames = TimedFrames(perceiver.frames, CLOCKS[clock])
         perceiver.frames = frames
-        reader = TimedReader(perceiver.reader)
+        reader = TimedReader(perceiver.reader, CLOCKS[clock])
         perceiver.reader = reader
         episode.monitor.timer = _timer(frames)
         summary = episode.run()
