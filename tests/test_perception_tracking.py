@@ -201,3 +201,60 @@ def marker_corners_jittered(rng: np.random.Generator, angle: float) -> np.ndarra
     from planhrc.perception.convention import marker_corners
 
     return marker_corners((0.1, 0.2), angle, 0.03) + rng.normal(0, 0.0005, (4, 2))
+
+
+def _turn_case(after: list[float]) -> tuple[SceneReader, object, object, Camera]:
+    before = ObjectPose.of(Configuration.from_angles(PAPER, Frame.RELATIVE, [0, 45, 45, 315, 90]))
+    absolute = np.cumsum(after) % 360.0  # relative degrees to each link's absolute angle
+    pose = ObjectPose(PAPER, before.base, tuple(float(a) for a in absolute))
+    camera = Camera.framing(before, margin=0.25)
+    reader = SceneReader(PAPER)
+    first = reader.read(render(Scene(before), camera).image, 0.0, camera.homography)
+    assert first.perception.certain
+    return reader, first, render(Scene(pose), camera), camera
+
+
+@pytest.mark.parametrize(
+    "after",
+    [
+        [0, 45, 90, 315, 90],  # j3 turned +45: l3..l5 moved together (a downstream rotation)
+        [0, 45, 45, 225, 90],  # j4 turned -90 (two steps merged)
+        [0, 90, 45, 315, 90],  # j2 turned +45: l2..l5 moved
+    ],
+)
+def test_links_turned_about_one_joint_are_found_where_the_turn_puts_them(
+    after: list[int], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    reader, first, frame, camera = _turn_case(after)
+
+    def refuse(*args: object) -> None:
+        raise AssertionError("no search of the frame should be needed")
+
+    monkeypatch.setattr(reader.detector, "locate", refuse)
+    monkeypatch.setattr(reader.detector, "detect", refuse)
+    reading = reader.read(frame.image, 1.0, camera.homography, near=first)  # type: ignore[arg-type]
+    assert reading.tracked and reading.perception.certain
+    want = Configuration.from_angles(PAPER, Frame.RELATIVE, after)
+    assert reading.perception.configuration == want.to(Frame.ABSOLUTE)
+
+
+def test_other_changes_are_searched_for_not_guessed() -> None:
+    from planhrc.perception.tracking import turned
+
+    for after in ([0, 45, 45, 330, 90], [0, 90, 45, 315, 135]):  # 15° off O; two joints turned
+        reader, first, frame, camera = _turn_case(after)
+        found = {m.marker_id for m in track(frame.image, first.markers, "DICT_4X4_50")}  # type: ignore[attr-defined]
+        lost = {k for k in range(1, 6) if k - 1 not in found}
+        assert lost
+        got = turned(frame.image, PAPER, first, camera.homography, lost, "DICT_4X4_50")  # type: ignore[arg-type]
+        whole = {m.marker_id: m.corners for m in reader.read(frame.image).markers}  # type: ignore[attr-defined]
+        if after[3] == 330:
+            assert got == []  # 15° is no step of O: nothing is where a turn would put it
+        else:
+            assert {m.marker_id for m in got} == {1, 2, 3}  # l2..l4 turned with j2; l5 did not
+        for m in got:  # whatever is returned was found where it is
+            assert np.abs(m.corners - whole[m.marker_id]).max() < 0.5
+        p = reader.read(frame.image, 1.0, camera.homography, near=first).perception  # type: ignore[arg-type]
+        assert p.configuration is None or p.configuration.indices == tuple(
+            O8.nearest(a)[0] for a in np.cumsum(after) % 360.0
+        )

@@ -20,7 +20,7 @@ from planhrc.perception.convention import (
     marker_axes,
 )
 from planhrc.perception.detect import MarkerDetector, MarkerObservation, calibrate_homography
-from planhrc.perception.tracking import predict, track
+from planhrc.perception.tracking import predict, track, turned
 
 
 @dataclass(frozen=True)
@@ -75,9 +75,11 @@ class SceneReader:
         """Detect, measure and quantize; ``homography`` overrides the reader's for this frame.
 
         ``near``: an earlier reading. When it found every marker this frame needs, they are
-        followed from there (``tracking.track``); those not found again are looked for in a
-        half-size copy of the frame and fitted at full size; when any is still missing (or
-        the half-size copy shows one twice), the whole frame is read, as without ``near``.
+        followed from there (``tracking.track``); when the links on one side of a joint are
+        not found again, they are looked for where a turn of that joint by whole steps of O
+        puts them (``tracking.turned``); what is still missing is looked for in a half-size
+        copy of the frame and fitted at full size; when any is still missing (or the half-size
+        copy shows one twice), the whole frame is read, as without ``near``.
         """
         given = homography or self.homography
         calibrate = given is None
@@ -87,8 +89,16 @@ class SceneReader:
                 [m for m in near.markers if m.marker_id in wanted], near.homography, given
             )
             markers = track(image, guess, self.convention.dictionary)
+            hom_now = given or calibrate_homography(markers, self.convention)
+            if not self._complete(markers, calibrate) and hom_now is not None:
+                # the links on one side of a joint turned together: try the turns of O
+                found = {m.marker_id for m in markers}
+                gone = {k for k, i in enumerate(self._links, start=1) if i not in found}
+                markers += turned(
+                    image, self.object, near, hom_now, gone, self.convention.dictionary
+                )
             if not self._complete(markers, calibrate):
-                # some moved: find them in a half-size copy, then fit them at full size
+                # some moved otherwise: find them in a half-size copy, fit them at full size
                 found = {m.marker_id for m in markers}
                 located = self.detector.locate(image)
                 seen = [m.marker_id for m in located]

@@ -14,14 +14,19 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
 import numpy.typing as npt
 
+from planhrc.model.articulated import ArticulatedObject
 from planhrc.perception.convention import FloatArray, Homography
 from planhrc.perception.corners import fit_corners, sample
 from planhrc.perception.detect import MarkerObservation
+
+if TYPE_CHECKING:
+    from planhrc.perception.analysis import Reading
 
 #: Where each cell is read, in cells from its centre (a 3×3 pattern, averaged).
 _SPOTS = (-0.25, 0.0, 0.25)
@@ -133,3 +138,59 @@ def _code_matches(
     bits = grid > ((white + black) / 2)[:, None, None]
     matches = (white - black >= MIN_CONTRAST) & (bits == codes).all(axis=(1, 2))
     return np.asarray(usable & matches)
+
+
+def turned(
+    image: npt.NDArray[np.uint8],
+    obj: ArticulatedObject,
+    before: Reading,
+    hom: Homography,
+    lost: set[int],
+    dictionary: str,
+) -> list[MarkerObservation]:
+    """The lost links' markers, when they turned together about one joint (a rotation of the
+    plan, or a human's) by a whole number of steps of O: found by trying each turn on the
+    marker next to the joint, then fitting all of them where that turn puts them.
+
+    ``lost``: link indices (1-based) not found again; they must be the links on one side of a
+    joint (every link from some lk on, or every link up to some lk). Returns [] when they are
+    not, when O is not i·360/|O|, or when not exactly one turn fits.
+    """
+    n, o = obj.n, obj.orientations
+    was = before.homography
+    if not lost or was is None or not o.is_group or not was.metric:
+        return []
+    first, last = min(lost), max(lost)
+    if len(lost) != last - first + 1 or (first != 1 and last != n) or len(lost) == n:
+        return []
+    downstream = last == n  # the links from lk on turned about jk; else those up to lk
+    anchor = first if downstream else last  # the lost link next to the joint
+    by_id = {m.marker_id: m for m in before.markers}
+    angle = before.perception.measured[anchor - 1]
+    link = obj.links[anchor - 1]
+    if angle is None or link.marker_id not in by_id:
+        return []
+    centre = was.to_table(by_id[link.marker_id].corners).mean(axis=0)
+    t = np.radians(angle)
+    along = np.array([np.cos(t), np.sin(t)]) * link.length / 2
+    pivot = centre - along if downstream else centre + along
+    step = 360.0 / o.size
+    turns = [s * k * step for k in range(1, o.size // 2 + 1) for s in (1, -1)][: o.size - 1]
+
+    def moved(marker_id: int, degrees: float) -> MarkerObservation:
+        r = np.radians(degrees)
+        rot = np.array([[np.cos(r), -np.sin(r)], [np.sin(r), np.cos(r)]])
+        table = (was.to_table(by_id[marker_id].corners) - pivot) @ rot.T + pivot
+        return MarkerObservation(marker_id, hom.to_image(table))
+
+    # read the code where each turn puts the marker next to the joint (cheap: no edge fit)
+    tries = np.stack([moved(link.marker_id, d).corners for d in turns])
+    code = marker_code(dictionary, link.marker_id)
+    ok = _code_matches(image, tries, np.broadcast_to(code, (len(turns), *code.shape)))
+    fits = [d for d, hit in zip(turns, ok, strict=True) if hit]
+    if len(fits) != 1:
+        return []
+    ids = [obj.links[k - 1].marker_id for k in sorted(lost)]
+    if any(i not in by_id for i in ids):
+        return []
+    return track(image, [moved(i, fits[0]) for i in ids], dictionary)
