@@ -20,10 +20,10 @@ CAMERA_LIKE = Imaging(noise=3.0, blur=0.6, light=0.2)
 class CameraPerceiver:
     """Grabs ``burst`` frames per call, reads each, and reports what ``agreement`` frames agree on.
 
-    A frame is searched around the markers of the frame before it (``SceneReader.read(near=)``),
-    and read whole when a marker is not found there, when the frame before it missed one, and
-    at least every ``full_every`` frames (a marker id shown twice is then noticed); ``track=False``
-    reads every frame whole.
+    Each frame follows the markers of the frame before it (``SceneReader.read(near=...)``); it
+    is read whole when a marker cannot be found that way, when the frame before it missed one,
+    and at least every ``full_every`` frames (so that a marker id shown twice is noticed);
+    ``track=False`` reads every frame whole. The agreement rule is the same either way.
     """
 
     def __init__(
