@@ -7,7 +7,7 @@ every frame grab and subtracted through the monitor's injected timer). Prints on
 workload and the machine; exits 1 when a target is missed.
 
     .venv/bin/python benchmarks/decision_latency.py [--episodes 3] [--median-ms 10 --p95-ms 50]
-        [--clock wall|cpu]
+        [--clock wall|cpu] [--opencv-threads 1]
 """
 
 from __future__ import annotations
@@ -220,7 +220,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--median-ms", type=float, default=10.0)
     ap.add_argument("--p95-ms", type=float, default=50.0)
     ap.add_argument("--clock", choices=sorted(CLOCKS), default="wall", help="what a decision costs")
+    ap.add_argument(
+        "--opencv-threads",
+        type=int,
+        default=None,
+        help="cv2.setNumThreads for the run (default: OpenCV's own choice)",
+    )
     args = ap.parse_args(argv)
+    if args.opencv_threads is not None:
+        import cv2
+
+        cv2.setNumThreads(args.opencv_threads)
     print(f"machine: {_machine()}; load average {os.getloadavg()[0]:.2f} at the start")
     ok = True
     for scenario in (load_scenario("demo"), parse_scenario(LONG, "long-20x12")):
