@@ -258,3 +258,27 @@ def test_other_changes_are_searched_for_not_guessed() -> None:
         assert p.configuration is None or p.configuration.indices == tuple(
             O8.nearest(a)[0] for a in np.cumsum(after) % 360.0
         )
+
+
+def test_the_loop_waits_when_a_followed_marker_is_covered() -> None:
+    from planhrc.app.episode import build_episode
+    from planhrc.execution.trace import DecisionKind
+    from planhrc.perception.render import Hand
+    from planhrc.sim.scenario import parse_scenario
+
+    text = (
+        "object: {links: 3, orientations: 4}\ninitial: [0, 90, 90]\ngoal: [0, 0, 0]\n"
+        "perception: {mode: camera}\n"
+    )
+    episode = build_episode(parse_scenario(text, "t.yaml"))
+    monitor, world = episode.monitor, episode.world
+    perceiver = monitor.perceiver
+    assert isinstance(perceiver, CameraPerceiver)
+    first = monitor.step()
+    assert first[-1].kind is DecisionKind.PLAN and perceiver.last is not None
+    assert perceiver.last.tracked  # the burst's last frame followed the first
+    frames = perceiver.frames
+    frames.scene = lambda: Scene(world.pose, Hand(world.pose.link_centres()[1], 0.0))  # type: ignore[attr-defined]
+    (d,) = monitor.step()
+    assert d.kind is DecisionKind.WAIT and "perception uncertain" in d.reason
+    assert "marker 1 not visible" in d.reason
