@@ -193,6 +193,11 @@ class Feasibility:
         self._obstacles = [r.array() for r in geometry.obstacles]
         self._table = geometry.table.array() if geometry.table is not None else None
 
+    @property
+    def fold_limits(self) -> tuple[float, ...]:
+        """Per joint j1..jn, the largest |θr_k| (degrees) a state may have (inf: no fold)."""
+        return tuple(float(f) for f in self._fold)
+
     # --- shapes ---------------------------------------------------------------------------
     def corners(
         self, angles_deg: Sequence[float] | Array, base: Sequence[float] | Array, shrink: float

@@ -1,12 +1,61 @@
-"""Plans found without search: other orders of the collision-ignoring optimum's steps, and the
-natural detour through the straight chain (straighten, turn, fold into the goal)."""
+"""Plans found without search: plans as long as the lower bound (the collision-ignoring optimum's
+steps, or each joint's way along its fold-cut line, in a few orders), and the natural detour
+through the straight chain (straighten, turn, fold into the goal)."""
 
 from __future__ import annotations
+
+from collections.abc import Iterator
 
 from planhrc.model.configuration import Frame
 from planhrc.model.rotation import Direction, MovingSide, Rotation
 from planhrc.model.task import PlanningTask
+from planhrc.planning.feasible.bound import Bound
 from planhrc.planning.feasible.space import Space, check_plan, check_plan_from
+
+
+def shortest_candidates(
+    task: PlanningTask, space: Space, bound: Bound, relaxed: tuple[Rotation, ...], lower: int
+) -> Iterator[tuple[Rotation, ...]]:
+    """Plans of exactly ``lower`` steps (so optimal when feasible), the DP's own plan excluded:
+    its steps in other orders, and the joints' ways along their lines in several orders."""
+    rel0 = task.initial_relative.indices
+    seen = {relaxed}
+    bases = [relaxed] if len(relaxed) == lower else []
+    line = line_plan(task, bound)
+    if line is not None and len(line) == lower:
+        bases.append(line)
+    for base in bases:
+        for order in (base, *reorderings(space, rel0, base)):
+            if order not in seen:
+                seen.add(order)
+                yield order
+
+
+def line_plan(task: PlanningTask, bound: Bound) -> tuple[Rotation, ...] | None:
+    """Each targeted joint along its fold-cut line to its target (downstream, j1 first), when
+    the goal is relative and every joint that must turn may turn downstream; else None."""
+    if bound.lines is None:
+        return None
+    rel = task.initial_relative.indices
+    steps: list[Rotation] = []
+    for joints, _target, group, table in bound.units:
+        if group or table is None:
+            return None
+        k = joints[0]
+        x = rel[k]
+        if table[x] > 0 and k + 1 not in task.moves.downstream:
+            return None
+        rng = task.object.ranges[k]
+        while table[x] > 0:
+            for sign in (1, -1):
+                y = rng.step(x, sign)
+                if y is not None and y in bound.lines[k][x] and table[y] == table[x] - 1:
+                    steps.append(Rotation(k + 1, Direction.of_sign(sign)))
+                    x = y
+                    break
+            else:
+                return None
+    return tuple(steps)
 
 
 def via_straight(task: PlanningTask, space: Space) -> tuple[Rotation, ...] | None:

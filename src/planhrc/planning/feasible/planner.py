@@ -10,11 +10,11 @@ from planhrc.model.geometry import Feasibility
 from planhrc.model.rotation import replay
 from planhrc.model.task import PlanningTask
 from planhrc.planning.exact import plan_exact
-from planhrc.planning.feasible.orders import reorderings, via_straight
+from planhrc.planning.feasible.orders import shortest_candidates, via_straight
 from planhrc.planning.feasible.search import astar, greedy
+from planhrc.planning.feasible.bound import Bound
 from planhrc.planning.feasible.space import (
     NODE_LIMIT,
-    Bound,
     FeasibleOutcome,
     SearchStatus,
     Space,
@@ -36,8 +36,8 @@ def plan_feasible(
         final = replay(task.initial, out.plan)[-1]
         if not task.goal.satisfied_by(final):
             raise AssertionError(f"feasible search returned a plan ending at {final.describe()}")
-        if out.status is SearchStatus.OPTIMAL and out.relaxed_length is not None:
-            assert len(out.plan) >= out.relaxed_length
+        if out.status is SearchStatus.OPTIMAL and out.lower_bound is not None:
+            assert len(out.plan) >= out.lower_bound
     return out
 
 
@@ -63,16 +63,29 @@ def _plan_feasible(
             return FeasibleOutcome(
                 SearchStatus.UNSOLVABLE, None, reason, len(relaxed.plan), None, contact
             )
-    lower = len(relaxed.plan)
-    if check_plan(feasibility, task.initial, relaxed.plan) is None:
-        return FeasibleOutcome(SearchStatus.OPTIMAL, relaxed.plan, "", lower, True)
-    for order in reorderings(space, rel0, relaxed.plan):
+    bound, rotations = Bound(task, feasibility.fold_limits), rotations_of(task)
+    relaxed_len = len(relaxed.plan)
+    blocked = bound.blocked_joint(rel0)
+    if blocked is not None:
+        reason = (
+            f"j{blocked} cannot reach its goal angle without folding flat back or past its "
+            "max_fold"
+        )
+        return FeasibleOutcome(SearchStatus.UNSOLVABLE, None, reason, relaxed_len, False)
+    lower = max(relaxed_len, bound(rel0))
+
+    def done(out: FeasibleOutcome) -> FeasibleOutcome:
+        return dataclasses.replace(out, relaxed_length=relaxed_len, lower_bound=lower)
+
+    if lower == relaxed_len and check_plan(feasibility, task.initial, relaxed.plan) is None:
+        return done(FeasibleOutcome(SearchStatus.OPTIMAL, relaxed.plan, "", lower, True))
+    # Plans of length ``lower`` found without search: optimal as soon as one is feasible.
+    for order in shortest_candidates(task, space, bound, relaxed.plan, lower):
         if time.perf_counter() > deadline:
             break
         if check_plan(feasibility, task.initial, order) is None:
-            return FeasibleOutcome(SearchStatus.OPTIMAL, order, "", lower, False)
+            return done(FeasibleOutcome(SearchStatus.OPTIMAL, order, "", lower, False))
     # Anytime: a greedy plan first (an upper bound), then A* to prove it or find a shorter one.
-    bound, rotations = Bound(task), rotations_of(task)
     now = time.perf_counter()
     slice_s = 0.2 * max(0.0, deadline - now)
     first = greedy(task, space, bound, rotations, lower, 0, now + slice_s)
@@ -80,11 +93,13 @@ def _plan_feasible(
     if via is not None and (first.plan is None or len(via) < len(first.plan)):
         first = dataclasses.replace(first, plan=via)
     if first.plan is not None and len(first.plan) == lower:
-        return FeasibleOutcome(
-            SearchStatus.OPTIMAL, first.plan, "", lower, False, expanded=first.expanded
+        return done(
+            FeasibleOutcome(
+                SearchStatus.OPTIMAL, first.plan, "", lower, False, expanded=first.expanded
+            )
         )
-    out = astar(task, space, deadline - slice_s, node_limit, lower, first.plan)
+    out = astar(task, space, bound, deadline - slice_s, node_limit, lower, first.plan)
     if out.status is not SearchStatus.TIMEOUT or out.plan is not None:
-        return out
+        return done(out)
     late = greedy(task, space, bound, rotations, lower, out.expanded, deadline)
-    return late if late.plan is not None else out
+    return done(late if late.plan is not None else out)

@@ -9,9 +9,9 @@ from collections.abc import Callable
 
 from planhrc.model.rotation import MovingSide, Rotation
 from planhrc.model.task import PlanningTask
+from planhrc.planning.feasible.bound import UNREACHABLE, Bound
 from planhrc.planning.feasible.orders import unfolds
 from planhrc.planning.feasible.space import (
-    Bound,
     FeasibleOutcome,
     Node,
     SearchStatus,
@@ -59,6 +59,7 @@ def materialise(space: Space, nodes: list[Node], node: Node) -> None:
 def astar(
     task: PlanningTask,
     space: Space,
+    bound: Bound,
     deadline: float,
     node_limit: int,
     lower: int,
@@ -66,8 +67,7 @@ def astar(
 ) -> FeasibleOutcome:
     """A* over feasible motions, looking only for plans shorter than the incumbent (if any):
     when none exists the incumbent is proven optimal."""
-    upper = len(incumbent) if incumbent is not None else None
-    bound = Bound(task)
+    upper = len(incumbent) if incumbent is not None else UNREACHABLE
     rotations = rotations_of(task)
     rel0 = task.initial_relative.indices
     angles0, base0 = space.pose(rel0, space.base0)
@@ -142,8 +142,8 @@ def astar(
         children = [(c, True) for c, ok in zip(progress, clear, strict=True) if ok]
         children += [(c, False) for c in detours]
         for (rot, nxt, hs), checked in children:
-            if upper is not None and g + bound.value(hs) >= upper:
-                continue  # cannot beat the incumbent
+            if g + bound.value(hs) >= upper:
+                continue  # cannot beat the incumbent (or cannot reach the goal at all)
             child = Node(nxt, node.angles, node.base, g, idx, rot, hs, checked)
             nodes.append(child)
             same = 0 if node.step is not None and node.step.joint == rot.joint else 1
@@ -202,6 +202,8 @@ def greedy(
         for rot, nxt, _deg in expand(space, rotations, node, skip):
             child = Node(nxt, node.angles, node.base, node.g + 1, idx, rot)
             child.hstate = bound.update(node.rel, nxt, rot, node.hstate)
+            if bound.value(child.hstate) >= UNREACHABLE:
+                continue
             if space.base_matters:
                 materialise(space, nodes, child)
             key = state_key(space, nxt, child.base)

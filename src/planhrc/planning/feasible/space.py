@@ -37,6 +37,7 @@ class FeasibleOutcome:
     relaxed_feasible: bool | None = None
     contact: Contact | None = None
     expanded: int = 0
+    lower_bound: int | None = None  # the search's proven lower bound on any feasible plan
 
     @property
     def optimal(self) -> bool:
@@ -141,81 +142,6 @@ class Space:
         assert nxt is not None
         span = (self.deg[nxt] - self.deg[cur]) % 360.0
         return float(span if rot.direction is Direction.CLOCKWISE else span - 360.0)
-
-
-class Bound:
-    """A consistent lower bound on the steps still needed (one unit per target or goal group)."""
-
-    def __init__(self, task: PlanningTask):
-        obj = task.object
-        self.obj = obj
-        self.m = obj.orientations.size
-        goal = task.goal.to(Frame.RELATIVE) if task.goal.is_full else task.goal
-        self.units: list[tuple[tuple[int, ...], int, bool]] = []  # (joints 0-based, target, group)
-        if goal.frame is Frame.RELATIVE:
-            for k, t in enumerate(goal.targets):
-                if t is not None:
-                    self.units.append(((k,), t, False))
-        else:
-            prev_link, prev_val = 0, 0
-            for link, t in enumerate(goal.targets, start=1):
-                if t is None:
-                    continue
-                joints = tuple(range(prev_link, link))
-                self.units.append((joints, (t - prev_val) % self.m, True))
-                prev_link, prev_val = link, t
-        self.first_unit = next((i for i, u in enumerate(self.units) if 0 in u[0]), None)
-        self.upstream = task.moves.has_upstream
-        self.unit_of = [-1] * obj.n
-        for i, (joints, _, _) in enumerate(self.units):
-            for j in joints:
-                self.unit_of[j] = i
-
-    def _term(self, rel: tuple[int, ...], unit: tuple[tuple[int, ...], int, bool]) -> int:
-        joints, target, group = unit
-        m = self.m
-        if group:
-            r = (sum(rel[j] for j in joints) - target) % m
-            return min(r, m - r)
-        k = joints[0]
-        rng = self.obj.ranges[k]
-        if rng.circular:
-            r = (rel[k] - target) % m
-            return min(r, m - r)
-        return abs(rng.position(rel[k]) - rng.position(target))
-
-    def state(self, rel: tuple[int, ...]) -> tuple[int, int]:
-        """(sum of the terms of the units without j1, the term of j1's unit)."""
-        terms = [self._term(rel, u) for u in self.units]
-        first = terms[self.first_unit] if self.first_unit is not None else 0
-        return sum(terms) - first, first
-
-    def value(self, state: tuple[int, int]) -> int:
-        """The bound of a state (0 exactly when the goal holds)."""
-        rest, first = state
-        return max(rest, first) if self.upstream else rest + first
-
-    def update(
-        self, rel: tuple[int, ...], nxt: tuple[int, ...], rot: Rotation, state: tuple[int, int]
-    ) -> tuple[int, int]:
-        """The state after one step that changed only the joints the rotation touches."""
-        rest, first = state
-        seen = set()
-        for k in rot.relative_delta():
-            u = self.unit_of[k - 1]
-            if u < 0 or u in seen:
-                continue
-            seen.add(u)
-            diff = self._term(nxt, self.units[u]) - self._term(rel, self.units[u])
-            if u == self.first_unit:
-                first += diff
-            else:
-                rest += diff
-        return rest, first
-
-    def __call__(self, rel: tuple[int, ...]) -> int:
-        """The bound at a configuration (0 exactly when the goal holds)."""
-        return self.value(self.state(rel))
 
 
 def rotations_of(task: PlanningTask) -> list[Rotation]:
