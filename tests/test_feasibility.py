@@ -241,19 +241,19 @@ def test_infeasible_start_and_goal_are_unsolvable_naming_links() -> None:
 
 def test_an_exhausted_budget_is_a_timeout_never_a_claim_of_optimality() -> None:
     rng = random.Random(3)
-    obj = ArticulatedObject.chain(12, OrientationSet.uniform(8))
+    obj = ArticulatedObject.chain(14, OrientationSet.uniform(12))
     feas = Feasibility(obj)
 
     def draw() -> Configuration:
         while True:
-            c = Configuration(obj, Frame.RELATIVE, (0, *(rng.randrange(8) for _ in range(11))))
+            c = Configuration(obj, Frame.RELATIVE, (0, *(rng.randrange(12) for _ in range(13))))
             if feas.pose_contact(ObjectPose.of(c)) is None:
                 return c
 
     seen_timeout = False
-    for _ in range(12):
+    for _ in range(40):
         task = _physical(PlanningTask(obj, draw(), Goal.of(draw())))
-        out = plan_feasible(task, feas, timeout_s=0.05)
+        out = plan_feasible(task, feas, timeout_s=30, node_limit=3)
         if out.status is SearchStatus.OPTIMAL:
             assert out.plan is not None and physics.plan_ok(task.initial, out.plan)[0]
             continue
@@ -262,7 +262,8 @@ def test_an_exhausted_budget_is_a_timeout_never_a_claim_of_optimality() -> None:
         if out.plan is not None:
             assert physics.plan_ok(task.initial, out.plan)[0]
         seen_timeout = True
-    assert seen_timeout, "some 12-link task needs more than 50 ms to prove"
+        break
+    assert seen_timeout, "some 14-link task needs A* to take more than 3 configurations"
 
 
 def test_obstacles_are_avoided() -> None:

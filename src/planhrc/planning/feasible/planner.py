@@ -10,15 +10,15 @@ from planhrc.model.geometry import Feasibility
 from planhrc.model.rotation import replay
 from planhrc.model.task import PlanningTask
 from planhrc.planning.exact import plan_exact
+from planhrc.planning.feasible.bound import Bound
 from planhrc.planning.feasible.orders import shortest_candidates, via_straight
 from planhrc.planning.feasible.search import astar, greedy
-from planhrc.planning.feasible.bound import Bound
 from planhrc.planning.feasible.space import (
     NODE_LIMIT,
     FeasibleOutcome,
     SearchStatus,
     Space,
-    check_plan,
+    plan_clear,
     rotations_of,
 )
 
@@ -63,13 +63,12 @@ def _plan_feasible(
             return FeasibleOutcome(
                 SearchStatus.UNSOLVABLE, None, reason, len(relaxed.plan), None, contact
             )
-    bound, rotations = Bound(task, feasibility.fold_limits), rotations_of(task)
+    bound = Bound(task, feasibility.fold_limits)
     relaxed_len = len(relaxed.plan)
     blocked = bound.blocked_joint(rel0)
     if blocked is not None:
         reason = (
-            f"j{blocked} cannot reach its goal angle without folding flat back or past its "
-            "max_fold"
+            f"j{blocked} cannot reach its goal angle without folding flat back or past its max_fold"
         )
         return FeasibleOutcome(SearchStatus.UNSOLVABLE, None, reason, relaxed_len, False)
     lower = max(relaxed_len, bound(rel0))
@@ -77,29 +76,22 @@ def _plan_feasible(
     def done(out: FeasibleOutcome) -> FeasibleOutcome:
         return dataclasses.replace(out, relaxed_length=relaxed_len, lower_bound=lower)
 
-    if lower == relaxed_len and check_plan(feasibility, task.initial, relaxed.plan) is None:
+    space.prepare(rotations_of(task), bound.lines)
+    if lower == relaxed_len and plan_clear(space, rel0, relaxed.plan):
         return done(FeasibleOutcome(SearchStatus.OPTIMAL, relaxed.plan, "", lower, True))
     # Plans of length ``lower`` found without search: optimal as soon as one is feasible.
     for order in shortest_candidates(task, space, bound, relaxed.plan, lower):
         if time.perf_counter() > deadline:
             break
-        if check_plan(feasibility, task.initial, order) is None:
+        if plan_clear(space, rel0, order):
             return done(FeasibleOutcome(SearchStatus.OPTIMAL, order, "", lower, False))
-    # Anytime: a greedy plan first (an upper bound), then A* to prove it or find a shorter one.
-    now = time.perf_counter()
-    slice_s = 0.2 * max(0.0, deadline - now)
-    first = greedy(task, space, bound, rotations, lower, 0, now + slice_s)
-    via = via_straight(task, space)
-    if via is not None and (first.plan is None or len(via) < len(first.plan)):
-        first = dataclasses.replace(first, plan=via)
-    if first.plan is not None and len(first.plan) == lower:
-        return done(
-            FeasibleOutcome(
-                SearchStatus.OPTIMAL, first.plan, "", lower, False, expanded=first.expanded
-            )
-        )
-    out = astar(task, space, bound, deadline - slice_s, node_limit, lower, first.plan)
-    if out.status is not SearchStatus.TIMEOUT or out.plan is not None:
+    # A* proves the optimum; a fifth of the budget is kept for a fallback plan if it cannot.
+    reserve = 0.2 * max(0.0, deadline - time.perf_counter())
+    out = astar(task, space, bound, deadline - reserve, node_limit, lower, None)
+    if out.status is not SearchStatus.TIMEOUT:
         return done(out)
-    late = greedy(task, space, bound, rotations, lower, out.expanded, deadline)
+    late = greedy(task, space, bound, lower, out.expanded, deadline)
+    via = via_straight(task, space)
+    if via is not None and (late.plan is None or len(via) < len(late.plan)):
+        late = dataclasses.replace(late, status=SearchStatus.FOUND, plan=via, reason=out.reason)
     return done(late if late.plan is not None else out)

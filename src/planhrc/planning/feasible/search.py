@@ -1,59 +1,106 @@
-"""A* over feasible motions (bounded by an incumbent), and the greedy search for some plan."""
+"""A* over feasible motions (bounded by an incumbent), and the greedy search for some plan.
+
+Both evaluate edges lazily: a child is pushed with its motion untested, and the motion is tested
+(one call of :class:`~planhrc.planning.feasible.motion.MotionTest`) when the child is taken off
+the open list. A* then runs on the graph of feasible motions, whose infeasible edges are found
+before they are used, so its answer is the one eager A* gives (docs/feasibility.md).
+"""
 
 from __future__ import annotations
 
 import heapq
 import itertools
 import time
-from collections.abc import Callable
 
 from planhrc.model.rotation import MovingSide, Rotation
 from planhrc.model.task import PlanningTask
 from planhrc.planning.feasible.bound import UNREACHABLE, Bound
-from planhrc.planning.feasible.orders import unfolds
 from planhrc.planning.feasible.space import (
     FeasibleOutcome,
     Node,
     SearchStatus,
     Space,
-    rotations_of,
+    Step,
     state_key,
     unwind,
 )
 
 
-def expand(
-    space: Space, rotations: list[Rotation], node: Node, skip: Callable[[tuple[int, ...]], bool]
-) -> list[tuple[Rotation, tuple[int, ...], float]]:
-    """The feasible motions out of a (feasible) node: one batch of contact tests for all."""
-    cands: list[tuple[Rotation, tuple[int, ...], float]] = []
-    for rot in rotations:
-        nxt = space.apply(node.rel, rot)
-        if nxt is None or skip(nxt):
-            continue
-        cands.append((rot, nxt, space.degrees(node.rel, rot)))
-    if not cands:
-        return []
-    clear = space.feasibility.motions_clear(
-        node.angles,
-        node.base,
-        [r.joint for r, _, _ in cands],
-        [d for _, _, d in cands],
-        [r.moving is MovingSide.UPSTREAM for r, _, _ in cands],
-    )
-    return [c for c, ok in zip(cands, clear, strict=True) if ok]
-
-
-def materialise(space: Space, nodes: list[Node], node: Node) -> None:
-    """Fill in a node's pose from its parent's (poses are computed only for nodes taken)."""
+def arrive(space: Space, nodes: list[Node], node: Node) -> bool:
+    """Test the motion into a node (if not yet done) and fill in its pose: False when blocked."""
     if node.parent < 0 or node.step is None:
-        return
+        return True
     p = nodes[node.parent]
     up = node.step.moving is MovingSide.UPSTREAM
-    angles, b = space.feasibility.rotated(
-        p.angles, p.base, node.step.joint, space.degrees(p.rel, node.step), up
-    )
+    deg = space.degrees(p.rel, node.step)
+    if not node.checked:
+        if p.shape is None:
+            p.shape = space.motion.shape(p.angles, p.base, p.rel)
+        if not space.motion.clear(p.shape, p.angles, p.base, node.step.joint, deg, up):
+            return False
+        node.checked = True
+    angles, b = space.feasibility.rotated(p.angles, p.base, node.step.joint, deg, up)
     node.angles, node.base = angles, (float(b[0]), float(b[1]))
+    return True
+
+
+def children(
+    space: Space, bound: Bound, node: Node, closed: set[object]
+) -> list[tuple[Step, tuple[int, ...], tuple[int, int]]]:
+    """The steps out of a node that stay on every joint's line, with the bound's state after."""
+    rel = node.rel
+    out = []
+    for st in space.steps:
+        if len(st.changes) == 1:
+            k, table = st.changes[0]
+            x = rel[k]
+            y = table[x]
+            if y < 0:
+                continue
+            nxt = (*rel[:k], y, *rel[k + 1 :])
+            if not space.base_matters and nxt in closed:
+                continue
+            u = bound.unit_of[k]
+            dist = bound.units[u][3] if u >= 0 else None
+            if u < 0:
+                hs = node.hstate
+            elif dist is not None:
+                rest, first = node.hstate
+                if u == bound.first_unit:
+                    hs = (rest, first + dist[y] - dist[x])
+                else:
+                    hs = (rest + dist[y] - dist[x], first)
+            else:
+                hs = bound.update(rel, nxt, st.rotation, node.hstate)
+        else:
+            moved = list(rel)
+            for k, table in st.changes:
+                moved[k] = table[rel[k]]
+            if min(moved[k] for k, _ in st.changes) < 0:
+                continue
+            nxt = tuple(moved)
+            if not space.base_matters and nxt in closed:
+                continue
+            hs = bound.update(rel, nxt, st.rotation, node.hstate)
+        out.append((st, nxt, hs))
+    return out
+
+
+def _budget(incumbent: tuple[Rotation, ...] | None, lower: int, pops: int) -> FeasibleOutcome:
+    if incumbent is not None:
+        reason = (
+            f"search budget exceeded before optimality was proven (≥ {lower} steps; "
+            f"{pops} configurations searched)"
+        )
+        return FeasibleOutcome(SearchStatus.FOUND, incumbent, reason, lower, False, expanded=pops)
+    return FeasibleOutcome(
+        SearchStatus.TIMEOUT,
+        None,
+        f"search budget exceeded: no feasible plan found yet (≥ {lower} steps needed)",
+        lower,
+        False,
+        expanded=pops,
+    )
 
 
 def astar(
@@ -68,7 +115,6 @@ def astar(
     """A* over feasible motions, looking only for plans shorter than the incumbent (if any):
     when none exists the incumbent is proven optimal."""
     upper = len(incumbent) if incumbent is not None else UNREACHABLE
-    rotations = rotations_of(task)
     rel0 = task.initial_relative.indices
     angles0, base0 = space.pose(rel0, space.base0)
     nodes = [Node(rel0, angles0, base0, 0, -1, None, bound.state(rel0))]
@@ -76,43 +122,16 @@ def astar(
     open_list: list[tuple[int, int, int, int, int, int]] = [(bound(rel0), 0, 0, 0, 0, 0)]
     closed: set[object] = set()
     pops = 0
-
-    def skip(nxt: tuple[int, ...]) -> bool:
-        return not space.base_matters and nxt in closed
-
     while open_list:
         f, neg_g, _, _, _, idx = heapq.heappop(open_list)
         pops += 1
         if (pops % 32 == 0 and time.perf_counter() > deadline) or pops > node_limit:
-            reason = (
-                f"search budget exceeded before optimality was proven (≥ {lower} steps; "
-                f"{pops} configurations searched)"
-            )
-            if incumbent is not None:
-                return FeasibleOutcome(
-                    SearchStatus.FOUND, incumbent, reason, lower, False, expanded=pops
-                )
-            return FeasibleOutcome(
-                SearchStatus.TIMEOUT,
-                None,
-                f"search budget exceeded: no feasible plan found yet (≥ {lower} steps needed)",
-                lower,
-                False,
-                expanded=pops,
-            )
+            return _budget(incumbent, lower, pops)
         node = nodes[idx]
         if not space.base_matters and node.rel in closed:
             continue
-        if not node.checked:
-            p, step = nodes[node.parent], node.step
-            assert step is not None
-            up = step.moving is MovingSide.UPSTREAM
-            deg = space.degrees(p.rel, step)
-            if space.feasibility.motion_contact(
-                p.angles, p.base, step.joint, deg, up, check_start=False
-            ):
-                continue
-        materialise(space, nodes, node)
+        if not arrive(space, nodes, node):
+            continue
         key = state_key(space, node.rel, node.base)
         if key in closed:
             continue
@@ -122,33 +141,15 @@ def astar(
                 SearchStatus.OPTIMAL, unwind(nodes, idx), "", lower, False, expanded=pops
             )
         g = node.g + 1
-        h_here = f + neg_g
-        progress: list[tuple[Rotation, tuple[int, ...], tuple[int, int]]] = []
-        detours: list[tuple[Rotation, tuple[int, ...], tuple[int, int]]] = []
-        for rot in rotations:
-            nxt = space.apply(node.rel, rot)
-            if nxt is None or skip(nxt):
-                continue
-            hs = bound.update(node.rel, nxt, rot, node.hstate)
-            (progress if bound.value(hs) < h_here else detours).append((rot, nxt, hs))
-        # Steps towards the goal are tested at once (A* takes most of them); detours lazily.
-        clear = space.feasibility.motions_clear(
-            node.angles,
-            node.base,
-            [r.joint for r, _, _ in progress],
-            [space.degrees(node.rel, r) for r, _, _ in progress],
-            [r.moving is MovingSide.UPSTREAM for r, _, _ in progress],
-        )
-        children = [(c, True) for c, ok in zip(progress, clear, strict=True) if ok]
-        children += [(c, False) for c in detours]
-        for (rot, nxt, hs), checked in children:
-            if g + bound.value(hs) >= upper:
+        last = node.step.joint if node.step is not None else 0
+        for st, nxt, hs in children(space, bound, node, closed):
+            f_child = g + bound.value(hs)
+            if f_child >= upper:
                 continue  # cannot beat the incumbent (or cannot reach the goal at all)
-            child = Node(nxt, node.angles, node.base, g, idx, rot, hs, checked)
-            nodes.append(child)
-            same = 0 if node.step is not None and node.step.joint == rot.joint else 1
-            opening = 0 if unfolds(space, node.rel, rot, nxt) else 1
-            entry = (g + bound.value(hs), -g, opening, same, next(counter), len(nodes) - 1)
+            nodes.append(Node(nxt, node.angles, node.base, g, idx, st.rotation, hs, False))
+            same = 0 if st.rotation.joint == last else 1
+            opening = 0 if st.opens[node.rel[st.joint]] else 1
+            entry = (f_child, -g, opening, same, next(counter), len(nodes) - 1)
             heapq.heappush(open_list, entry)
     if incumbent is not None:
         return FeasibleOutcome(SearchStatus.OPTIMAL, incumbent, "", lower, False, expanded=pops)
@@ -167,7 +168,6 @@ def greedy(
     task: PlanningTask,
     space: Space,
     bound: Bound,
-    rotations: list[Rotation],
     lower: int,
     pops_before: int,
     deadline: float,
@@ -178,17 +178,20 @@ def greedy(
     nodes = [Node(rel0, angles0, base0, 0, -1, None, bound.state(rel0))]
     counter = itertools.count()
     heap: list[tuple[int, int, int, int]] = [(bound(rel0), 0, next(counter), 0)]
-    seen: set[object] = {state_key(space, rel0, base0)}
+    closed: set[object] = set()
     pops = 0
-
-    def skip(nxt: tuple[int, ...]) -> bool:
-        return not space.base_matters and nxt in seen
-
     while heap and time.perf_counter() < deadline:
         h, _, _, idx = heapq.heappop(heap)
         node = nodes[idx]
-        materialise(space, nodes, node)
+        if not space.base_matters and node.rel in closed:
+            continue
         pops += 1
+        if not arrive(space, nodes, node):
+            continue
+        key = state_key(space, node.rel, node.base)
+        if key in closed:
+            continue
+        closed.add(key)
         if h == 0:
             return FeasibleOutcome(
                 SearchStatus.FOUND,
@@ -199,22 +202,12 @@ def greedy(
                 False,
                 expanded=pops_before + pops,
             )
-        for rot, nxt, _deg in expand(space, rotations, node, skip):
-            child = Node(nxt, node.angles, node.base, node.g + 1, idx, rot)
-            child.hstate = bound.update(node.rel, nxt, rot, node.hstate)
-            if bound.value(child.hstate) >= UNREACHABLE:
+        for st, nxt, hs in children(space, bound, node, closed):
+            if bound.value(hs) >= UNREACHABLE:
                 continue
-            if space.base_matters:
-                materialise(space, nodes, child)
-            key = state_key(space, nxt, child.base)
-            if key in seen:
-                continue
-            seen.add(key)
-            nodes.append(child)
-            opening = 0 if unfolds(space, node.rel, rot, nxt) else 1
-            heapq.heappush(
-                heap, (bound.value(child.hstate), opening, next(counter), len(nodes) - 1)
-            )
+            nodes.append(Node(nxt, node.angles, node.base, node.g + 1, idx, st.rotation, hs, False))
+            opening = 0 if st.opens[node.rel[st.joint]] else 1
+            heapq.heappush(heap, (bound.value(hs), opening, next(counter), len(nodes) - 1))
     return FeasibleOutcome(
         SearchStatus.TIMEOUT,
         None,

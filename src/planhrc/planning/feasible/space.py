@@ -12,6 +12,7 @@ from planhrc.model.geometry import Contact, Feasibility
 from planhrc.model.rotation import Direction, MovingSide, Rotation
 from planhrc.model.sweep import Array
 from planhrc.model.task import PlanningTask
+from planhrc.planning.feasible.motion import MotionTest, Shape
 
 #: Default cap on configurations A* takes off its open list (memory guard).
 NODE_LIMIT = 400_000
@@ -104,6 +105,26 @@ def check_plan_from(
     return True
 
 
+def plan_clear(space: Space, rel: tuple[int, ...], plan: tuple[Rotation, ...]) -> bool:
+    """True when every motion of the plan from the (feasible) configuration ``rel`` is free of
+    contacts: :func:`check_plan_from` with the search's motion test."""
+    angles, base = space.pose(rel, space.base0)
+    for rot in plan:
+        nxt = space.apply(rel, rot)
+        if nxt is None:
+            return False
+        deg = space.degrees(rel, rot)
+        up = rot.moving is MovingSide.UPSTREAM
+        if not space.motion.clear(
+            space.motion.shape(angles, base), angles, base, rot.joint, deg, up
+        ):
+            return False
+        angles, b = space.feasibility.rotated(angles, base, rot.joint, deg, up)
+        base = (float(b[0]), float(b[1]))
+        rel = nxt
+    return True
+
+
 class Space:
     """Index arithmetic of the task's configurations and the motions between them."""
 
@@ -117,6 +138,40 @@ class Space:
         self.m = o.size
         self.initial = initial
         self.base_matters = False  # True when upstream turns move j1 within a workspace
+        self.motion = MotionTest(feasibility)
+        self.rotations: list[Rotation] = []  # the task's rotations, for a search
+        self.steps: list[Step] = []  # the same, as index tables (see :meth:`prepare`)
+
+    def prepare(self, rotations: list[Rotation], lines: list[dict[int, list[int]]] | None) -> None:
+        """Tabulate the search's rotations: for every joint a step changes, the index it leads to
+        from each index (−1 past a bound or, given the joints' lines, off its line), the angle
+        turned and whether the step unfolds the joint."""
+        self.rotations = rotations
+        self.steps = []
+        m = self.m
+        fold = [abs((float(d) + 180.0) % 360.0 - 180.0) for d in self.deg]
+        for rot in rotations:
+            changes = []
+            for k, d in rot.relative_delta().items():
+                rng = self.obj.ranges[k - 1]
+                table = [-1] * m
+                for x in rng.positions:
+                    y = rng.step(x, d)
+                    if y is not None and (lines is None or y in lines[k - 1][x]):
+                        table[x] = y
+                changes.append((k - 1, tuple(table)))
+            turn = 0 if rot.moving is MovingSide.UPSTREAM else rot.joint - 1
+            ranges = self.obj.ranges[turn]
+            degrees = tuple(
+                self._turn(x, ranges.step(x, rot.direction.sign), rot) if ranges.contains(x) else 0.0
+                for x in range(m)
+            )  # fmt: skip
+            j = rot.joint - 1
+            own = dict(changes).get(j)
+            opens = tuple(
+                own is not None and own[x] >= 0 and fold[own[x]] < fold[x] for x in range(m)
+            )
+            self.steps.append(Step(rot, tuple(changes), turn, degrees, j, opens))
 
     def pose(
         self, rel: tuple[int, ...], base: tuple[float, float]
@@ -143,6 +198,12 @@ class Space:
         span = (self.deg[nxt] - self.deg[cur]) % 360.0
         return float(span if rot.direction is Direction.CLOCKWISE else span - 360.0)
 
+    def _turn(self, x: int, y: int | None, rot: Rotation) -> float:
+        if y is None:
+            return 0.0
+        span = (self.deg[y] - self.deg[x]) % 360.0
+        return float(span if rot.direction is Direction.CLOCKWISE else span - 360.0)
+
 
 def rotations_of(task: PlanningTask) -> list[Rotation]:
     """Every rotation the task's motion model admits."""
@@ -154,6 +215,18 @@ def rotations_of(task: PlanningTask) -> list[Rotation]:
         for d in Direction:
             out.append(Rotation(k, d, MovingSide.UPSTREAM))
     return out
+
+
+@dataclass(frozen=True)
+class Step:
+    """A rotation as index tables (built by :meth:`Space.prepare`)."""
+
+    rotation: Rotation
+    changes: tuple[tuple[int, tuple[int, ...]], ...]  # (joint 0-based, next index or −1 per index)
+    turn: int  # the joint (0-based) whose index gives the angle turned: j1 for upstream steps
+    degrees: tuple[float, ...]  # the angle turned, per index of that joint
+    joint: int  # the rotation's joint, 0-based
+    opens: tuple[bool, ...]  # per index of the joint: the step unfolds it
 
 
 @dataclass
@@ -168,6 +241,7 @@ class Node:
     step: Rotation | None
     hstate: tuple[int, int] = (0, 0)
     checked: bool = True  # False: the motion into this node is still to be tested
+    shape: Shape | None = None  # the state's geometry, once a motion out of it is tested
 
 
 def state_key(space: Space, rel: tuple[int, ...], base: tuple[float, float]) -> object:
