@@ -11,6 +11,7 @@ import json
 import math
 import random
 
+import numpy as np
 import pytest
 import shapely
 from hypothesis import HealthCheck, assume, given, settings
@@ -29,6 +30,7 @@ from planhrc.pddl.encoding import Encoding
 from planhrc.planning.backend import BuiltinPlanner
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.feasible import SearchStatus, check_plan, plan_feasible
+from planhrc.planning.feasible.motion import MotionTest
 from planhrc.planning.result import Status
 from planhrc.planning.service import judge_physically, plan_and_validate
 
@@ -204,6 +206,8 @@ def test_feasible_optimum_equals_breadth_first_search(task: PlanningTask) -> Non
     ok, why = physics.plan_ok(task.initial, found.plan)
     assert ok, why
     assert best is not None and len(found.plan) == best
+    # The fold-cut lower bound is admissible: never above the brute-force optimum.
+    assert found.lower_bound is not None and found.lower_bound <= best
 
 
 @given(physical_tasks(max_links=8, max_orient=12))
@@ -374,6 +378,50 @@ def test_batch_motion_test_agrees_with_the_single_one(n: int, m: int, seed: int)
         for k, d, u in motions
     ]
     assert list(batch) == single
+
+
+@given(
+    n=st.integers(3, 12),
+    m=st.sampled_from([3, 4, 5, 6, 8, 9, 12]),
+    seed=st.integers(0, 10**6),
+    upstream=st.booleans(),
+)
+@settings(max_examples=60, deadline=None)
+def test_the_search_motion_test_agrees_with_motion_contact(
+    n: int, m: int, seed: int, upstream: bool
+) -> None:
+    """The planner's filtered, cached test gives motion_contact's verdict on every motion out of
+    a walk of feasible states (the cache is shared along the walk, as in a search)."""
+    rng = random.Random(seed)
+    obj = ArticulatedObject.chain(n, OrientationSet.uniform(m))
+    feas = Feasibility(obj)
+    test = MotionTest(feas)
+    rel = [0] * n
+    step = 360.0 / m
+    for _ in range(6):
+        angles = np.mod(np.cumsum([r * step for r in rel]), 360.0)
+        if feas.state_contact(angles, (0.0, 0.0)) is None:
+            shape = test.shape(angles, (0.0, 0.0), tuple(rel))
+            for k in range(2, n + 1):
+                for sign in (1, -1):
+                    for up in (False, True) if upstream else (False,):
+                        mine = test.clear(shape, angles, (0.0, 0.0), k, sign * step, up)
+                        theirs = feas.motion_contact(
+                            angles, (0.0, 0.0), k, sign * step, up, check_start=False
+                        )
+                        assert mine == (theirs is None), (rel, k, sign, up, theirs)
+        rel[rng.randrange(1, n)] = rng.randrange(m)
+
+
+def test_a_joint_never_turns_through_flat_back() -> None:
+    """j2 from 135 to 225 deg: the short way (2 steps) passes 180 deg, so the plan goes the long
+    way round (6 steps), and the lower bound knows it before any search."""
+    obj = ArticulatedObject.chain(3, O8)
+    task = _physical(PlanningTask(obj, _rel(obj, (0, 135, 0)), Goal.of(_rel(obj, (0, 225, 0)))))
+    out = plan_feasible(task, Feasibility(obj))
+    assert out.status is SearchStatus.OPTIMAL and out.plan is not None
+    assert out.relaxed_length == 2 and out.lower_bound == 6 and len(out.plan) == 6
+    assert physics.plan_ok(task.initial, out.plan)[0]
 
 
 def _bfs_exact(task: PlanningTask, feas: Feasibility) -> int | None:

@@ -1,61 +1,12 @@
-"""Plans found without search: plans as long as the lower bound (the collision-ignoring optimum's
-steps, or each joint's way along its fold-cut line, in a few orders), and the natural detour
-through the straight chain (straighten, turn, fold into the goal)."""
+"""A plan found without search when the search's budget runs out: the natural detour through the
+straight chain (straighten, turn, fold into the goal)."""
 
 from __future__ import annotations
-
-from collections.abc import Iterator
 
 from planhrc.model.configuration import Frame
 from planhrc.model.rotation import Direction, MovingSide, Rotation
 from planhrc.model.task import PlanningTask
-from planhrc.planning.feasible.bound import Bound
 from planhrc.planning.feasible.space import Space, check_plan, check_plan_from
-
-
-def shortest_candidates(
-    task: PlanningTask, space: Space, bound: Bound, relaxed: tuple[Rotation, ...], lower: int
-) -> Iterator[tuple[Rotation, ...]]:
-    """Plans of exactly ``lower`` steps (so optimal when feasible), the DP's own plan excluded:
-    its steps in other orders, and the joints' ways along their lines in several orders."""
-    rel0 = task.initial_relative.indices
-    seen = {relaxed}
-    bases = [relaxed] if len(relaxed) == lower else []
-    line = line_plan(task, bound)
-    if line is not None and len(line) == lower:
-        bases.append(line)
-    for base in bases:
-        for order in (base, *reorderings(space, rel0, base)):
-            if order not in seen:
-                seen.add(order)
-                yield order
-
-
-def line_plan(task: PlanningTask, bound: Bound) -> tuple[Rotation, ...] | None:
-    """Each targeted joint along its fold-cut line to its target (downstream, j1 first), when
-    the goal is relative and every joint that must turn may turn downstream; else None."""
-    if bound.lines is None:
-        return None
-    rel = task.initial_relative.indices
-    steps: list[Rotation] = []
-    for joints, _target, group, table in bound.units:
-        if group or table is None:
-            return None
-        k = joints[0]
-        x = rel[k]
-        if table[x] > 0 and k + 1 not in task.moves.downstream:
-            return None
-        rng = task.object.ranges[k]
-        while table[x] > 0:
-            for sign in (1, -1):
-                y = rng.step(x, sign)
-                if y is not None and y in bound.lines[k][x] and table[y] == table[x] - 1:
-                    steps.append(Rotation(k + 1, Direction.of_sign(sign)))
-                    x = y
-                    break
-            else:
-                return None
-    return tuple(steps)
 
 
 def via_straight(task: PlanningTask, space: Space) -> tuple[Rotation, ...] | None:
@@ -165,56 +116,3 @@ def _joint_steps(space: Space, k: int, frm: int, to: int) -> list[Rotation]:
 
 def _flip(d: Direction) -> Direction:
     return Direction.ANTICLOCKWISE if d is Direction.CLOCKWISE else Direction.CLOCKWISE
-
-
-def unfolds(space: Space, rel: tuple[int, ...], rot: Rotation, nxt: tuple[int, ...]) -> bool:
-    """True when the step brings its joint closer to straight (|θr_k| shrinks)."""
-    k = rot.joint - 1
-    return _fold(space.deg[nxt[k]]) < _fold(space.deg[rel[k]])
-
-
-def _fold(deg: float) -> float:
-    return abs((deg + 180.0) % 360.0 - 180.0)
-
-
-def reorderings(
-    space: Space, rel0: tuple[int, ...], plan: tuple[Rotation, ...]
-) -> list[tuple[Rotation, ...]]:
-    """The collision-ignoring optimum's steps in other orders (each as short, so optimal if
-    feasible): every joint first unfolds towards straight, then folds to its goal, joints taken
-    tip first or base first in each phase, and the whole joint blocks tip first."""
-    unfold: dict[int, list[Rotation]] = {}
-    fold: dict[int, list[Rotation]] = {}
-    rel = rel0
-    for rot in plan:
-        nxt = space.apply(rel, rot)
-        if nxt is None:
-            return []
-        (unfold if unfolds(space, rel, rot, nxt) else fold).setdefault(rot.joint, []).append(rot)
-        rel = nxt
-    joints = sorted(set(unfold) | set(fold))
-    blocks: dict[int, list[Rotation]] = {}
-    for rot in plan:
-        blocks.setdefault(rot.joint, []).append(rot)
-    orders = []
-    backwards = joints[::-1]  # a list: a reversed() iterator would be empty when reused
-    for first in (backwards, joints):
-        for second in (joints, backwards):
-            a = [r for k in first for r in unfold.get(k, [])]
-            b = [r for k in second for r in fold.get(k, [])]
-            orders.append(tuple(a + b))
-    orders.append(tuple(r for k in reversed(joints) for r in blocks[k]))
-    out: list[tuple[Rotation, ...]] = []
-    for o in orders:
-        if o != plan and o not in out and _within_ranges(space, rel0, o):
-            out.append(o)
-    return out
-
-
-def _within_ranges(space: Space, rel: tuple[int, ...], plan: tuple[Rotation, ...]) -> bool:
-    for rot in plan:
-        nxt = space.apply(rel, rot)
-        if nxt is None:
-            return False
-        rel = nxt
-    return True

@@ -11,7 +11,7 @@ from planhrc.model.rotation import replay
 from planhrc.model.task import PlanningTask
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.feasible.bound import Bound
-from planhrc.planning.feasible.orders import shortest_candidates, via_straight
+from planhrc.planning.feasible.orders import via_straight
 from planhrc.planning.feasible.search import astar, greedy
 from planhrc.planning.feasible.space import (
     NODE_LIMIT,
@@ -79,12 +79,6 @@ def _plan_feasible(
     space.prepare(rotations_of(task), bound.lines)
     if lower == relaxed_len and plan_clear(space, rel0, relaxed.plan):
         return done(FeasibleOutcome(SearchStatus.OPTIMAL, relaxed.plan, "", lower, True))
-    # Plans of length ``lower`` found without search: optimal as soon as one is feasible.
-    for order in shortest_candidates(task, space, bound, relaxed.plan, lower):
-        if time.perf_counter() > deadline:
-            break
-        if plan_clear(space, rel0, order):
-            return done(FeasibleOutcome(SearchStatus.OPTIMAL, order, "", lower, False))
     # A* proves the optimum; a fifth of the budget is kept for a fallback plan if it cannot.
     reserve = 0.2 * max(0.0, deadline - time.perf_counter())
     out = astar(task, space, bound, deadline - reserve, node_limit, lower, None)

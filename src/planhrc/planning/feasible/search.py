@@ -118,7 +118,6 @@ def astar(
     rel0 = task.initial_relative.indices
     angles0, base0 = space.pose(rel0, space.base0)
     nodes = [Node(rel0, angles0, base0, 0, -1, None, bound.state(rel0))]
-    counter = itertools.count()
     open_list: list[tuple[int, int, int, int, int, int]] = [(bound(rel0), 0, 0, 0, 0, 0)]
     closed: set[object] = set()
     pops = 0
@@ -149,7 +148,7 @@ def astar(
             nodes.append(Node(nxt, node.angles, node.base, g, idx, st.rotation, hs, False))
             same = 0 if st.rotation.joint == last else 1
             opening = 0 if st.opens[node.rel[st.joint]] else 1
-            entry = (f_child, -g, opening, same, next(counter), len(nodes) - 1)
+            entry = (f_child, -g, same, opening, -st.joint, len(nodes) - 1)
             heapq.heappush(open_list, entry)
     if incumbent is not None:
         return FeasibleOutcome(SearchStatus.OPTIMAL, incumbent, "", lower, False, expanded=pops)
