@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import os
 import platform
 import statistics
 import time
@@ -35,15 +36,16 @@ def main() -> None:
     args = ap.parse_args()
     lo, hi = args.links
     rows = []
+    load_before = os.getloadavg()[0]
     for inst in track(
         list(grid(range(lo, hi + 1), range(3, 13), args.seed, physical=True)), "instances"
     ):
         task = inst.task(Formulation.RELATIVE)
         assert task.geometry is not None
         feas = Feasibility(task.object, task.geometry)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = plan_feasible(task, feas, args.timeout)
-        dt = time.perf_counter() - t0
+        dt, cpu = time.perf_counter() - t0, time.process_time() - c0
         rows.append(
             {
                 "instance": inst.label,
@@ -51,9 +53,11 @@ def main() -> None:
                 "orientations": inst.orientations,
                 "status": out.status.value,
                 "time_s": dt,
+                "cpu_s": cpu,
                 "length": len(out.plan) if out.plan is not None else None,
                 "relaxed_length": out.relaxed_length,
                 "relaxed_feasible": out.relaxed_feasible,
+                "lower_bound": out.lower_bound,
                 "expanded": out.expanded,
             }
         )
@@ -67,7 +71,8 @@ def main() -> None:
         if r["length"] is not None and r["relaxed_length"] is not None
     ]
     print(
-        f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}"
+        f"machine: {_cpu_name()}, {os.cpu_count()} CPUs, python {platform.python_version()}; "
+        f"load average {load_before:.2f} before, {os.getloadavg()[0]:.2f} after"
     )
     print(f"instances: {n} (links {lo}..{hi} x orientations 3..12, seed {args.seed})")
     print(
@@ -80,13 +85,19 @@ def main() -> None:
     print("statuses:", ", ".join(f"{k} {v}" for k, v in sorted(statuses.items())))
     print(
         f"time per instance: median {1000 * statistics.median(times):.1f} ms, "
-        f"p95 {1000 * times[int(0.95 * (n - 1))]:.1f} ms, max {1000 * times[-1]:.1f} ms"
+        f"p95 {1000 * times[int(0.95 * (n - 1))]:.1f} ms, max {1000 * times[-1]:.1f} ms "
+        f"(process CPU time: median {1000 * statistics.median(r['cpu_s'] for r in rows):.1f} ms)"
     )
     print(
         f"collision-ignoring optimum infeasible: {len(infeasible_relaxed)}/{n}; "
         f"feasible optimum longer on {sum(1 for e in extra if e > 0)}; "
         f"mean extra length {statistics.fmean(extra) if extra else 0:.2f} steps "
         f"(over the {len(extra)} proven optima)"
+    )
+    at_bound = sum(1 for r in optimal if r["length"] == r["lower_bound"])
+    print(
+        f"proven optima as long as the fold-cut lower bound: {at_bound}/{len(optimal)} "
+        f"(the rest longer by a proof of A*)"
     )
     found = [r for r in rows if r["status"] == SearchStatus.FOUND.value and r["relaxed_length"]]
     if found:
@@ -103,6 +114,12 @@ def main() -> None:
         ok = sum(1 for r in rs if r["status"] == SearchStatus.OPTIMAL.value)
         med = statistics.median(float(r["time_s"]) for r in rs)  # type: ignore[arg-type]
         print(f"  {k:2d}: {ok}/{len(rs)}, {1000 * med:.1f}")
+    print("link bands: proven/instances")
+    for a, b in ((4, 5), (6, 9), (10, 20)):
+        rs = [r for r in rows if a <= int(r["links"]) <= b]  # type: ignore[call-overload]
+        if rs:
+            ok = sum(1 for r in rs if r["status"] == SearchStatus.OPTIMAL.value)
+            print(f"  {a}-{b}: {ok}/{len(rs)}")
     if args.csv is not None:
         with args.csv.open("w", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=list(rows[0]))
@@ -110,6 +127,18 @@ def main() -> None:
             w.writerows(rows)
     if args.picture is not None:
         _picture(rows, args.picture, args.timeout)
+
+
+def _cpu_name() -> str:
+    """The CPU's model name (``/proc/cpuinfo``), else what ``platform`` knows."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
 
 
 def _picture(rows: list[dict[str, object]], path: Path, timeout: float) -> None:

@@ -25,6 +25,9 @@ from planhrc.planning.feasible.space import (
     unwind,
 )
 
+# Children are pushed untested, so the open list outgrows the configurations taken; this bounds it.
+_GENERATED_PER_POP = 4
+
 
 def arrive(space: Space, nodes: list[Node], node: Node) -> bool:
     """Test the motion into a node (if not yet done) and fill in its pose: False when blocked."""
@@ -124,7 +127,8 @@ def astar(
     while open_list:
         f, neg_g, _, _, _, idx = heapq.heappop(open_list)
         pops += 1
-        if (pops % 32 == 0 and time.perf_counter() > deadline) or pops > node_limit:
+        over = pops > node_limit or len(nodes) > _GENERATED_PER_POP * node_limit
+        if over or (pops % 32 == 0 and time.perf_counter() > deadline):
             return _budget(incumbent, lower, pops)
         node = nodes[idx]
         if not space.base_matters and node.rel in closed:
