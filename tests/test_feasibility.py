@@ -30,7 +30,10 @@ from planhrc.pddl.encoding import Encoding
 from planhrc.planning.backend import BuiltinPlanner
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.feasible import SearchStatus, check_plan, plan_feasible
+from planhrc.planning.feasible.bound import Bound
 from planhrc.planning.feasible.motion import MotionTest
+from planhrc.planning.feasible.search import astar, prove, reverse_plan, reversed_task
+from planhrc.planning.feasible.space import Space, rotations_of
 from planhrc.planning.result import Status
 from planhrc.planning.service import judge_physically, plan_and_validate
 
@@ -411,6 +414,39 @@ def test_the_search_motion_test_agrees_with_motion_contact(
                         )
                         assert mine == (theirs is None), (rel, k, sign, up, theirs)
         rel[rng.randrange(1, n)] = rng.randrange(m)
+
+
+@given(physical_tasks(max_links=4, max_orient=6))
+@settings(
+    max_examples=30,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
+def test_the_search_from_the_goal_back_is_a_shortest_plan(task: PlanningTask) -> None:
+    """A* from the goal to the start, its plan reversed, is a feasible shortest plan; and the
+    restarted runs from both ends (tiny first budget, so both ends take turns) agree with BFS."""
+    assume(task.goal.is_full)
+    feas = Feasibility(task.object)
+    best = physics.bfs_feasible_length(task)
+    back = reversed_task(task)
+    assert back is not None
+    space = Space(feas, back.initial)
+    bound = Bound(back, feas.fold_limits)
+    space.prepare(rotations_of(back), bound.lines)
+    lower = bound(back.initial_relative.indices)
+    out = astar(back, space, bound, math.inf, 50_000, lower, None, order=1)
+    if best is None:
+        assert out.status is SearchStatus.UNSOLVABLE
+        return
+    assert out.status is SearchStatus.OPTIMAL and out.plan is not None
+    plan = reverse_plan(out.plan)
+    assert task.goal.satisfied_by(replay(task.initial, plan)[-1])
+    assert physics.plan_ok(task.initial, plan)[0] and len(plan) == best
+    forward = Bound(task, feas.fold_limits)
+    both = prove(task, space, forward, math.inf, 50_000, lower, first_budget=1)
+    assert both.status is SearchStatus.OPTIMAL and both.plan is not None
+    assert len(both.plan) == best and physics.plan_ok(task.initial, both.plan)[0]
+    assert task.goal.satisfied_by(replay(task.initial, both.plan)[-1])
 
 
 def test_a_joint_never_turns_through_flat_back() -> None:

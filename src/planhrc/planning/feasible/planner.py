@@ -12,7 +12,7 @@ from planhrc.model.task import PlanningTask
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.feasible.bound import Bound
 from planhrc.planning.feasible.orders import via_straight
-from planhrc.planning.feasible.search import astar, greedy
+from planhrc.planning.feasible.search import greedy, prove
 from planhrc.planning.feasible.space import (
     NODE_LIMIT,
     FeasibleOutcome,
@@ -81,7 +81,7 @@ def _plan_feasible(
         return done(FeasibleOutcome(SearchStatus.OPTIMAL, relaxed.plan, "", lower, True))
     # A* proves the optimum; a fifth of the budget is kept for a fallback plan if it cannot.
     reserve = 0.2 * max(0.0, deadline - time.perf_counter())
-    out = astar(task, space, bound, deadline - reserve, node_limit, lower, None)
+    out = prove(task, space, bound, deadline - reserve, node_limit, lower)
     if out.status is not SearchStatus.TIMEOUT:
         return done(out)
     late = greedy(task, space, bound, lower, out.expanded, deadline)

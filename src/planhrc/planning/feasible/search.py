@@ -8,11 +8,13 @@ before they are used, so its answer is the one eager A* gives (docs/feasibility.
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import itertools
 import time
 
-from planhrc.model.rotation import MovingSide, Rotation
+from planhrc.model.configuration import Configuration, Goal
+from planhrc.model.rotation import Direction, MovingSide, Rotation
 from planhrc.model.task import PlanningTask
 from planhrc.planning.feasible.bound import UNREACHABLE, Bound
 from planhrc.planning.feasible.space import (
@@ -114,9 +116,13 @@ def astar(
     node_limit: int,
     lower: int,
     incumbent: tuple[Rotation, ...] | None,
+    order: int = 0,
+    pop_limit: int | None = None,
 ) -> FeasibleOutcome:
     """A* over feasible motions, looking only for plans shorter than the incumbent (if any):
-    when none exists the incumbent is proven optimal."""
+    when none exists the incumbent is proven optimal. ``order`` picks the tie-breaking (0 or 1);
+    the run stops after ``pop_limit`` configurations taken, or ``node_limit`` (also a memory cap)."""
+    pops_cap = node_limit if pop_limit is None else min(node_limit, pop_limit)
     upper = len(incumbent) if incumbent is not None else UNREACHABLE
     rel0 = task.initial_relative.indices
     angles0, base0 = space.pose(rel0, space.base0)
@@ -127,7 +133,7 @@ def astar(
     while open_list:
         f, neg_g, _, _, _, idx = heapq.heappop(open_list)
         pops += 1
-        over = pops > node_limit or len(nodes) > _GENERATED_PER_POP * node_limit
+        over = pops > pops_cap or len(nodes) > _GENERATED_PER_POP * node_limit
         if over or (pops % 32 == 0 and time.perf_counter() > deadline):
             return _budget(incumbent, lower, pops)
         node = nodes[idx]
@@ -152,7 +158,10 @@ def astar(
             nodes.append(Node(nxt, node.angles, node.base, g, idx, st.rotation, hs, False))
             same = 0 if st.rotation.joint == last else 1
             opening = 0 if st.opens[node.rel[st.joint]] else 1
-            entry = (f_child, -g, same, opening, -st.joint, len(nodes) - 1)
+            if order == 0:  # merged turns first, then unfolding, then the joint nearest the tip
+                entry = (f_child, -g, same, opening, -st.joint, len(nodes) - 1)
+            else:  # unfolding first, then merged turns, then the joint nearest the base
+                entry = (f_child, -g, opening, same, st.joint, len(nodes) - 1)
             heapq.heappush(open_list, entry)
     if incumbent is not None:
         return FeasibleOutcome(SearchStatus.OPTIMAL, incumbent, "", lower, False, expanded=pops)
@@ -165,6 +174,61 @@ def astar(
         False,
         expanded=pops,
     )
+
+
+def prove(
+    task: PlanningTask,
+    space: Space,
+    bound: Bound,
+    deadline: float,
+    node_limit: int,
+    lower: int,
+    first_budget: int = 300,
+) -> FeasibleOutcome:
+    """Shortest feasible plan by A* runs from either end of a full goal (motions are reversible,
+    so a shortest plan from the goal back to the start, reversed, is one from the start), each
+    with either tie-breaking order, restarted in turn with a budget that doubles every round:
+    a dive that runs into dead ends near one end often finds none from the other. Any run that
+    finishes is a whole A* search, so its answer is a proof (docs/feasibility.md)."""
+    runs: list[tuple[PlanningTask, Bound, bool]] = [(task, bound, False)]
+    back = reversed_task(task) if not space.base_matters else None
+    if back is not None:
+        runs.append((back, Bound(back, space.feasibility.fold_limits), True))
+    budget, spent, attempt = first_budget, 0, 0
+    while True:
+        which, b, backwards = runs[attempt % len(runs)]
+        order = (attempt // len(runs)) % 2
+        final = time.perf_counter() > deadline or spent >= node_limit
+        rest = max(1, node_limit - spent)
+        out = astar(which, space, b, deadline, rest, lower, None, order, budget)
+        spent += out.expanded
+        if out.status is not SearchStatus.TIMEOUT or final or time.perf_counter() > deadline:
+            break
+        attempt += 1
+        if attempt % (2 * len(runs)) == 0:
+            budget *= 2
+    out = dataclasses.replace(out, expanded=spent)
+    if backwards and out.plan is not None:
+        out = dataclasses.replace(out, plan=reverse_plan(out.plan))
+    return out
+
+
+def reversed_task(task: PlanningTask) -> PlanningTask | None:
+    """The task from its (full) goal back to its start, or None for a partial goal."""
+    if not task.goal.is_full:
+        return None
+    goal = task.goal
+    start = Configuration(task.object, goal.frame, goal.full_indices())
+    return dataclasses.replace(task, initial=start, goal=Goal.of(task.initial))
+
+
+def reverse_plan(plan: tuple[Rotation, ...]) -> tuple[Rotation, ...]:
+    """The plan that undoes ``plan``: its steps in reverse order, each the other way."""
+    flip = {
+        Direction.CLOCKWISE: Direction.ANTICLOCKWISE,
+        Direction.ANTICLOCKWISE: Direction.CLOCKWISE,
+    }
+    return tuple(Rotation(r.joint, flip[r.direction], r.moving) for r in reversed(plan))
 
 
 def greedy(
