@@ -357,32 +357,6 @@ def test_formulations_agree_on_feasible_lengths() -> None:
     assert lengths == {9}
 
 
-@given(n=st.integers(3, 9), m=st.sampled_from([4, 6, 8, 12]), seed=st.integers(0, 10**6))
-@settings(max_examples=100, deadline=None)
-def test_batch_motion_test_agrees_with_the_single_one(n: int, m: int, seed: int) -> None:
-    rng = random.Random(seed)
-    obj = ArticulatedObject.chain(n, OrientationSet.uniform(m))
-    config = Configuration(obj, Frame.RELATIVE, (0, *(rng.randrange(m) for _ in range(n - 1))))
-    feas = Feasibility(obj)
-    angles = physics.abs_degrees(config)
-    assume(feas.state_contact(angles, (0.0, 0.0)) is None)
-    motions = [
-        (k, s * rng.randrange(1, 3) * 360.0 / m, up)
-        for k in range(2, n + 1)
-        for s in (1, -1)
-        for up in (False, True)
-    ]
-    batch = feas.motions_clear(
-        angles, (0.0, 0.0), [k for k, _, _ in motions], [d for _, d, _ in motions],
-        [u for _, _, u in motions],
-    )  # fmt: skip
-    single = [
-        feas.motion_contact(angles, (0.0, 0.0), k, d, u, check_start=False) is None
-        for k, d, u in motions
-    ]
-    assert list(batch) == single
-
-
 @given(
     n=st.integers(3, 12),
     m=st.sampled_from([3, 4, 5, 6, 8, 9, 12]),
@@ -461,7 +435,8 @@ def test_a_joint_never_turns_through_flat_back() -> None:
 
 
 def _bfs_exact(task: PlanningTask, feas: Feasibility) -> int | None:
-    """Breadth-first search over feasible configurations with the exact motion test."""
+    """Breadth-first search over feasible configurations with the exact motion test
+    (``motion_contact``, not the search's own filtered and cached predicate)."""
     from collections import deque
 
     from planhrc.model.rotation import apply_rotation, can_apply
@@ -481,10 +456,10 @@ def _bfs_exact(task: PlanningTask, feas: Feasibility) -> int | None:
             if can_apply(c, r) and (nxt := apply_rotation(c, r)).indices not in seen:
                 turn = nxt.absolute_degrees()[r.joint - 1] - angles[r.joint - 1]
                 cands.append((r, nxt, (turn + 180) % 360 - 180))
-        clear = feas.motions_clear(
-            angles, (0.0, 0.0), [r.joint for r, _, _ in cands], [t for _, _, t in cands],
-            [False] * len(cands),
-        )  # fmt: skip
+        clear = [
+            feas.motion_contact(angles, (0.0, 0.0), r.joint, t, False, check_start=False) is None
+            for r, _, t in cands
+        ]
         for (_, nxt, _), ok in zip(cands, clear, strict=True):
             if ok and nxt.indices not in seen:
                 seen.add(nxt.indices)

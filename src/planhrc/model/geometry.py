@@ -36,7 +36,6 @@ from planhrc.model.sweep import (
     polygons_meet,
     rotate,
     segments_cross,
-    separation,
     sweep_candidates,
 )
 
@@ -327,65 +326,6 @@ class Feasibility:
             return None
         at, c = best
         return Contact(c.kind, c.first, c.second, c.region, math.degrees(at), c.detail)
-
-    def motions_clear(
-        self,
-        angles_deg: Sequence[float] | Array,
-        base: Sequence[float] | Array,
-        joints: Sequence[int],
-        degrees: Sequence[float],
-        upstream: Sequence[bool],
-    ) -> npt.NDArray[np.bool_]:
-        """For a feasible state, which of several motions (one per entry) are free of contacts:
-        the planner's batch form of :meth:`motion_contact`, one vectorised pass for all."""
-        n = self.object.n
-        count = len(joints)
-        if count == 0:
-            return np.zeros(0, dtype=bool)
-        if self._obstacles or self._table is not None:
-            return np.array(
-                [
-                    self.motion_contact(angles_deg, base, k, d, u, check_start=False) is None
-                    for k, d, u in zip(joints, degrees, upstream, strict=True)
-                ]
-            )
-        angles = np.asarray(angles_deg, dtype=float)
-        k = np.asarray(joints, dtype=np.intp)
-        deg = np.asarray(degrees, dtype=float)
-        up = np.asarray(upstream, dtype=bool)
-        rel = _wrap(np.diff(np.concatenate([[0.0], angles])))
-        end = rel[k - 1] + np.where(up, -deg, deg)
-        clear = np.abs(end) <= self._fold[k - 1]
-        rects = self.corners(angles, base, self._half_tol)
-        pivots = self.joints(angles, base)[k - 1]  # (C, 2)
-        ar = np.arange(n)
-        moving = np.where(
-            up[:, None], ar[None, :] < (k - 1)[:, None], ar[None, :] >= (k - 1)[:, None]
-        )
-        far_enough = np.abs(ar[:, None] - ar[None, :]) >= 2
-        pairs = moving[:, :, None] & ~moving[:, None, :] & far_enough[None]
-        rel_pts = rects[None] - pivots[:, None, None, :]  # (C, n, 4, 2)
-        near, far, centre, half = polar_bounds(rel_pts, np.zeros(2))
-        delta = np.radians(deg)
-        m_centre = centre + np.where(moving, delta[:, None] / 2, 0.0)
-        m_half = np.where(
-            half >= np.pi, np.pi, half + np.where(moving, np.abs(delta)[:, None] / 2, 0.0)
-        )
-        radial = (near[:, :, None] <= far[:, None, :]) & (near[:, None, :] <= far[:, :, None])
-        gap = np.abs(np.mod(m_centre[:, :, None] - centre[:, None, :] + np.pi, 2 * np.pi) - np.pi)
-        angular = gap <= m_half[:, :, None] + half[:, None, :] + 1e-9
-        ci, mi, hj = np.nonzero(pairs & radial & angular & clear[:, None, None])
-        if len(ci):
-            # A pair whose separating gap exceeds the farthest moving point's chord cannot meet.
-            chord = 2.0 * far[ci, mi] * np.sin(np.minimum(np.abs(delta[ci]), np.pi) / 2)
-            close = separation(rects[mi], rects[hj]) <= chord
-            ci, mi, hj = ci[close], mi[close], hj[close]
-        if len(ci):
-            t = first_sweep_contact(rects[mi], rects[hj], pivots[ci], delta[ci])
-            hit = np.isfinite(t)
-            clear[np.unique(ci[hit])] = False
-        result: npt.NDArray[np.bool_] = clear
-        return result
 
     def _workspace_sweep(
         self,

@@ -25,7 +25,8 @@ _EPS = 1e-12
 
 def edges(polys: Array) -> tuple[Array, Array]:
     """Start and end points of every edge of polygons ``(..., V, 2)``: two ``(..., V, 2)`` arrays."""
-    return polys, np.roll(polys, -1, axis=-2)
+    # (np.roll does the same, at several times the cost on these small arrays)
+    return polys, np.concatenate([polys[..., 1:, :], polys[..., :1, :]], axis=-2)
 
 
 def convex_overlap(a: Array, b: Array) -> npt.NDArray[np.bool_]:
@@ -40,23 +41,6 @@ def convex_overlap(a: Array, b: Array) -> npt.NDArray[np.bool_]:
     pb = np.einsum("pkd,pvd->pkv", ax, b)
     separated = (pa.max(axis=2) < pb.min(axis=2)) | (pb.max(axis=2) < pa.min(axis=2))
     result: npt.NDArray[np.bool_] = ~separated.any(axis=1)
-    return result
-
-
-def separation(a: Array, b: Array) -> Array:
-    """A lower bound on the distance between convex polygons ``a[p]`` and ``b[p]``: the largest
-    gap between their projections on the edge normals (0 when they overlap)."""
-    axes = []
-    for poly in (a, b):
-        s, e = edges(poly)
-        d = e - s
-        nrm = np.stack([-d[..., 1], d[..., 0]], axis=-1)
-        axes.append(nrm / np.maximum(np.linalg.norm(nrm, axis=-1, keepdims=True), _EPS))
-    ax = np.concatenate(axes, axis=1)
-    pa = np.einsum("pkd,pvd->pkv", ax, a)
-    pb = np.einsum("pkd,pvd->pkv", ax, b)
-    gap = np.maximum(pb.min(axis=2) - pa.max(axis=2), pa.min(axis=2) - pb.max(axis=2))
-    result: Array = np.maximum(gap.max(axis=1), 0.0)
     return result
 
 
@@ -112,10 +96,11 @@ def arc_hits(
     v = vertices - pivot
     a = seg_start - pivot
     d = seg_end - seg_start
-    r2 = np.sum(v * v, axis=-1)
-    qa = np.sum(d * d, axis=-1)
-    qb = 2.0 * np.sum(a * d, axis=-1)
-    qc = np.sum(a * a, axis=-1) - r2
+    vx, vy, ax, ay, dx, dy = v[..., 0], v[..., 1], a[..., 0], a[..., 1], d[..., 0], d[..., 1]
+    r2 = vx * vx + vy * vy
+    qa = dx * dx + dy * dy
+    qb = 2.0 * (ax * dx + ay * dy)
+    qc = ax * ax + ay * ay - r2
     disc = qb * qb - 4.0 * qa * qc
     out = np.full(np.broadcast_shapes(r2.shape, qa.shape), np.inf)
     ok = (disc >= 0) & (qa > _EPS)
@@ -123,7 +108,7 @@ def arc_hits(
         return out
     root = np.sqrt(np.where(ok, disc, 0.0))
     qa_safe = np.where(ok, qa, 1.0)
-    start_angle = np.arctan2(v[..., 1], v[..., 0])
+    start_angle = np.arctan2(vy, vx)
     span = np.abs(delta)
     sign = np.where(np.asarray(delta) >= 0, 1.0, -1.0)
     for s in ((-qb - root) / (2 * qa_safe), (-qb + root) / (2 * qa_safe)):
@@ -158,11 +143,23 @@ def first_sweep_contact(moving: Array, static: Array, pivot: Array, delta: float
         delta = np.asarray(delta)[:, None, None]
     sm, em = edges(moving)
     ss, es = edges(static)
-    # Vertices of the moving polygon against the static edges: (P, V, 1, 2) vs (P, 1, W, 2).
-    t1 = arc_hits(moving[:, :, None, :], ss[:, None, :, :], es[:, None, :, :], pivot, delta)
-    # Vertices of the static polygon, seen from the moving one, turn the other way.
-    t2 = arc_hits(static[:, :, None, :], sm[:, None, :, :], em[:, None, :, :], pivot, -delta)
-    first: Array = np.minimum(t1.min(axis=(1, 2)), t2.min(axis=(1, 2)))
+    if moving.shape[1] != static.shape[1]:
+        # Vertices of the moving polygon against the static edges: (P, V, 1, 2) vs (P, 1, W, 2).
+        t1 = arc_hits(moving[:, :, None, :], ss[:, None, :, :], es[:, None, :, :], pivot, delta)
+        # Vertices of the static polygon, seen from the moving one, turn the other way.
+        t2 = arc_hits(static[:, :, None, :], sm[:, None, :, :], em[:, None, :, :], pivot, -delta)
+        both: Array = np.minimum(t1.min(axis=(1, 2)), t2.min(axis=(1, 2)))
+        return both
+    # One call for both halves: the vertices of the moving polygon against the static edges
+    # (turning by delta), and the vertices of the static one, seen from the moving polygon,
+    # against its edges (turning the other way); (P, 2V, 1, 2) against (P, 2V, W, 2).
+    v = moving.shape[1]
+    verts = np.concatenate([moving, static], axis=1)[:, :, None, :]
+    starts = np.concatenate([np.repeat(ss[:, None], v, 1), np.repeat(sm[:, None], v, 1)], axis=1)
+    ends = np.concatenate([np.repeat(es[:, None], v, 1), np.repeat(em[:, None], v, 1)], axis=1)
+    turn = np.concatenate([np.ones(v), -np.ones(v)])[None, :, None] * delta
+    t = arc_hits(verts, starts, ends, pivot, turn)
+    first: Array = t.min(axis=(1, 2))
     return first
 
 
