@@ -398,7 +398,7 @@ def test_the_search_motion_test_agrees_with_motion_contact(
 )
 def test_the_search_from_the_goal_back_is_a_shortest_plan(task: PlanningTask) -> None:
     """A* from the goal to the start, its plan reversed, is a feasible shortest plan; and the
-    restarted runs from both ends (tiny first budget, so both ends take turns) agree with BFS."""
+    searches from both ends, taking turns one configuration at a time, agree with BFS."""
     assume(task.goal.is_full)
     feas = Feasibility(task.object)
     best = physics.bfs_feasible_length(task)
@@ -408,7 +408,7 @@ def test_the_search_from_the_goal_back_is_a_shortest_plan(task: PlanningTask) ->
     bound = Bound(back, feas.fold_limits)
     space.prepare(rotations_of(back), bound.lines)
     lower = bound(back.initial_relative.indices)
-    out = astar(back, space, bound, math.inf, 50_000, lower, None, order=1)
+    out = astar(back, space, bound, math.inf, 50_000, lower, order=1)
     if best is None:
         assert out.status is SearchStatus.UNSOLVABLE
         return
@@ -417,7 +417,7 @@ def test_the_search_from_the_goal_back_is_a_shortest_plan(task: PlanningTask) ->
     assert task.goal.satisfied_by(replay(task.initial, plan)[-1])
     assert physics.plan_ok(task.initial, plan)[0] and len(plan) == best
     forward = Bound(task, feas.fold_limits)
-    both = prove(task, space, forward, math.inf, 50_000, lower, first_budget=1)
+    both = prove(task, space, forward, math.inf, 50_000, lower, chunk=1)
     assert both.status is SearchStatus.OPTIMAL and both.plan is not None
     assert len(both.plan) == best and physics.plan_ok(task.initial, both.plan)[0]
     assert task.goal.satisfied_by(replay(task.initial, both.plan)[-1])

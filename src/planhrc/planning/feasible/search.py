@@ -108,6 +108,68 @@ def _budget(incumbent: tuple[Rotation, ...] | None, lower: int, pops: int) -> Fe
     )
 
 
+class AStar:
+    """A resumable A* over feasible motions from the task's start (:meth:`run` takes up to a
+    number of configurations off the open list and pauses)."""
+
+    def __init__(self, task: PlanningTask, space: Space, bound: Bound, order: int = 0):
+        self.space, self.bound, self.order = space, bound, order
+        rel0 = task.initial_relative.indices
+        angles0, base0 = space.pose(rel0, space.base0)
+        self.nodes = [Node(rel0, angles0, base0, 0, -1, None, bound.state(rel0))]
+        self.open: list[tuple[int, int, int, int, int, int]] = [(bound(rel0), 0, 0, 0, 0, 0)]
+        self.closed: set[object] = set()
+        self.pops = 0
+
+    @property
+    def generated(self) -> int:
+        """Nodes made so far (the open list's entries and the closed configurations)."""
+        return len(self.nodes)
+
+    def run(self, pops: int, deadline: float) -> tuple[Rotation, ...] | bool | None:
+        """Search on: a shortest plan when a goal is taken off the open list, False when the list
+        is empty (no feasible plan exists), None when paused after ``pops`` or at ``deadline``."""
+        space, bound, nodes, closed, open_list = (
+            self.space,
+            self.bound,
+            self.nodes,
+            self.closed,
+            self.open,
+        )
+        stop = self.pops + pops
+        while open_list:
+            if self.pops >= stop or (self.pops % 32 == 0 and time.perf_counter() > deadline):
+                return None
+            f, neg_g, _, _, _, idx = heapq.heappop(open_list)
+            self.pops += 1
+            node = nodes[idx]
+            if not space.base_matters and node.rel in closed:
+                continue
+            if not arrive(space, nodes, node):
+                continue
+            key = state_key(space, node.rel, node.base)
+            if key in closed:
+                continue
+            closed.add(key)
+            if f + neg_g == 0:  # h == 0: the goal holds
+                return unwind(nodes, idx)
+            g = node.g + 1
+            last = node.step.joint if node.step is not None else 0
+            for st, nxt, hs in children(space, bound, node, closed):
+                f_child = g + bound.value(hs)
+                if f_child >= UNREACHABLE:
+                    continue  # some joint can no longer reach its target
+                nodes.append(Node(nxt, node.angles, node.base, g, idx, st.rotation, hs, False))
+                same = 0 if st.rotation.joint == last else 1
+                opening = 0 if st.opens[node.rel[st.joint]] else 1
+                if self.order == 0:  # merged turns, then unfolding, then the joint nearest the tip
+                    entry = (f_child, -g, same, opening, -st.joint, len(nodes) - 1)
+                else:  # unfolding first, then merged turns, then the joint nearest the base
+                    entry = (f_child, -g, opening, same, st.joint, len(nodes) - 1)
+                heapq.heappush(open_list, entry)
+        return False
+
+
 def astar(
     task: PlanningTask,
     space: Space,
@@ -115,65 +177,31 @@ def astar(
     deadline: float,
     node_limit: int,
     lower: int,
-    incumbent: tuple[Rotation, ...] | None,
     order: int = 0,
-    pop_limit: int | None = None,
 ) -> FeasibleOutcome:
-    """A* over feasible motions, looking only for plans shorter than the incumbent (if any):
-    when none exists the incumbent is proven optimal. ``order`` picks the tie-breaking (0 or 1);
-    the run stops after ``pop_limit`` configurations taken, or ``node_limit`` (also a memory cap)."""
-    pops_cap = node_limit if pop_limit is None else min(node_limit, pop_limit)
-    upper = len(incumbent) if incumbent is not None else UNREACHABLE
-    rel0 = task.initial_relative.indices
-    angles0, base0 = space.pose(rel0, space.base0)
-    nodes = [Node(rel0, angles0, base0, 0, -1, None, bound.state(rel0))]
-    open_list: list[tuple[int, int, int, int, int, int]] = [(bound(rel0), 0, 0, 0, 0, 0)]
-    closed: set[object] = set()
-    pops = 0
-    while open_list:
-        f, neg_g, _, _, _, idx = heapq.heappop(open_list)
-        pops += 1
-        over = pops > pops_cap or len(nodes) > _GENERATED_PER_POP * node_limit
-        if over or (pops % 32 == 0 and time.perf_counter() > deadline):
-            return _budget(incumbent, lower, pops)
-        node = nodes[idx]
-        if not space.base_matters and node.rel in closed:
-            continue
-        if not arrive(space, nodes, node):
-            continue
-        key = state_key(space, node.rel, node.base)
-        if key in closed:
-            continue
-        closed.add(key)
-        if f + neg_g == 0:  # h == 0: the goal holds
-            return FeasibleOutcome(
-                SearchStatus.OPTIMAL, unwind(nodes, idx), "", lower, False, expanded=pops
-            )
-        g = node.g + 1
-        last = node.step.joint if node.step is not None else 0
-        for st, nxt, hs in children(space, bound, node, closed):
-            f_child = g + bound.value(hs)
-            if f_child >= upper:
-                continue  # cannot beat the incumbent (or cannot reach the goal at all)
-            nodes.append(Node(nxt, node.angles, node.base, g, idx, st.rotation, hs, False))
-            same = 0 if st.rotation.joint == last else 1
-            opening = 0 if st.opens[node.rel[st.joint]] else 1
-            if order == 0:  # merged turns first, then unfolding, then the joint nearest the tip
-                entry = (f_child, -g, same, opening, -st.joint, len(nodes) - 1)
-            else:  # unfolding first, then merged turns, then the joint nearest the base
-                entry = (f_child, -g, opening, same, st.joint, len(nodes) - 1)
-            heapq.heappush(open_list, entry)
-    if incumbent is not None:
-        return FeasibleOutcome(SearchStatus.OPTIMAL, incumbent, "", lower, False, expanded=pops)
-    return FeasibleOutcome(
-        SearchStatus.UNSOLVABLE,
-        None,
-        "no sequence of collision-free rotations reaches the goal (every reachable feasible "
-        f"configuration was searched: {len(closed)})",
-        lower,
-        False,
-        expanded=pops,
-    )
+    """One A* search from the task's start, to the end or to the budget (``node_limit``
+    configurations taken, or the deadline)."""
+    search = AStar(task, space, bound, order)
+    return _outcome(search.run(node_limit, deadline), search.pops, lower, len(search.closed))
+
+
+def _outcome(
+    found: tuple[Rotation, ...] | bool | None, pops: int, lower: int, closed: int
+) -> FeasibleOutcome:
+    if found is None:
+        return _budget(None, lower, pops)
+    if found is False:
+        return FeasibleOutcome(
+            SearchStatus.UNSOLVABLE,
+            None,
+            "no sequence of collision-free rotations reaches the goal (every reachable feasible "
+            f"configuration was searched: {closed})",
+            lower,
+            False,
+            expanded=pops,
+        )
+    assert found is not True
+    return FeasibleOutcome(SearchStatus.OPTIMAL, found, "", lower, False, expanded=pops)
 
 
 def prove(
@@ -183,34 +211,34 @@ def prove(
     deadline: float,
     node_limit: int,
     lower: int,
-    first_budget: int = 300,
+    chunk: int = 64,
 ) -> FeasibleOutcome:
-    """Shortest feasible plan by A* runs from either end of a full goal (motions are reversible,
-    so a shortest plan from the goal back to the start, reversed, is one from the start), each
-    with either tie-breaking order, restarted in turn with a budget that doubles every round:
-    a dive that runs into dead ends near one end often finds none from the other. Any run that
-    finishes is a whole A* search, so its answer is a proof (docs/feasibility.md)."""
-    runs: list[tuple[PlanningTask, Bound, bool]] = [(task, bound, False)]
+    """Shortest feasible plan by two resumable A* searches, from the start and — for a full
+    goal — from the goal back to the start (motions are reversible, so a shortest plan back,
+    reversed, is a shortest plan there), taking turns by ``chunk`` configurations, the one with
+    the shorter open list first. Either finishing is a whole A* search, so its answer is a proof;
+    a dive, or a plateau to exhaust, is often far cheaper from one end (docs/feasibility.md)."""
+    searches: list[tuple[AStar, bool]] = [(AStar(task, space, bound), False)]
     back = reversed_task(task) if not space.base_matters else None
     if back is not None:
-        runs.append((back, Bound(back, space.feasibility.fold_limits), True))
-    budget, spent, attempt = first_budget, 0, 0
+        back_bound = Bound(back, space.feasibility.fold_limits)
+        searches.append((AStar(back, space, back_bound), True))
     while True:
-        which, b, backwards = runs[attempt % len(runs)]
-        order = (attempt // len(runs)) % 2
-        final = time.perf_counter() > deadline or spent >= node_limit
-        rest = max(1, node_limit - spent)
-        out = astar(which, space, b, deadline, rest, lower, None, order, budget)
-        spent += out.expanded
-        if out.status is not SearchStatus.TIMEOUT or final or time.perf_counter() > deadline:
-            break
-        attempt += 1
-        if attempt % (2 * len(runs)) == 0:
-            budget *= 2
-    out = dataclasses.replace(out, expanded=spent)
-    if backwards and out.plan is not None:
-        out = dataclasses.replace(out, plan=reverse_plan(out.plan))
-    return out
+        pops = sum(s.pops for s, _ in searches)
+        generated = sum(s.generated for s, _ in searches)
+        if pops >= node_limit or generated > _GENERATED_PER_POP * node_limit:
+            return _budget(None, lower, pops)
+        if time.perf_counter() > deadline:
+            return _budget(None, lower, pops)
+        search, backwards = min(searches, key=lambda sb: len(sb[0].open))
+        found = search.run(min(chunk, node_limit - pops), deadline)
+        if found is None:
+            continue
+        if backwards and found is not False:
+            assert found is not True
+            found = reverse_plan(found)
+        pops = sum(s.pops for s, _ in searches)
+        return _outcome(found, pops, lower, len(search.closed))
 
 
 def reversed_task(task: PlanningTask) -> PlanningTask | None:
