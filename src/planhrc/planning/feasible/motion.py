@@ -13,7 +13,7 @@ held link's centre. Pairs that pass the filter go to the exact test, so the verd
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -33,6 +33,7 @@ class Shape:
     centres: Array  # (n, 2)
     relative: Array  # (n,): θr_k in degrees, in [−180, 180)
     indices: tuple[int, ...] | None = None  # θr as orientation indices, when known (for the cache)
+    distances: Array = field(default_factory=lambda: np.zeros((0, 0)))  # (n, n) between centres
 
 
 class MotionTest:
@@ -50,6 +51,9 @@ class MotionTest:
         self.half = half
         idx = np.arange(obj.n)
         self.far_apart = np.abs(idx[:, None] - idx[None, :]) >= 2
+        self.reach = self.radius[:, None] + self.radius[None, :] + _EPS
+        self.lengths = np.array([lk.length for lk in obj.links])
+        self.half_widths = np.array([lk.width for lk in obj.links]) / 2 - half
         self._pairs: dict[tuple[object, ...], bool] = {}  # pair verdicts by relative pose
 
     def shape(
@@ -57,12 +61,33 @@ class MotionTest:
     ) -> Shape:
         """The geometry of the state with absolute angles ``angles`` and j1 at ``base``
         (``indices``: its relative orientation indices, which let pair verdicts be reused)."""
-        feas = self.feasibility
-        corners = feas.corners(angles, base, self.half)
-        joints = feas.joints(angles, base)
+        # Feasibility.corners and .joints, fused (one set of sines and one cumulative sum) and
+        # element for element the same arithmetic, so the exact test sees the same corners.
+        n = len(self.radius)
+        t = np.radians(np.asarray(angles, dtype=float))
+        cos, sin = np.cos(t), np.sin(t)
+        u = np.empty((n, 2))
+        u[:, 0], u[:, 1] = cos, sin
+        steps = u * self.lengths[:, None]
+        joints = np.empty((n + 1, 2))
+        joints[0] = 0.0
+        np.cumsum(steps, axis=0, out=joints[1:])
+        joints += np.asarray(base, dtype=float)
+        starts = joints[:-1]
+        a = starts + u * self.half
+        b = starts + steps - u * self.half
+        hx, hy = self.half_widths * -sin, self.half_widths * cos
+        corners = np.empty((n, 4, 2))
+        corners[:, 0, 0], corners[:, 0, 1] = a[:, 0] - hx, a[:, 1] - hy
+        corners[:, 1, 0], corners[:, 1, 1] = b[:, 0] - hx, b[:, 1] - hy
+        corners[:, 2, 0], corners[:, 2, 1] = b[:, 0] + hx, b[:, 1] + hy
+        corners[:, 3, 0], corners[:, 3, 1] = a[:, 0] + hx, a[:, 1] + hy
         rel = np.diff(np.concatenate([[0.0], angles]))
         relative: Array = np.mod(rel + 180.0, 360.0) - 180.0
-        return Shape(corners, joints, 0.5 * (joints[:-1] + joints[1:]), relative, indices)
+        centres = 0.5 * (joints[:-1] + joints[1:])
+        d = centres[None, :, :] - centres[:, None, :]
+        distances = np.hypot(d[..., 0], d[..., 1])
+        return Shape(corners, joints, centres, relative, indices, distances)
 
     def clear(
         self,
@@ -81,37 +106,32 @@ class MotionTest:
         end = float(shape.relative[joint - 1]) + (-degrees if upstream else degrees)
         if abs(end) > self.fold[joint - 1]:
             return False
-        n = len(self.radius)
-        if upstream:
-            moving, held = np.arange(joint - 1), np.arange(joint - 1, n)
-        else:
-            moving, held = np.arange(joint - 1, n), np.arange(joint - 1)
-        if not len(moving) or not len(held):
+        j = joint - 1
+        # Moving and held links are the two sides of the joint: slices, not index arrays.
+        mov, held = (slice(0, j), slice(j, None)) if upstream else (slice(j, None), slice(0, j))
+        if j == 0 or j >= len(self.radius):
             return True
-        pivot = shape.joints[joint - 1]
+        pivot = shape.joints[j]
         delta = math.radians(degrees)
-        c = shape.centres - pivot
-        r = np.hypot(c[:, 0], c[:, 1])
-        phi = np.arctan2(c[:, 1], c[:, 0])
+        cx, cy = shape.centres[:, 0] - pivot[0], shape.centres[:, 1] - pivot[1]
+        r = np.hypot(cx, cy)
+        phi = np.arctan2(cy, cx)
         cos, sin = math.cos(delta), math.sin(delta)
-        cm, ch = c[moving], c[held]
-        end_m = np.stack([cm[:, 0] * cos - cm[:, 1] * sin, cm[:, 0] * sin + cm[:, 1] * cos], 1)
+        mx, my = cx[mov], cy[mov]
+        ex, ey = mx * cos - my * sin, mx * sin + my * cos
         # Distance from each held centre to the arc each moving centre travels.
-        along = np.mod(
-            math.copysign(1.0, delta) * (phi[held][None, :] - phi[moving][:, None]), TWO_PI
-        )
-        on_arc = along <= abs(delta)
-        to_start = np.hypot(*(ch[None, :, :] - cm[:, None, :]).transpose(2, 0, 1))
-        to_end = np.hypot(*(ch[None, :, :] - end_m[:, None, :]).transpose(2, 0, 1))
+        along = np.mod(math.copysign(1.0, delta) * (phi[held][None, :] - phi[mov][:, None]), TWO_PI)
+        to_end = np.hypot(cx[held][None, :] - ex[:, None], cy[held][None, :] - ey[:, None])
         gap = np.where(
-            on_arc, np.abs(r[moving][:, None] - r[held][None, :]), np.minimum(to_start, to_end)
+            along <= abs(delta),
+            np.abs(r[mov][:, None] - r[held][None, :]),
+            np.minimum(shape.distances[mov, held], to_end),
         )
-        reach = self.radius[moving][:, None] + self.radius[held][None, :] + _EPS
-        near = (gap <= reach) & self.far_apart[np.ix_(moving, held)]
+        near = (gap <= self.reach[mov, held]) & self.far_apart[mov, held]
         ia, ib = np.nonzero(near)
         if not len(ia):
             return True
-        mi, hj = moving[ia], held[ib]
+        mi, hj = ia + mov.start, ib + held.start
         if shape.indices is None:
             t = first_sweep_contact(shape.corners[mi], shape.corners[hj], pivot, delta)
             return not bool(np.isfinite(t).any())
