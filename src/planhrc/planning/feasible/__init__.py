@@ -1,14 +1,14 @@
 """The shortest physically feasible plan (SPEC §8): A* over configurations, exact lower bounds.
 
-Search (docs/feasibility.md): the collision-ignoring optimum of :mod:`planhrc.planning.exact` is a
-lower bound on every feasible plan, so when its own plan is feasible it is returned at once, proven
-optimal. Otherwise A* searches the configurations with unit step costs and a consistent heuristic
-(``Bound``: the per-joint — or, for absolute goals, per-group — step distances, which is the
-collision-ignoring optimum itself for downstream-only rotations), with depth-first tie-breaking and
-lazy edge evaluation: a motion is checked for contact only when its end is taken off the open list,
-which keeps A*'s optimality (the search is A* on the graph of feasible motions, whose infeasible
-edges are discovered before they are used). A plan is proven optimal when A* pops it; when the
-budget runs out, a greedy search supplies the best feasible plan it finds, marked not proven.
+Search (docs/feasibility.md): the collision-ignoring optimum of :mod:`planhrc.planning.exact` and
+the fold-cut bound (each joint's distance along its ring cut at the fold, :mod:`.bound`) are lower
+bounds on every feasible plan, so when the DP's own plan is feasible and as long as the bound it
+is returned at once, proven optimal. Otherwise two resumable A* searches, from the start and from
+a full goal back, take turns (:func:`.search.prove`), with the fold-cut bound as their consistent
+heuristic and lazy edge evaluation: a motion is tested for contact only when its end is taken off
+the open list (:mod:`.motion`: a cheap filter, the exact sweep, pair verdicts cached by relative
+pose), which keeps A*'s optimality. A plan is proven optimal when a search takes it off its open
+list; when the budget runs out, a greedy search supplies a feasible plan, marked not proven.
 """
 
 from planhrc.planning.feasible.planner import plan_feasible

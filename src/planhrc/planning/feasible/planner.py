@@ -79,13 +79,13 @@ def _plan_feasible(
     space.prepare(rotations_of(task), bound.lines)
     if lower == relaxed_len and plan_clear(space, rel0, relaxed.plan):
         return done(FeasibleOutcome(SearchStatus.OPTIMAL, relaxed.plan, "", lower, True))
-    # A* proves the optimum; a fifth of the budget is kept for a fallback plan if it cannot.
-    reserve = 0.2 * max(0.0, deadline - time.perf_counter())
+    # A* proves the optimum; a tenth of the budget is kept for a fallback plan if it cannot.
+    reserve = 0.1 * max(0.0, deadline - time.perf_counter())
     out = prove(task, space, bound, deadline - reserve, node_limit, lower)
     if out.status is not SearchStatus.TIMEOUT:
         return done(out)
     late = greedy(task, space, bound, lower, out.expanded, deadline)
-    via = via_straight(task, space)
+    via = via_straight(task, space) if late.plan is None or time.perf_counter() < deadline else None
     if via is not None and (late.plan is None or len(via) < len(late.plan)):
         late = dataclasses.replace(late, status=SearchStatus.FOUND, plan=via, reason=out.reason)
     return done(late if late.plan is not None else out)
