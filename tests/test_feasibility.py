@@ -408,7 +408,7 @@ def test_the_search_from_the_goal_back_is_a_shortest_plan(task: PlanningTask) ->
     bound = Bound(back, feas.fold_limits)
     space.prepare(rotations_of(back), bound.lines)
     lower = bound(back.initial_relative.indices)
-    out = astar(back, space, bound, math.inf, 50_000, lower, order=1)
+    out = astar(back, space, bound, math.inf, 50_000, lower)
     if best is None:
         assert out.status is SearchStatus.UNSOLVABLE
         return

@@ -156,12 +156,6 @@ class Bound:
         """The bound at a configuration (0 exactly when the goal holds)."""
         return self.value(self.state(rel))
 
-    def along_lines(self, rel: tuple[int, ...], nxt: tuple[int, ...], rot: Rotation) -> bool:
-        """False when the step moves some joint off its line (a fold the motion test rejects)."""
-        if self.lines is None:
-            return True
-        return all(nxt[k - 1] in self.lines[k - 1][rel[k - 1]] for k in rot.relative_delta())
-
     def blocked_joint(self, rel: tuple[int, ...]) -> int | None:
         """A joint (1-based) that cannot reach its target along its line from ``rel``, if any."""
         for unit in self.units:

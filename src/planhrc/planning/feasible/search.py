@@ -112,8 +112,8 @@ class AStar:
     """A resumable A* over feasible motions from the task's start (:meth:`run` takes up to a
     number of configurations off the open list and pauses)."""
 
-    def __init__(self, task: PlanningTask, space: Space, bound: Bound, order: int = 0):
-        self.space, self.bound, self.order = space, bound, order
+    def __init__(self, task: PlanningTask, space: Space, bound: Bound):
+        self.space, self.bound = space, bound
         rel0 = task.initial_relative.indices
         angles0, base0 = space.pose(rel0, space.base0)
         self.nodes = [Node(rel0, angles0, base0, 0, -1, None, bound.state(rel0))]
@@ -162,10 +162,8 @@ class AStar:
                 nodes.append(Node(nxt, node.angles, node.base, g, idx, st.rotation, hs, False))
                 same = 0 if st.rotation.joint == last else 1
                 opening = 0 if st.opens[node.rel[st.joint]] else 1
-                if self.order == 0:  # merged turns, then unfolding, then the joint nearest the tip
-                    entry = (f_child, -g, same, opening, -st.joint, len(nodes) - 1)
-                else:  # unfolding first, then merged turns, then the joint nearest the base
-                    entry = (f_child, -g, opening, same, st.joint, len(nodes) - 1)
+                # Deepest first, then merged turns, unfolding, and the joint nearest the tip.
+                entry = (f_child, -g, same, opening, -st.joint, len(nodes) - 1)
                 heapq.heappush(open_list, entry)
         return False
 
@@ -177,11 +175,10 @@ def astar(
     deadline: float,
     node_limit: int,
     lower: int,
-    order: int = 0,
 ) -> FeasibleOutcome:
     """One A* search from the task's start, to the end or to the budget (``node_limit``
     configurations taken, or the deadline)."""
-    search = AStar(task, space, bound, order)
+    search = AStar(task, space, bound)
     return _outcome(search.run(node_limit, deadline), search.pops, lower, len(search.closed))
 
 

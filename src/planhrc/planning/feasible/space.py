@@ -139,14 +139,12 @@ class Space:
         self.initial = initial
         self.base_matters = False  # True when upstream turns move j1 within a workspace
         self.motion = MotionTest(feasibility)
-        self.rotations: list[Rotation] = []  # the task's rotations, for a search
         self.steps: list[Step] = []  # the same, as index tables (see :meth:`prepare`)
 
     def prepare(self, rotations: list[Rotation], lines: list[dict[int, list[int]]] | None) -> None:
         """Tabulate the search's rotations: for every joint a step changes, the index it leads to
         from each index (−1 past a bound or, given the joints' lines, off its line), the angle
         turned and whether the step unfolds the joint."""
-        self.rotations = rotations
         self.steps = []
         m = self.m
         fold = [abs((float(d) + 180.0) % 360.0 - 180.0) for d in self.deg]
