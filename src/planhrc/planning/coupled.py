@@ -16,7 +16,6 @@ import numpy.typing as npt
 
 from planhrc.model.orientations import JointRange
 from planhrc.model.task import PlanningTask
-from planhrc.planning.exact import Deadline, Targets, own_steps, signed_min
 from planhrc.planning.minplus import (
     INF,
     BoundedRecord,
@@ -31,13 +30,14 @@ from planhrc.planning.minplus import (
     joint_choices,
     kernel,
 )
+from planhrc.planning.targets import Deadline, Targets, own_steps, signed_min
 
 
 def solve_coupled(
     task: PlanningTask, targets: Targets, deadline: float | None = None
 ) -> dict[int, tuple[int, int]] | None:
     """Net (downstream, upstream) counts per joint of an optimal plan, or None if none exists;
-    raises :class:`~planhrc.planning.exact.Deadline` once ``deadline`` has passed."""
+    raises :class:`~planhrc.planning.targets.Deadline` once ``deadline`` has passed."""
     obj, moves = task.object, task.moves
     n, m = obj.n, obj.orientations.size
     rel = task.initial_relative.indices
@@ -100,7 +100,7 @@ def solve_coupled(
             dp, reset = _reset(dp, k, targets)
             trace.append((k, record, none, reset))
             continue
-        if in_group and _is_arc(rng, m):
+        if in_group and is_arc(rng, m):
             arc = BoundedRecord(
                 dp.astype(np.float32),
                 rng.positions[0],
@@ -150,7 +150,7 @@ def solve_coupled(
         dp, reset = _reset(dp, k, targets)
         trace.append((k, choices, best, reset))
 
-    found = _best_base(task, dp, s_off, targets)
+    found = best_base(task, dp, s_off, targets)
     if found is None:
         return None
     best_state, best_d1 = found
@@ -184,7 +184,7 @@ def solve_coupled(
     return counts
 
 
-def _best_base(
+def best_base(
     task: PlanningTask,
     dp: npt.NDArray[np.float64],
     s_off: int,
@@ -223,7 +223,7 @@ def _best_base(
     return best
 
 
-def _is_arc(rng: JointRange, m: int) -> bool:
+def is_arc(rng: JointRange, m: int) -> bool:
     """True when a bounded range is an arc of the ring O: position x is (first + x) mod |O|."""
     return not rng.circular and all(
         p == (rng.positions[0] + x) % m for x, p in enumerate(rng.positions)

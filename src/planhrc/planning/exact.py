@@ -9,8 +9,11 @@ by its sign and θr_k by the opposite (SPEC §2), so the final relative angles a
 and the cost is Σ |d_k| + Σ |u_k|. Only the sum of the u_k couples the joints, so a dynamic
 programme over the joints (jn down to j2) whose state is that sum — and, for goals in the absolute
 frame, the running sum of final relative angles inside the current group of joints between two
-specified links (θa_m is the prefix sum of θr) — finds the optimum exactly. Steps are then ordered
-joint by joint (the paper's H4), each joint's steps kept within its limits.
+specified links (θa_m is the prefix sum of θr) — finds the optimum exactly. A group's joints fold
+into one kernel over its upstream count (:mod:`planhrc.planning.units`, |O|² per group); the
+joint-by-joint table (:mod:`planhrc.planning.coupled`) serves the motion models that fold does not
+cover. Steps are then ordered joint by joint (the paper's H4), each joint's steps kept within its
+limits.
 """
 
 from __future__ import annotations
@@ -18,10 +21,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from planhrc.model.chain import ChainState
-from planhrc.model.configuration import Frame
-from planhrc.model.orientations import JointRange
 from planhrc.model.rotation import Direction, MovingSide, Rotation
 from planhrc.model.task import PlanningTask
+from planhrc.planning.targets import Deadline, Targets, own_steps, signed_min
 
 
 @dataclass(frozen=True)
@@ -38,80 +40,17 @@ class ExactOutcome:
         return self.plan is not None
 
 
-@dataclass(frozen=True)
-class Targets:
-    """The goal as the planner sees it: relative targets per joint, or absolute groups.
-
-    An absolute partial goal splits the joints into groups, each ending at a specified link:
-    group_of[k-1] is jk's group (−1: after the last specified link), group_start its first joint,
-    group_target the sum of final relative angles it needs (θa is the prefix sum of θr).
-    """
-
-    relative: tuple[int | None, ...]
-    group_of: tuple[int, ...]
-    group_start: tuple[int, ...]
-    group_target: tuple[int, ...]
-
-    @property
-    def absolute(self) -> bool:
-        """True when the goal constrains sums of relative angles (absolute groups)."""
-        return bool(self.group_start)
-
-    @classmethod
-    def of(cls, task: PlanningTask) -> Targets:
-        """The targets of a task's goal (a full goal is stated in relative angles)."""
-        n, m = task.object.n, task.object.orientations.size
-        goal = task.goal.to(Frame.RELATIVE) if task.goal.is_full else task.goal
-        if goal.frame is not Frame.ABSOLUTE:
-            return cls(tuple(goal.targets), (-1,) * n, (), ())
-        group_of = [-1] * n
-        start: list[int] = []
-        target: list[int] = []
-        prev_link, prev_val = 0, 0
-        for link, t in enumerate(goal.targets, start=1):
-            if t is None:
-                continue
-            for k in range(prev_link + 1, link + 1):
-                group_of[k - 1] = len(start)
-            start.append(prev_link + 1)
-            target.append((t - prev_val) % m)
-            prev_link, prev_val = link, t
-        return cls((None,) * n, tuple(group_of), tuple(start), tuple(target))
-
-
-def signed_min(delta: int, m: int) -> int:
-    """The representative of delta mod m with the smallest magnitude (ties: clockwise)."""
-    r = delta % m
-    return r if r <= m // 2 else r - m
-
-
-def own_steps(rng: JointRange, current: int, target: int | None, may: bool, m: int) -> int | None:
-    """The fewest signed steps taking one uncoupled joint to its target (0 if free), or None."""
-    if target is None:
-        return 0
-    if not rng.contains(target):
-        return None
-    if rng.circular:
-        d = signed_min(target - current, m)
-    else:
-        d = rng.position(target) - rng.position(current)
-    return d if (d == 0 or may) else None
-
-
-class Deadline(Exception):
-    """Raised inside the dynamic programme when its time is up (caught by :func:`plan_exact`)."""
-
-
 def plan_exact(task: PlanningTask, deadline: float | None = None) -> ExactOutcome:
     """The minimum-length plan for the task, or why none exists; ``deadline`` (a
     ``time.perf_counter()`` value) bounds the coupled programme, checked once per joint."""
     targets = Targets.of(task)
     counts: dict[int, tuple[int, int]] | None
     if task.moves.upstream or targets.absolute:
-        from planhrc.planning.coupled import solve_coupled  # numpy, only when joints couple
+        from planhrc.planning import coupled, units  # numpy, only when joints couple
 
+        solve = units.solve_units if units.applies(task, targets) else coupled.solve_coupled
         try:
-            counts = solve_coupled(task, targets, deadline)
+            counts = solve(task, targets, deadline)
         except Deadline:
             return ExactOutcome(None, "the time limit ran out in the dynamic programme", True)
     else:

@@ -1,0 +1,244 @@
+"""The coupled programme over units: each absolute group, or each lone joint, is one unit.
+
+For a unit — the joints of one absolute group (between two specified links), or one joint
+outside any group — let a_k = d_k − u_k be each joint's net change of position, A = Σ a_k and
+U = Σ u_k. The goal allows a set S of totals A (a residue class mod |O| when the unit has a
+circular joint, cut to the interval its arcs allow), and the fewest steps giving U are
+
+    F(U) = |U| + min_{A ∈ S} |A + U|,
+
+since Σ|u_k| ≥ |U| and Σ|d_k| ≥ |Σ d_k| = |A + U|, both bounds met by splitting A and U over
+the joints with consistent signs (:func:`split`). So a group folds into one kernel over U, and
+the programme is a chain of 1-D min-plus convolutions over Σu: |O|² per unit, where
+:mod:`planhrc.planning.coupled` tracks the group's sum too, (|O| × |O|) cells per joint. That
+programme stays for the motion models this one does not cover (:func:`applies`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from planhrc.model.task import PlanningTask
+from planhrc.planning.coupled import best_base, is_arc
+from planhrc.planning.targets import Deadline, Targets
+
+BIG = 1 << 40  # an unbounded end of a span (circular joints)
+INF = np.inf
+
+
+@dataclass(frozen=True)
+class Span:
+    """The totals A a unit may reach: lo ≤ A ≤ hi and A ≡ res (mod period)."""
+
+    lo: int
+    hi: int
+    res: int
+    period: int
+
+    def nearest(self, x: int) -> int | None:
+        """The member closest to x (the lower one on a tie), or None if the span is empty."""
+        y = min(max(x, self.lo), self.hi)
+        below = y - (y - self.res) % self.period
+        best: int | None = None
+        for a in (below, below + self.period):
+            if self.lo <= a <= self.hi and (best is None or abs(a - x) < abs(best - x)):
+                best = a
+        return best
+
+
+@dataclass(frozen=True)
+class Unit:
+    """Joints whose steps the programme chooses together, the range of each a_k, their span."""
+
+    joints: tuple[int, ...]
+    bounds: tuple[tuple[int, int], ...]
+    span: Span
+
+
+def applies(task: PlanningTask, targets: Targets) -> bool:
+    """True for the motion models of :meth:`MotionModel.for_object`: every jk (k ≥ 2) turns
+    downstream, and upstream too when any joint does; and j1 is alone in its absolute group."""
+    moves, n = task.moves, task.object.n
+    joints = set(range(2, n + 1))
+    if not joints <= moves.downstream:
+        return False
+    if moves.upstream and not joints <= moves.upstream:
+        return False
+    if any(targets.group_of[k - 1] == 0 for k in range(2, n + 1)):
+        return False
+    m = task.object.orientations.size
+    return all(r.circular or is_arc(r, m) for r in task.object.ranges)
+
+
+def units_of(task: PlanningTask, targets: Targets) -> list[Unit] | None:
+    """The units of j2..jn (free joints merged into one), or None if a target is out of range."""
+    obj, m = task.object, task.object.orientations.size
+    rel = task.initial_relative.indices
+
+    def bounds(k: int) -> tuple[int, int]:
+        rng = obj.ranges[k - 1]
+        if rng.circular:
+            return (-BIG, BIG)
+        p = rng.position(rel[k - 1])
+        return (-p, rng.size - 1 - p)
+
+    units: list[Unit] = []
+    free: list[int] = []
+    groups: dict[int, list[int]] = {}
+    for k in range(2, obj.n + 1):
+        gid, tgt, rng = targets.group_of[k - 1], targets.relative[k - 1], obj.ranges[k - 1]
+        if gid >= 0:
+            groups.setdefault(gid, []).append(k)
+        elif tgt is None:
+            free.append(k)
+        elif not rng.contains(tgt):
+            return None
+        elif rng.circular:
+            units.append(Unit((k,), (bounds(k),), Span(-BIG, BIG, (tgt - rel[k - 1]) % m, m)))
+        else:
+            a = rng.position(tgt) - rng.position(rel[k - 1])
+            units.append(Unit((k,), (bounds(k),), Span(a, a, 0, 1)))
+    for gid, ks in sorted(groups.items()):
+        units.append(_unit(ks, [bounds(k) for k in ks], targets.group_target[gid], rel, m))
+    if free:  # free joints share the upstream count at |U| whichever takes it: one unit
+        bs = [bounds(k) for k in free]
+        lo = max(-BIG, sum(b[0] for b in bs))
+        hi = min(BIG, sum(b[1] for b in bs))
+        units.append(Unit(tuple(free), tuple(bs), Span(lo, hi, 0, 1)))
+    return units
+
+
+def _unit(
+    ks: list[int], bs: list[tuple[int, int]], target: int, rel: tuple[int, ...], m: int
+) -> Unit:
+    lo = max(-BIG, sum(b[0] for b in bs))
+    hi = min(BIG, sum(b[1] for b in bs))
+    return Unit(tuple(ks), tuple(bs), Span(lo, hi, (target - sum(rel[k - 1] for k in ks)) % m, m))
+
+
+def kernels(spans: list[Span], us: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
+    """F(u) = |u| + min_{A ∈ S} |A + u| for every span (rows) and upstream count u (columns)."""
+    lo = np.array([s.lo for s in spans], dtype=np.int64)[:, None]
+    hi = np.array([s.hi for s in spans], dtype=np.int64)[:, None]
+    res = np.array([s.res for s in spans], dtype=np.int64)[:, None]
+    per = np.array([s.period for s in spans], dtype=np.int64)[:, None]
+    x = -us[None, :]
+    y = np.clip(x, lo, hi)
+    below = y - (y - res) % per
+    above = below + per
+    e1 = np.where(below >= lo, np.abs(below - x), BIG)
+    e2 = np.where(above <= hi, np.abs(above - x), BIG)
+    dist = np.minimum(e1, e2)
+    out: npt.NDArray[np.float64] = np.where(
+        dist < BIG, (np.abs(us)[None, :] + dist).astype(np.float64), INF
+    )
+    return out
+
+
+def split(unit: Unit, total_a: int, total_u: int) -> list[tuple[int, int]]:
+    """Each joint's (d_k, u_k): Σ(d_k − u_k) = A, Σ u_k = U, Σ|d_k| = |A + U|, Σ|u_k| = |U|."""
+    sa = 1 if total_a > 0 else -1
+    a: list[int] = []
+    left = abs(total_a)
+    for lo, hi in unit.bounds:  # a_k all of A's sign, within each joint's range
+        take = min(hi if sa > 0 else -lo, left)
+        a.append(sa * take)
+        left -= take
+    assert left == 0, f"A = {total_a} is outside the unit's range"
+    su = 1 if total_u > 0 else -1
+    u = [0] * len(a)
+    pick = next((i for i, (lo, _) in enumerate(unit.bounds) if lo == -BIG), 0)
+    if total_u == 0:
+        pass
+    elif total_a == 0 or (total_a > 0) == (total_u > 0):
+        u[pick] = total_u
+    elif abs(total_a) >= abs(total_u):  # |u_k| ≤ |a_k|: every d_k keeps A's sign
+        left = abs(total_u)
+        for i, ak in enumerate(a):
+            take = min(abs(ak), left)
+            u[i] = su * take
+            left -= take
+    else:  # |u_k| ≥ |a_k|: every d_k takes U's sign
+        u = [-ak for ak in a]
+        u[pick] += su * (abs(total_u) - abs(total_a))
+    return [(ak + uk, uk) for ak, uk in zip(a, u, strict=True)]
+
+
+def solve_units(
+    task: PlanningTask, targets: Targets, deadline: float | None = None
+) -> dict[int, tuple[int, int]] | None:
+    """Net (downstream, upstream) counts per joint of an optimal plan, or None if none exists;
+    raises :class:`~planhrc.planning.targets.Deadline` once ``deadline`` has passed."""
+    units = units_of(task, targets)
+    if units is None:
+        return None
+    obj, m = task.object, task.object.orientations.size
+    base = obj.ranges[0]
+    if not task.moves.upstream:
+        us, s_dim, s_off, s_mod = np.zeros(1, dtype=np.int64), 1, 0, True
+    elif base.circular:
+        us, s_dim, s_off, s_mod = np.arange(-(m - 1), m), m, 0, True
+    else:
+        w = base.size - 1
+        us, s_dim, s_off, s_mod = np.arange(-w, w + 1), 2 * w + 1, w, False
+    keys = {span: i for i, span in enumerate(dict.fromkeys(u.span for u in units))}
+    table = kernels(list(keys), us)
+    src, choice, cost = _transitions(table, us, s_dim, s_mod)
+
+    dp = np.full(s_dim + 1, INF)  # the last cell is a sentinel for sources outside the window
+    dp[s_off] = 0.0
+    rows = np.arange(s_dim)
+    kid = [keys[u.span] for u in units]
+    picks = np.empty((len(units), s_dim), dtype=np.int16)
+    cand = np.empty((s_dim, src.shape[1]))
+    for i, k in enumerate(kid):
+        if deadline is not None and i % 64 == 0 and time.perf_counter() > deadline:
+            raise Deadline
+        np.add(dp.take(src), cost[k], out=cand)
+        best = cand.argmin(axis=1)
+        dp[:s_dim] = cand[rows, best]
+        picks[i] = best
+
+    found = best_base(task, dp[None, :s_dim], s_off, targets)
+    if found is None:
+        return None
+    (_, s), d1 = found
+    counts: dict[int, tuple[int, int]] = {1: (d1, 0)}
+    for i in range(len(units) - 1, -1, -1):
+        unit, j = units[i], int(picks[i, s])
+        u = int(choice[kid[i], j])
+        s = int(src[s, j])
+        a = unit.span.nearest(-u)
+        assert a is not None  # a finite cost was chosen
+        if len(unit.joints) == 1:
+            counts[unit.joints[0]] = (a + u, u)
+        else:
+            counts.update(zip(unit.joints, split(unit, a, u), strict=True))
+    return counts
+
+
+def _transitions(
+    table: npt.NDArray[np.float64], us: npt.NDArray[np.int64], s_dim: int, s_mod: bool
+) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+    """For each cell s and option j: the source cell, and per kernel the u and cost of j.
+
+    On a ring of Σu (mod |O|) the options are the residues x, each the cheaper of u = x and
+    u = x − |O|; on a window the options are the u themselves, sources outside it the sentinel.
+    """
+    cells = np.arange(s_dim)[:, None]
+    if s_mod and s_dim > 1:
+        m = s_dim
+        xs = np.arange(m)
+        pos = table[:, xs + m - 1]  # u = x
+        neg = np.full_like(pos, INF)
+        neg[:, 1:] = table[:, xs[1:] - 1]  # u = x − m
+        take_neg = neg < pos
+        choice = np.where(take_neg, xs[None, :] - m, xs[None, :])
+        return (cells - xs[None, :]) % m, choice, np.minimum(pos, neg)
+    src = cells - us[None, :]
+    src = np.where((src >= 0) & (src < s_dim), src, s_dim)
+    return src, np.broadcast_to(us, table.shape).copy(), table
