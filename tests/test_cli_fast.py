@@ -40,7 +40,8 @@ def test_the_subcommand_table_matches_what_the_modules_register() -> None:
 
 @pytest.mark.parametrize("physical", [False, True])
 def test_plan_json_loads_neither_rich_nor_numpy_nor_the_other_subcommands(physical: bool) -> None:
-    """The abstract model needs no numpy; the physical one (the default) needs it for geometry."""
+    """The abstract model needs no numpy; the physical one (the default) needs it for geometry.
+    Without VAL nothing of the process machinery (subprocess, tempfile, val) is loaded."""
     extra = "" if physical else ", '--ignore-collisions'"
     heavy = "'rich', 'cv2'" if physical else "'rich', 'numpy', 'cv2'"
     code = (
@@ -50,7 +51,9 @@ def test_plan_json_loads_neither_rich_nor_numpy_nor_the_other_subcommands(physic
         "    main(['plan', '--links', '20', '--orientations', '12', '--init', ','.join(['0'] * 20),"
         f" '--goal', ','.join(['0'] + ['30'] * 19), '--no-validate', '--json'{extra}])\n"
         f"print(sorted(m for m in sys.modules if m.split('.')[0] in ({heavy},"
-        " 'owlready2', 'rclpy', 'jsonschema', 'matplotlib') or m.startswith('planhrc.cli.cmd_')"
+        " 'owlready2', 'rclpy', 'jsonschema', 'matplotlib', 'sqlite3', 'pkgutil', 'subprocess',"
+        " 'tempfile') or m in ('planhrc.planning.val', 'planhrc.planning.process')"
+        " or m.startswith('planhrc.cli.cmd_')"
         " or m.startswith(('planhrc.execution', 'planhrc.sim', 'planhrc.app'))"
         " or (m.startswith('planhrc.planners.') and m != 'planhrc.planners.registry')))\n"
     )

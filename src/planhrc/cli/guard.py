@@ -8,7 +8,6 @@ cleaning up; 70: an unexpected internal error (one line; ``--debug`` shows the t
 from __future__ import annotations
 
 import argparse
-import sqlite3
 import sys
 from collections.abc import Callable
 
@@ -35,7 +34,8 @@ def _os_error(exc: OSError) -> str:
 
 def _foreign(exc: BaseException) -> str | None:
     """The message of a third-party error that bad input causes (OpenCV, SQLite), else None."""
-    if isinstance(exc, sqlite3.DatabaseError):
+    sqlite3 = sys.modules.get("sqlite3")  # not imported: no SQLite error can have happened
+    if sqlite3 is not None and isinstance(exc, sqlite3.DatabaseError):
         return f"not a usable planhrc knowledge base (SQLite: {exc})"
     if type(exc).__module__ == "cv2":
         return f"OpenCV refused the input: {str(exc).strip().splitlines()[-1:] or exc}"

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
-import pkgutil
 import sys
 import warnings
 from collections.abc import Sequence
@@ -106,6 +105,8 @@ def _command_modules(chosen: str | None = None) -> list[Any]:
     if chosen in COMMAND_MODULES:
         names = [COMMAND_MODULES[chosen]]
     else:
+        import pkgutil
+
         names = sorted(
             m.name for m in pkgutil.iter_modules(pkg.__path__) if m.name.startswith("cmd_")
         )

@@ -8,7 +8,6 @@ from planhrc.errors import ExternalToolError
 from planhrc.pddl.encoding import Encoding
 from planhrc.planning.backend import PlannerBackend
 from planhrc.planning.result import Physical, PlanResult, Validation
-from planhrc.planning.val import validate_plan
 
 
 def plan_and_validate(
@@ -25,6 +24,8 @@ def plan_and_validate(
     result = judge_physically(encoding, result)
     if not validate:
         return result
+    from planhrc.planning.val import validate_plan  # subprocess machinery: only to validate
+
     try:
         verdict = validate_plan(encoding.domain, encoding.problem, result.actions, val_timeout_s)
     except ExternalToolError as exc:
