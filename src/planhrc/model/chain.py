@@ -14,7 +14,7 @@ from typing import overload
 
 from planhrc.errors import InvalidValueError
 from planhrc.model.configuration import Configuration, Frame, require_group
-from planhrc.model.rotation import MovingSide, Rotation
+from planhrc.model.step import MovingSide, Rotation
 
 
 class ChainState:

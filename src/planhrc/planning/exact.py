@@ -46,9 +46,10 @@ def plan_exact(task: PlanningTask, deadline: float | None = None) -> ExactOutcom
     targets = Targets.of(task)
     counts: dict[int, tuple[int, int]] | None
     if task.moves.upstream or targets.absolute:
-        from planhrc.planning import coupled, units  # numpy, only when joints couple
+        from planhrc.planning.coupled import solve_coupled  # numpy, only when joints couple
+        from planhrc.planning.units import applies, solve_units
 
-        solve = units.solve_units if units.applies(task, targets) else coupled.solve_coupled
+        solve = solve_units if applies(task, targets) else solve_coupled
         try:
             counts = solve(task, targets, deadline)
         except Deadline:
