@@ -4,12 +4,27 @@ from __future__ import annotations
 
 import pytest
 from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from planhrc.errors import InvalidValueError
+from planhrc.execution.monitor import _applicable
+from planhrc.knowledge.state import (
+    precondition_facts,
+    preconditions_along,
+    state_of,
+    states_along,
+)
 from planhrc.model.chain import ChainState, ExpectedStates
 from planhrc.model.configuration import Frame
 from planhrc.model.orientations import JointLimits
-from planhrc.model.rotation import Direction, MovingSide, Rotation, apply_rotation
+from planhrc.model.rotation import (
+    Direction,
+    MovingSide,
+    Rotation,
+    apply_rotation,
+    can_apply,
+    replay,
+)
 from planhrc.planning.exact import plan_exact
 
 from .corpus import make_task
@@ -49,3 +64,36 @@ def test_a_step_past_a_limit_is_refused_by_cursor_and_states() -> None:
         cursor.apply(up)
     with pytest.raises(InvalidValueError, match="step 1"):
         ExpectedStates(task.initial, [up])
+
+
+@given(tasks(min_links=1, max_links=8, max_orient=8))
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_facts_along_a_plan_are_the_per_state_facts(task) -> None:  # type: ignore[no-untyped-def]
+    """The knowledge base's shared-piece construction gives exactly the per-step answers."""
+    out = plan_exact(task)
+    if out.plan is None:
+        return
+    states = replay(task.initial, out.plan)
+    f = task.formulation
+    assert states_along(states, f) == tuple(state_of(c, f) for c in states)
+    assert preconditions_along(task.initial, out.plan, f) == tuple(
+        precondition_facts(r, s, f) for r, s in zip(out.plan, states, strict=False)
+    )
+
+
+@given(tasks(min_links=2, max_links=6, max_orient=8), st.data())
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_the_monitor_s_applicability_is_the_step_by_step_one(task, data) -> None:  # type: ignore[no-untyped-def]
+    moves = [Rotation(k, d) for k in range(1, task.object.n + 1) for d in Direction]
+    moves += [
+        Rotation(k, d, MovingSide.UPSTREAM) for k in range(2, task.object.n + 1) for d in Direction
+    ]
+    rotation = data.draw(st.sampled_from(moves))
+    steps = data.draw(st.integers(0, task.object.orientations.size + 1))
+    config, ok = task.initial, True
+    for _ in range(steps):
+        if not can_apply(config, rotation):
+            ok = False
+            break
+        config = apply_rotation(config, rotation)
+    assert _applicable(task.initial, rotation, steps) is ok

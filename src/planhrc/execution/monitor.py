@@ -16,14 +16,13 @@ from planhrc.execution.robot import MotionCommand, MotionStatus, Robot, command_
 from planhrc.execution.trace import Decision, DecisionKind, Observer
 from planhrc.knowledge.base import KnowledgeBase, first_compatible
 from planhrc.knowledge.state import State, compatible
+from planhrc.model.chain import ChainState
 from planhrc.model.configuration import Configuration, Goal
 from planhrc.model.geometry import Feasibility, Geometry
 from planhrc.model.perception import Perceiver
 from planhrc.model.rotation import (
     MotionModel,
     Rotation,
-    apply_rotation,
-    can_apply,
     merge_rotations,
 )
 from planhrc.model.task import Formulation, PlanningTask
@@ -351,8 +350,5 @@ class Monitor:
 
 def _applicable(config: Configuration, rotation: Rotation, steps: int) -> bool:
     """True when ``steps`` repetitions of the rotation keep every joint within its range."""
-    for _ in range(steps):
-        if not can_apply(config, rotation):
-            return False
-        config = apply_rotation(config, rotation)
-    return True
+    room = ChainState(config).room(rotation)  # the joints it moves, not a state per step
+    return room is None or room >= steps

@@ -14,10 +14,10 @@ from planhrc.errors import InvalidValueError
 from planhrc.knowledge.state import (
     State,
     compatible,
-    expected_states,
     goal_facts,
-    precondition_facts,
+    preconditions_along,
     state_of,
+    states_along,
 )
 from planhrc.model.configuration import Configuration, Goal
 from planhrc.model.rotation import Rotation, replay
@@ -154,10 +154,8 @@ class MemoryKnowledgeBase:
         self._actions = checked_actions(NativeVocabulary(task), initial, steps, actions)
         self._plan = steps
         self._configs = tuple(states)
-        self._expected = expected_states(initial, steps, self.formulation)
-        self._pre = tuple(
-            precondition_facts(r, s, self.formulation) for r, s in zip(steps, states, strict=False)
-        )
+        self._expected = states_along(states, self.formulation)
+        self._pre = preconditions_along(initial, steps, self.formulation)
 
     def plan(self) -> tuple[Rotation, ...]:
         """The stored plan."""

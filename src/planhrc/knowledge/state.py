@@ -3,7 +3,8 @@
 A state s is compatible with s′ — D(s) ⊑ D(s′) — when every ground predicate s′ asserts holds
 in s (SPEC §4). Expected states se_1..se_(N+1) follow eq. 6–7; here they are computed by
 replaying the plan in the kinematic simulator, which the ontology's eq. 6–7 construction must
-match (tested in the ontology's tests).
+match (tested in the ontology's tests). Along a plan the pieces every state shares (structure,
+names, the vocabulary) are made once.
 """
 
 from __future__ import annotations
@@ -50,7 +51,18 @@ def expected_states(
     initial: Configuration, plan: Sequence[Rotation], formulation: Formulation
 ) -> tuple[State, ...]:
     """se_1 = s_c, …, se_(N+1) (eq. 26), one per step boundary."""
-    return tuple(state_of(c, formulation) for c in replay(initial, plan))
+    return states_along(replay(initial, plan), formulation)
+
+
+def states_along(configs: Sequence[Configuration], formulation: Formulation) -> tuple[State, ...]:
+    """:func:`state_of` of each configuration of one object: the structure facts made once and
+    shared, the orientation names formatted once."""
+    if not configs:
+        return ()
+    structure = structure_facts(configs[0])
+    return tuple(
+        structure | frozenset(facts) for facts in desc.orientation_facts_along(configs, formulation)
+    )
 
 
 def precondition_facts(
@@ -61,5 +73,19 @@ def precondition_facts(
     They are read off the action's schema in the domain description, grounded with the step's
     arguments: its HasOrientation atoms on j1..jn.
     """
-    task = PlanningTask(before.object, before, Goal.of(before), formulation)
-    return normative_facts(NativeVocabulary(task), rotation, ChainState(before))
+    return preconditions_along(before, (rotation,), formulation)[0]
+
+
+def preconditions_along(
+    initial: Configuration, plan: Sequence[Rotation], formulation: Formulation
+) -> tuple[State, ...]:
+    """:func:`precondition_facts` of every step of a plan, in order: one vocabulary, and the
+    state followed one joint at a time (:class:`ChainState`) instead of rebuilt per step."""
+    task = PlanningTask(initial.object, initial, Goal.of(initial), formulation)
+    vocabulary = NativeVocabulary(task)
+    cursor = ChainState(initial)
+    out = []
+    for r in plan:
+        out.append(normative_facts(vocabulary, r, cursor))
+        cursor.apply(r)
+    return tuple(out)

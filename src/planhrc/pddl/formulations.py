@@ -14,6 +14,7 @@ with its misprint fixed (the second effect is (HasOrientation ?o2 ?j1)) and a st
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -208,12 +209,21 @@ def connected_facts(obj: ArticulatedObject) -> list[Fact]:
 
 def orientation_facts(config: Configuration, formulation: Formulation) -> list[Fact]:
     """HasOrientation facts in the formulation's frame (eq. 22)."""
-    c = config.to(formulation.frame)
-    o = config.object.orientations
-    return [
-        ("hasorientation", orientation_name(o.angle(i)), joint_name(k))
-        for k, i in enumerate(c.indices, 1)
-    ]
+    return next(orientation_facts_along([config], formulation))
+
+
+def orientation_facts_along(
+    configs: Iterable[Configuration], formulation: Formulation
+) -> Iterator[list[Fact]]:
+    """:func:`orientation_facts` of each configuration of one object (O's names made once)."""
+    names: list[str] | None = None
+    joints: list[str] = []
+    for config in configs:
+        if names is None:
+            names = [orientation_name(a) for a in config.object.orientations.angles]
+            joints = [joint_name(k) for k in range(1, config.object.n + 1)]
+        indices = config.to(formulation.frame).indices
+        yield [("hasorientation", names[i], j) for i, j in zip(indices, joints, strict=True)]
 
 
 def goal_facts(goal: Goal, formulation: Formulation) -> list[Fact]:
