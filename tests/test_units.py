@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import random
+from unittest import mock
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -50,6 +51,25 @@ def test_units_match_the_joint_programme_on_long_chains(task: PlanningTask) -> N
     counts = units.solve_units(task, targets)
     assert _length(counts) == _length(coupled.solve_coupled(task, targets))
     assert counts is None or _reaches(task, counts)
+
+
+@given(tasks(min_links=2, max_links=40, max_orient=24))
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_the_free_step_shortcut_and_the_programme_agree(task: PlanningTask) -> None:
+    """When the units' free upstream counts cover every residue the programme is skipped; the
+    programme itself (the shortcut switched off) must find the same length."""
+    targets = Targets.of(task)
+    circular_base = task.object.ranges[0].circular  # the shortcut's case: Σu on a ring
+    if not units.applies(task, targets) or not task.moves.upstream or not circular_base:
+        return
+    m = task.object.orientations.size
+    parts = units.units_of(task, targets)
+    quick = None if parts is None else units._within_free_steps(task, targets, parts, m)
+    with mock.patch.object(units, "_within_free_steps", lambda *_: None):
+        full = units.solve_units(task, targets)
+    if quick is not None:
+        assert _length(quick) == _length(full)
+        assert _reaches(task, quick)
 
 
 def test_every_benchmark_option_takes_the_unit_programme() -> None:

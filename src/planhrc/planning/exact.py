@@ -101,8 +101,16 @@ def _schedule(task: PlanningTask, counts: dict[int, tuple[int, int]]) -> tuple[R
 
     The state is followed one joint at a time (:class:`ChainState`): linear in the plan's length.
     """
-    state = ChainState(task.initial_relative)
     plan: list[Rotation] = []
+    if not task.object.bounded:  # no limits to respect: each joint's runs in turn
+        for k in sorted(counts):
+            d, u = counts[k]
+            if d:
+                plan += [Rotation(k, Direction.of_sign(d), MovingSide.DOWNSTREAM)] * abs(d)
+            if u:
+                plan += [Rotation(k, Direction.of_sign(u), MovingSide.UPSTREAM)] * abs(u)
+        return tuple(plan)
+    state = ChainState(task.initial_relative)
     pending: dict[int, list[list[Rotation | int]]] = {}
     for k in sorted(counts):
         d, u = counts[k]

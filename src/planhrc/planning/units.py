@@ -17,7 +17,7 @@ programme stays for the motion models this one does not cover (:func:`applies`).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -30,8 +30,7 @@ BIG = 1 << 40  # an unbounded end of a span (circular joints)
 INF = np.inf
 
 
-@dataclass(frozen=True)
-class Span:
+class Span(NamedTuple):
     """The totals A a unit may reach: lo ≤ A ≤ hi and A ≡ res (mod period)."""
 
     lo: int
@@ -50,8 +49,7 @@ class Span:
         return best
 
 
-@dataclass(frozen=True)
-class Unit:
+class Unit(NamedTuple):
     """Joints whose steps the programme chooses together, the range of each a_k, their span."""
 
     joints: tuple[int, ...]
@@ -185,6 +183,10 @@ def solve_units(
     else:
         w = base.size - 1
         us, s_dim, s_off, s_mod = np.arange(-w, w + 1), 2 * w + 1, w, False
+    if s_mod and s_dim > 1:
+        quick = _within_free_steps(task, targets, units, m)
+        if quick is not None:
+            return quick
     keys = {span: i for i, span in enumerate(dict.fromkeys(u.span for u in units))}
     table = kernels(list(keys), us)
     src, choice, cost = _transitions(table, us, s_dim, s_mod)
@@ -214,6 +216,48 @@ def solve_units(
         s = int(src[s, j])
         a = unit.span.nearest(-u)
         assert a is not None  # a finite cost was chosen
+        if len(unit.joints) == 1:
+            counts[unit.joints[0]] = (a + u, u)
+        else:
+            counts.update(zip(unit.joints, split(unit, a, u), strict=True))
+    return counts
+
+
+def _within_free_steps(
+    task: PlanningTask, targets: Targets, units: list[Unit], m: int
+) -> dict[int, tuple[int, int]] | None:
+    """The optimum without the programme, when the units' free upstream counts reach every Σu.
+
+    F(U) ≥ F(0) = min_{A ∈ S} |A| for every unit, with equality for U between 0 and −A (the
+    upstream steps replace downstream ones one for one). When those free intervals sum to a
+    range of |O| consecutive totals, every residue of Σu costs the lower bound Σ F(0): only the
+    base's own steps remain to choose. None when the ranges fall short (or a span is empty).
+    """
+    free: list[tuple[int, int]] = []
+    floor = 0
+    for unit in units:
+        a = unit.span.nearest(0)
+        if a is None:
+            return None
+        lo, hi = sorted((0, -a))
+        if a and unit.span.nearest(-a) == -a:  # −a and a both in S: free on both sides
+            lo, hi = -abs(a), abs(a)
+        free.append((lo, hi))
+        floor += abs(a)
+    low, high = sum(f[0] for f in free), sum(f[1] for f in free)
+    if high - low < m - 1:
+        return None
+    found = best_base(task, np.full((1, m), float(floor)), 0, targets)
+    if found is None:
+        return None
+    (_, s), d1 = found
+    left = (s - low) % m  # Σu = low + left ≡ s, within [low, high]
+    counts: dict[int, tuple[int, int]] = {1: (d1, 0)}
+    for unit, (lo, hi) in zip(units, free, strict=True):
+        u = lo + min(hi - lo, left)
+        left -= u - lo
+        a = unit.span.nearest(-u)
+        assert a is not None
         if len(unit.joints) == 1:
             counts[unit.joints[0]] = (a + u, u)
         else:
