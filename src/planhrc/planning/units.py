@@ -140,11 +140,14 @@ def kernels(spans: list[Span], us: npt.NDArray[np.int64]) -> npt.NDArray[np.floa
 def split(unit: Unit, total_a: int, total_u: int) -> list[tuple[int, int]]:
     """Each joint's (d_k, u_k): Σ(d_k − u_k) = A, Σ u_k = U, Σ|d_k| = |A + U|, Σ|u_k| = |U|."""
     sa = 1 if total_a > 0 else -1
-    a: list[int] = []
+    a = [0] * len(unit.bounds)
     left = abs(total_a)
-    for lo, hi in unit.bounds:  # a_k all of A's sign, within each joint's range
+    # a_k all of A's sign, within each joint's range, the outermost joints first: a step about
+    # jk turns lk..ln, so the links a partial goal leaves free keep their angles where they can
+    for i in range(len(a) - 1, -1, -1):
+        lo, hi = unit.bounds[i]
         take = min(hi if sa > 0 else -lo, left)
-        a.append(sa * take)
+        a[i] = sa * take
         left -= take
     assert left == 0, f"A = {total_a} is outside the unit's range"
     su = 1 if total_u > 0 else -1
