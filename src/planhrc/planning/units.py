@@ -24,7 +24,7 @@ import numpy.typing as npt
 
 from planhrc.model.task import PlanningTask
 from planhrc.planning.coupled import best_base, is_arc
-from planhrc.planning.targets import Deadline, Targets
+from planhrc.planning.targets import Deadline, Targets, signed_min
 
 BIG = 1 << 40  # an unbounded end of a span (circular joints)
 INF = np.inf
@@ -59,37 +59,61 @@ class Unit(NamedTuple):
 
 def applies(task: PlanningTask, targets: Targets) -> bool:
     """True for the motion models of :meth:`MotionModel.for_object`: every jk (k ≥ 2) turns
-    downstream, and upstream too when any joint does; and j1 is alone in its absolute group."""
+    downstream, and upstream too when any joint does; and j1 is alone in its absolute group
+    unless its range is a ring."""
     moves, n = task.moves, task.object.n
     joints = set(range(2, n + 1))
     if not joints <= moves.downstream:
         return False
     if moves.upstream and not joints <= moves.upstream:
         return False
-    if any(targets.group_of[k - 1] == 0 for k in range(2, n + 1)):
+    shares_base = any(targets.group_of[k - 1] == 0 for k in range(2, n + 1))
+    if shares_base and not task.object.ranges[0].circular:
         return False
     m = task.object.orientations.size
     return all(r.circular or is_arc(r, m) for r in task.object.ranges)
 
 
+def _bounds(task: PlanningTask, rel: tuple[int, ...], k: int) -> tuple[int, int]:
+    """The range of a_k: unbounded on a ring, the positions left and right on an arc."""
+    rng = task.object.ranges[k - 1]
+    if rng.circular:
+        return (-BIG, BIG)
+    p = rng.position(rel[k - 1])
+    return (-p, rng.size - 1 - p)
+
+
+def first_group(task: PlanningTask, targets: Targets) -> Unit | None:
+    """The joints after j1 in j1's absolute group (a goal that leaves l1 free), or None.
+
+    Their upstream steps cancel in the group's sum (θr_1 gains what θr_k loses), so they do
+    not take part in the programme over Σu: only their total downstream change meets j1's."""
+    ks = [k for k in range(2, task.object.n + 1) if targets.group_of[k - 1] == 0]
+    if not ks:
+        return None
+    rel = task.initial_relative.indices
+    bs = [_bounds(task, rel, k) for k in ks]
+    lo, hi = max(-BIG, sum(b[0] for b in bs)), min(BIG, sum(b[1] for b in bs))
+    return Unit(tuple(ks), tuple(bs), Span(lo, hi, 0, 1))
+
+
 def units_of(task: PlanningTask, targets: Targets) -> list[Unit] | None:
-    """The units of j2..jn (free joints merged into one), or None if a target is out of range."""
+    """The units of j2..jn (free joints merged into one; j1's group apart, see
+    :func:`first_group`), or None if a target is out of range."""
     obj, m = task.object, task.object.orientations.size
     rel = task.initial_relative.indices
 
     def bounds(k: int) -> tuple[int, int]:
-        rng = obj.ranges[k - 1]
-        if rng.circular:
-            return (-BIG, BIG)
-        p = rng.position(rel[k - 1])
-        return (-p, rng.size - 1 - p)
+        return _bounds(task, rel, k)
 
     units: list[Unit] = []
     free: list[int] = []
     groups: dict[int, list[int]] = {}
     for k in range(2, obj.n + 1):
         gid, tgt, rng = targets.group_of[k - 1], targets.relative[k - 1], obj.ranges[k - 1]
-        if gid >= 0:
+        if gid == 0:
+            continue
+        if gid > 0:
             groups.setdefault(gid, []).append(k)
         elif tgt is None:
             free.append(k)
@@ -208,11 +232,10 @@ def solve_units(
         dp[:s_dim] = cand[rows, best]
         picks[i] = best
 
-    found = best_base(task, dp[None, :s_dim], s_off, targets)
-    if found is None:
+    closed = close(task, targets, dp[:s_dim], s_off)
+    if closed is None:
         return None
-    (_, s), d1 = found
-    counts: dict[int, tuple[int, int]] = {1: (d1, 0)}
+    s, counts = closed
     for i in range(len(units) - 1, -1, -1):
         unit, j = units[i], int(picks[i, s])
         u = int(choice[kid[i], j])
@@ -250,12 +273,11 @@ def _within_free_steps(
     low, high = sum(f[0] for f in free), sum(f[1] for f in free)
     if high - low < m - 1:
         return None
-    found = best_base(task, np.full((1, m), float(floor)), 0, targets)
-    if found is None:
+    closed = close(task, targets, np.full(m, float(floor)), 0)
+    if closed is None:
         return None
-    (_, s), d1 = found
+    s, counts = closed
     left = (s - low) % m  # Σu = low + left ≡ s, within [low, high]
-    counts: dict[int, tuple[int, int]] = {1: (d1, 0)}
     for unit, (lo, hi) in zip(units, free, strict=True):
         u = lo + min(hi - lo, left)
         left -= u - lo
@@ -266,6 +288,51 @@ def _within_free_steps(
         else:
             counts.update(zip(unit.joints, split(unit, a, u), strict=True))
     return counts
+
+
+def close(
+    task: PlanningTask, targets: Targets, dp: npt.NDArray[np.float64], s_off: int
+) -> tuple[int, dict[int, tuple[int, int]]] | None:
+    """The cheapest final cell s once j1 (and the rest of its group) meet the goal, with the
+    counts of those joints; None if no cell can.
+
+    With joints after j1 in its group, the group's sum r_1 + d_1 + Σu + Σ(r_k + d_k) ≡ T (the
+    group's own u_k cancel): j1's steps d_1 and the group's total downstream change D cost
+    |d_1| + |D| plus, where D leaves the group's arcs, the upstream steps that bring it back."""
+    inner = first_group(task, targets)
+    if inner is None:
+        found = best_base(task, dp[None, :], s_off, targets)
+        if found is None:
+            return None
+        (_, s), d1 = found
+        return s, {1: (d1, 0)}
+    m, rel = task.object.orientations.size, task.initial_relative.indices
+    c = (targets.group_target[0] - rel[0] - sum(rel[k - 1] for k in inner.joints)) % m
+    may_base, up = 1 in task.moves.downstream, bool(task.moves.upstream)
+    lo, hi = inner.span.lo, inner.span.hi
+    best: tuple[float, int, int, int] | None = None  # (cost, s, d_1, D)
+    for s in range(len(dp)):
+        if dp[s] == INF:
+            continue
+        x = (c - s) % m
+        if may_base:
+            options = [(abs(signed_min(x, m)), signed_min(x, m), 0)]
+        else:
+            options = []
+            for d in (x, x - m):
+                out = max(lo - d, d - hi, 0)
+                if out == 0 or up:
+                    options.append((abs(d) + out, 0, d))
+        for extra, d1, d in options:
+            if best is None or dp[s] + extra < best[0]:
+                best = (float(dp[s] + extra), s, d1, d)
+    if best is None:
+        return None
+    _, s, d1, d = best
+    u = d - min(max(d, lo), hi)  # upstream steps where D leaves the arcs
+    counts = {1: (d1, 0)}
+    counts.update(zip(inner.joints, split(inner, d - u, u), strict=True))
+    return s, counts
 
 
 def _transitions(
