@@ -38,11 +38,15 @@ def test_the_subcommand_table_matches_what_the_modules_register() -> None:
     assert registered == cli.COMMAND_MODULES
 
 
-@pytest.mark.parametrize("physical", [False, True])
-def test_plan_json_loads_neither_rich_nor_numpy_nor_the_other_subcommands(physical: bool) -> None:
+@pytest.mark.parametrize(("physical", "upstream"), [(False, False), (False, True), (True, False)])
+def test_plan_json_loads_neither_rich_nor_numpy_nor_the_other_subcommands(
+    physical: bool, upstream: bool
+) -> None:
     """The abstract model needs no numpy; the physical one (the default) needs it for geometry.
+    Upstream steps need it only when their free steps cannot reach every Σu (here they can).
     Without VAL nothing of the process machinery (subprocess, tempfile, val) is loaded."""
     extra = "" if physical else ", '--ignore-collisions'"
+    extra += ", '--upstream'" if upstream else ""
     heavy = "'rich', 'cv2'" if physical else "'rich', 'numpy', 'cv2'"
     code = (
         "import sys, io, contextlib\n"

@@ -14,7 +14,6 @@ import time
 import numpy as np
 import numpy.typing as npt
 
-from planhrc.model.orientations import JointRange
 from planhrc.model.task import PlanningTask
 from planhrc.planning.minplus import (
     INF,
@@ -30,7 +29,14 @@ from planhrc.planning.minplus import (
     joint_choices,
     kernel,
 )
-from planhrc.planning.targets import Deadline, Targets, own_steps, signed_min
+from planhrc.planning.targets import (
+    Deadline,
+    Targets,
+    base_steps,
+    is_arc,
+    own_steps,
+    signed_min,
+)
 
 
 def solve_coupled(
@@ -217,17 +223,10 @@ def best_base(
         for s in range(s_dim):
             if dp[g, s] == INF:
                 continue
-            steps = _base_steps(task, g, s - s_off, targets)
+            steps = base_steps(task, g, s - s_off, targets)
             if steps is not None and dp[g, s] + abs(steps) < best_total:
                 best_total, best = dp[g, s] + abs(steps), ((g, s), steps)
     return best
-
-
-def is_arc(rng: JointRange, m: int) -> bool:
-    """True when a bounded range is an arc of the ring O: position x is (first + x) mod |O|."""
-    return not rng.circular and all(
-        p == (rng.positions[0] + x) % m for x, p in enumerate(rng.positions)
-    )
 
 
 def _reset(
@@ -242,37 +241,3 @@ def _reset(
     out = np.full_like(dp, INF)
     out[0] = dp[targets.group_target[gid]]
     return out, True
-
-
-def _base_steps(
-    task: PlanningTask,
-    g: int,
-    s: int,
-    targets: Targets,
-) -> int | None:
-    """The fewest d_1 steps that satisfy the base's constraint, or None."""
-    obj, moves = task.object, task.moves
-    m = obj.orientations.size
-    rng = obj.ranges[0]
-    c1 = task.initial_relative.indices[0]
-    may = 1 in moves.downstream
-    target: int | None = targets.relative[0]
-    if targets.group_of[0] >= 0:
-        target = (targets.group_target[0] - g) % m
-    if rng.circular:
-        here = (c1 + s) % m
-        if target is None:
-            return 0
-        d = signed_min(target - here, m)
-        return d if (d == 0 or may) else None
-    pos = rng.position(c1) + s
-    if target is None:
-        if 0 <= pos < rng.size:
-            return 0
-        if not may:
-            return None
-        return -pos if pos < 0 else (rng.size - 1) - pos
-    if not rng.contains(target):
-        return None
-    d = rng.position(target) - pos
-    return d if (d == 0 or may) else None

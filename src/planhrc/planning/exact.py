@@ -46,12 +46,15 @@ def plan_exact(task: PlanningTask, deadline: float | None = None) -> ExactOutcom
     targets = Targets.of(task)
     counts: dict[int, tuple[int, int]] | None
     if task.moves.upstream or targets.absolute:
-        from planhrc.planning.coupled import solve_coupled  # numpy, only when joints couple
         from planhrc.planning.units import applies, solve_units
 
-        solve = solve_units if applies(task, targets) else solve_coupled
         try:
-            counts = solve(task, targets, deadline)
+            if applies(task, targets):
+                counts = solve_units(task, targets, deadline)
+            else:
+                from planhrc.planning.coupled import solve_coupled  # numpy
+
+                counts = solve_coupled(task, targets, deadline)
         except Deadline:
             return ExactOutcome(None, "the time limit ran out in the dynamic programme", True)
     else:

@@ -2,11 +2,15 @@
 
 A distance transform out[i] = min_j a[j] + dist(i, j) is the min-plus convolution of ``a`` with
 the step-count kernel |u| (or the circular min(u, m − u)); two cumulative minima compute it,
-instead of the size² table a direct minimisation would build.
+instead of the size² table a direct minimisation would build. :func:`fold_units` is the
+programme over Σu of :mod:`planhrc.planning.units`: one convolution with a unit's kernel
+F(u) = |u| + min_{A ∈ S} |A + u| per unit.
 """
 
 from __future__ import annotations
 
+import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -14,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from planhrc.model.orientations import JointRange
+from planhrc.planning.targets import BIG, Deadline
 
 Array = npt.NDArray[np.float64]
 INF = np.inf
@@ -276,3 +281,91 @@ def backtrack_bounded(rec: BoundedRecord, g: int, s: int, s_mod: bool) -> tuple[
     cost = np.where(ok & ((d == 0) | rec.may_down), cost, INF)
     i, j = np.unravel_index(int(np.argmin(cost)), cost.shape)
     return int(d[i, j]), int(us[0, j]), (rec.lo + int(i)) % g_dim
+
+
+Span = tuple[int, int, int, int]  # lo, hi, res, period: lo ≤ A ≤ hi and A ≡ res (mod period)
+
+
+def unit_kernels(spans: Sequence[Span], us: npt.NDArray[np.int64]) -> Array:
+    """F(u) = |u| + min_{A ∈ S} |A + u| for every span (rows) and upstream count u (columns)."""
+    if not spans:
+        return np.empty((0, len(us)))
+    lo, hi, res, per = (np.array(col, dtype=np.int64)[:, None] for col in zip(*spans, strict=True))
+    x = -us[None, :]
+    y = np.clip(x, lo, hi)
+    below = y - (y - res) % per
+    above = below + per
+    e1 = np.where(below >= lo, np.abs(below - x), BIG)
+    e2 = np.where(above <= hi, np.abs(above - x), BIG)
+    dist = np.minimum(e1, e2)
+    out: Array = np.where(dist < BIG, (np.abs(us)[None, :] + dist).astype(np.float64), INF)
+    return out
+
+
+@dataclass(frozen=True)
+class UnitTrace:
+    """Backtracking record of :func:`fold_units`: the option each unit took at each cell."""
+
+    picks: npt.NDArray[np.int16]
+    kernel_of: list[int]
+    src: npt.NDArray[np.intp]
+    choice: npt.NDArray[np.int64]
+
+    def back(self, i: int, s: int) -> tuple[int, int]:
+        """Unit i's upstream count on the best path through cell s after it, and the cell before."""
+        j = int(self.picks[i, s])
+        return int(self.choice[self.kernel_of[i], j]), int(self.src[s, j])
+
+
+def fold_units(
+    spans: Sequence[Span],
+    u_lo: int,
+    u_hi: int,
+    s_dim: int,
+    s_off: int,
+    s_mod: bool,
+    deadline: float | None = None,
+) -> tuple[list[float], UnitTrace]:
+    """The table over Σu (mod ``s_dim`` when ``s_mod``, else a window offset by ``s_off``) after
+    every unit, and the record to walk it back; raises Deadline once ``deadline`` has passed."""
+    us = np.arange(u_lo, u_hi + 1)
+    keys = {span: i for i, span in enumerate(dict.fromkeys(spans))}
+    table = unit_kernels(list(keys), us)
+    src, choice, cost = _unit_transitions(table, us, s_dim, s_mod)
+    dp = np.full(s_dim + 1, INF)  # the last cell is a sentinel for sources outside the window
+    dp[s_off] = 0.0
+    rows = np.arange(s_dim)
+    kernel_of = [keys[span] for span in spans]
+    picks = np.empty((len(spans), s_dim), dtype=np.int16)
+    cand = np.empty((s_dim, src.shape[1]))
+    for i, k in enumerate(kernel_of):
+        if deadline is not None and i % 64 == 0 and time.perf_counter() > deadline:
+            raise Deadline
+        np.add(dp.take(src), cost[k], out=cand)
+        best = cand.argmin(axis=1)
+        dp[:s_dim] = cand[rows, best]
+        picks[i] = best
+    return dp[:s_dim].tolist(), UnitTrace(picks, kernel_of, src, choice)
+
+
+def _unit_transitions(
+    table: Array, us: npt.NDArray[np.int64], s_dim: int, s_mod: bool
+) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.int64], Array]:
+    """For each cell s and option j: the source cell, and per kernel the u and cost of j.
+
+    On a ring of Σu (mod |O|) the options are the residues x, each the cheaper of u = x and
+    u = x − |O|; on a window the options are the u themselves, sources outside it the sentinel.
+    """
+    cells = np.arange(s_dim)[:, None]
+    if s_mod and s_dim > 1:
+        m = s_dim
+        xs = np.arange(m)
+        pos = table[:, xs + m - 1]  # u = x
+        neg = np.full_like(pos, INF)
+        neg[:, 1:] = table[:, xs[1:] - 1]  # u = x − m
+        take_neg = neg < pos
+        choice = np.where(take_neg, xs[None, :] - m, xs[None, :])
+        return (cells - xs[None, :]) % m, choice, np.minimum(pos, neg)
+    src = cells - us[None, :]
+    src = np.where((src >= 0) & (src < s_dim), src, s_dim)
+    return src, np.broadcast_to(us, table.shape).copy(), table

@@ -13,6 +13,8 @@ from planhrc.model.configuration import Frame
 from planhrc.model.orientations import JointRange
 from planhrc.model.task import PlanningTask
 
+BIG = 1 << 40  # an unbounded end of a span of step totals (a circular joint's)
+
 
 @dataclass(frozen=True)
 class Targets:
@@ -76,3 +78,44 @@ def own_steps(rng: JointRange, current: int, target: int | None, may: bool, m: i
 
 class Deadline(Exception):
     """Raised inside the dynamic programme when its time is up (caught by :func:`plan_exact`)."""
+
+
+def is_arc(rng: JointRange, m: int) -> bool:
+    """True when a bounded range is an arc of the ring O: position x is (first + x) mod |O|."""
+    return not rng.circular and all(
+        p == (rng.positions[0] + x) % m for x, p in enumerate(rng.positions)
+    )
+
+
+def base_steps(
+    task: PlanningTask,
+    g: int,
+    s: int,
+    targets: Targets,
+) -> int | None:
+    """The fewest d_1 steps that satisfy the base's constraint, or None."""
+    obj, moves = task.object, task.moves
+    m = obj.orientations.size
+    rng = obj.ranges[0]
+    c1 = task.initial_relative.indices[0]
+    may = 1 in moves.downstream
+    target: int | None = targets.relative[0]
+    if targets.group_of[0] >= 0:
+        target = (targets.group_target[0] - g) % m
+    if rng.circular:
+        here = (c1 + s) % m
+        if target is None:
+            return 0
+        d = signed_min(target - here, m)
+        return d if (d == 0 or may) else None
+    pos = rng.position(c1) + s
+    if target is None:
+        if 0 <= pos < rng.size:
+            return 0
+        if not may:
+            return None
+        return -pos if pos < 0 else (rng.size - 1) - pos
+    if not rng.contains(target):
+        return None
+    d = rng.position(target) - pos
+    return d if (d == 0 or may) else None

@@ -16,18 +16,13 @@ programme stays for the motion models this one does not cover (:func:`applies`).
 
 from __future__ import annotations
 
-import time
+from collections.abc import Sequence
 from typing import NamedTuple
 
-import numpy as np
-import numpy.typing as npt
-
 from planhrc.model.task import PlanningTask
-from planhrc.planning.coupled import best_base, is_arc
-from planhrc.planning.targets import Deadline, Targets, signed_min
+from planhrc.planning.targets import BIG, Targets, base_steps, is_arc, signed_min
 
-BIG = 1 << 40  # an unbounded end of a span (circular joints)
-INF = np.inf
+INF = float("inf")
 
 
 class Span(NamedTuple):
@@ -142,25 +137,6 @@ def _unit(
     return Unit(tuple(ks), tuple(bs), Span(lo, hi, (target - sum(rel[k - 1] for k in ks)) % m, m))
 
 
-def kernels(spans: list[Span], us: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
-    """F(u) = |u| + min_{A ∈ S} |A + u| for every span (rows) and upstream count u (columns)."""
-    lo = np.array([s.lo for s in spans], dtype=np.int64)[:, None]
-    hi = np.array([s.hi for s in spans], dtype=np.int64)[:, None]
-    res = np.array([s.res for s in spans], dtype=np.int64)[:, None]
-    per = np.array([s.period for s in spans], dtype=np.int64)[:, None]
-    x = -us[None, :]
-    y = np.clip(x, lo, hi)
-    below = y - (y - res) % per
-    above = below + per
-    e1 = np.where(below >= lo, np.abs(below - x), BIG)
-    e2 = np.where(above <= hi, np.abs(above - x), BIG)
-    dist = np.minimum(e1, e2)
-    out: npt.NDArray[np.float64] = np.where(
-        dist < BIG, (np.abs(us)[None, :] + dist).astype(np.float64), INF
-    )
-    return out
-
-
 def split(unit: Unit, total_a: int, total_u: int) -> list[tuple[int, int]]:
     """Each joint's (d_k, u_k): Σ(d_k − u_k) = A, Σ u_k = U, Σ|d_k| = |A + U|, Σ|u_k| = |U|."""
     sa = 1 if total_a > 0 else -1
@@ -197,49 +173,42 @@ def solve_units(
     task: PlanningTask, targets: Targets, deadline: float | None = None
 ) -> dict[int, tuple[int, int]] | None:
     """Net (downstream, upstream) counts per joint of an optimal plan, or None if none exists;
-    raises :class:`~planhrc.planning.targets.Deadline` once ``deadline`` has passed."""
+    raises :class:`~planhrc.planning.targets.Deadline` once ``deadline`` has passed. Pure
+    Python unless the free steps fall short and the programme over Σu must run (numpy)."""
     units = units_of(task, targets)
     if units is None:
         return None
     obj, m = task.object, task.object.orientations.size
     base = obj.ranges[0]
-    if not task.moves.upstream:
-        us, s_dim, s_off, s_mod = np.zeros(1, dtype=np.int64), 1, 0, True
-    elif base.circular:
-        us, s_dim, s_off, s_mod = np.arange(-(m - 1), m), m, 0, True
-    else:
-        w = base.size - 1
-        us, s_dim, s_off, s_mod = np.arange(-w, w + 1), 2 * w + 1, w, False
-    if s_mod and s_dim > 1:
+    if not task.moves.upstream:  # Σu = 0: each unit on its own
+        free_steps = [u.span.nearest(0) for u in units]
+        if any(a is None for a in free_steps):
+            return None
+        closed = close(task, targets, [float(sum(abs(a or 0) for a in free_steps))], 0)
+        if closed is None:
+            return None
+        counts = closed[1]
+        for unit, a in zip(units, free_steps, strict=True):
+            counts.update(zip(unit.joints, split(unit, a or 0, 0), strict=True))
+        return counts
+    if base.circular:
         quick = _within_free_steps(task, targets, units, m)
         if quick is not None:
             return quick
-    keys = {span: i for i, span in enumerate(dict.fromkeys(u.span for u in units))}
-    table = kernels(list(keys), us)
-    src, choice, cost = _transitions(table, us, s_dim, s_mod)
+        lo, hi, s_dim, s_off, s_mod = -(m - 1), m - 1, m, 0, True
+    else:
+        w = base.size - 1
+        lo, hi, s_dim, s_off, s_mod = -w, w, 2 * w + 1, w, False
+    from planhrc.planning.minplus import fold_units  # numpy: only when the free steps fall short
 
-    dp = np.full(s_dim + 1, INF)  # the last cell is a sentinel for sources outside the window
-    dp[s_off] = 0.0
-    rows = np.arange(s_dim)
-    kid = [keys[u.span] for u in units]
-    picks = np.empty((len(units), s_dim), dtype=np.int16)
-    cand = np.empty((s_dim, src.shape[1]))
-    for i, k in enumerate(kid):
-        if deadline is not None and i % 64 == 0 and time.perf_counter() > deadline:
-            raise Deadline
-        np.add(dp.take(src), cost[k], out=cand)
-        best = cand.argmin(axis=1)
-        dp[:s_dim] = cand[rows, best]
-        picks[i] = best
-
-    closed = close(task, targets, dp[:s_dim], s_off)
+    dp, trace = fold_units([u.span for u in units], lo, hi, s_dim, s_off, s_mod, deadline)
+    closed = close(task, targets, dp, s_off)
     if closed is None:
         return None
     s, counts = closed
     for i in range(len(units) - 1, -1, -1):
-        unit, j = units[i], int(picks[i, s])
-        u = int(choice[kid[i], j])
-        s = int(src[s, j])
+        unit = units[i]
+        u, s = trace.back(i, s)
         a = unit.span.nearest(-u)
         assert a is not None  # a finite cost was chosen
         if len(unit.joints) == 1:
@@ -273,7 +242,7 @@ def _within_free_steps(
     low, high = sum(f[0] for f in free), sum(f[1] for f in free)
     if high - low < m - 1:
         return None
-    closed = close(task, targets, np.full(m, float(floor)), 0)
+    closed = close(task, targets, [float(floor)] * m, 0)
     if closed is None:
         return None
     s, counts = closed
@@ -291,7 +260,7 @@ def _within_free_steps(
 
 
 def close(
-    task: PlanningTask, targets: Targets, dp: npt.NDArray[np.float64], s_off: int
+    task: PlanningTask, targets: Targets, dp: Sequence[float], s_off: int
 ) -> tuple[int, dict[int, tuple[int, int]]] | None:
     """The cheapest final cell s once j1 (and the rest of its group) meet the goal, with the
     counts of those joints; None if no cell can.
@@ -301,11 +270,14 @@ def close(
     |d_1| + |D| plus, where D leaves the group's arcs, the upstream steps that bring it back."""
     inner = first_group(task, targets)
     if inner is None:
-        found = best_base(task, dp[None, :], s_off, targets)
-        if found is None:
+        best_here: tuple[float, int, int] | None = None  # (cost, s, d_1)
+        for s in range(len(dp)):
+            steps = None if dp[s] == INF else base_steps(task, 0, s - s_off, targets)
+            if steps is not None and (best_here is None or dp[s] + abs(steps) < best_here[0]):
+                best_here = (dp[s] + abs(steps), s, steps)
+        if best_here is None:
             return None
-        (_, s), d1 = found
-        return s, {1: (d1, 0)}
+        return best_here[1], {1: (best_here[2], 0)}
     m, rel = task.object.orientations.size, task.initial_relative.indices
     c = (targets.group_target[0] - rel[0] - sum(rel[k - 1] for k in inner.joints)) % m
     may_base, up = 1 in task.moves.downstream, bool(task.moves.upstream)
@@ -333,26 +305,3 @@ def close(
     counts = {1: (d1, 0)}
     counts.update(zip(inner.joints, split(inner, d - u, u), strict=True))
     return s, counts
-
-
-def _transitions(
-    table: npt.NDArray[np.float64], us: npt.NDArray[np.int64], s_dim: int, s_mod: bool
-) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.int64], npt.NDArray[np.float64]]:
-    """For each cell s and option j: the source cell, and per kernel the u and cost of j.
-
-    On a ring of Σu (mod |O|) the options are the residues x, each the cheaper of u = x and
-    u = x − |O|; on a window the options are the u themselves, sources outside it the sentinel.
-    """
-    cells = np.arange(s_dim)[:, None]
-    if s_mod and s_dim > 1:
-        m = s_dim
-        xs = np.arange(m)
-        pos = table[:, xs + m - 1]  # u = x
-        neg = np.full_like(pos, INF)
-        neg[:, 1:] = table[:, xs[1:] - 1]  # u = x − m
-        take_neg = neg < pos
-        choice = np.where(take_neg, xs[None, :] - m, xs[None, :])
-        return (cells - xs[None, :]) % m, choice, np.minimum(pos, neg)
-    src = cells - us[None, :]
-    src = np.where((src >= 0) & (src < s_dim), src, s_dim)
-    return src, np.broadcast_to(us, table.shape).copy(), table
