@@ -16,11 +16,12 @@ programme stays for the motion models this one does not cover (:func:`applies`).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from typing import NamedTuple
 
 from planhrc.model.task import PlanningTask
-from planhrc.planning.targets import BIG, Targets, base_steps, is_arc, signed_min
+from planhrc.planning.targets import BIG, Deadline, Targets, base_steps, is_arc, signed_min
 
 INF = float("inf")
 
@@ -175,6 +176,8 @@ def solve_units(
     """Net (downstream, upstream) counts per joint of an optimal plan, or None if none exists;
     raises :class:`~planhrc.planning.targets.Deadline` once ``deadline`` has passed. Pure
     Python unless the free steps fall short and the programme over Σu must run (numpy)."""
+    if deadline is not None and time.perf_counter() > deadline:
+        raise Deadline  # the table's loop checks again every 64 units
     units = units_of(task, targets)
     if units is None:
         return None
