@@ -219,11 +219,12 @@ def best_base(
         g, s = divmod(i, s_dim)
         return (g, s), int(d1[g, s])
     best_total, best = INF, None
+    c1 = task.initial_relative.indices[0]
     for g in range(g_dim):
         for s in range(s_dim):
             if dp[g, s] == INF:
                 continue
-            steps = base_steps(task, g, s - s_off, targets)
+            steps = base_steps(task, c1, g, s - s_off, targets)
             if steps is not None and dp[g, s] + abs(steps) < best_total:
                 best_total, best = dp[g, s] + abs(steps), ((g, s), steps)
     return best

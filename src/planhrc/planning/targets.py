@@ -89,15 +89,16 @@ def is_arc(rng: JointRange, m: int) -> bool:
 
 def base_steps(
     task: PlanningTask,
+    c1: int,
     g: int,
     s: int,
     targets: Targets,
 ) -> int | None:
-    """The fewest d_1 steps that satisfy the base's constraint, or None."""
+    """The fewest d_1 steps that satisfy the base's constraint from θr_1 = c1 (an index, read
+    once by the caller: the task's relative configuration is built anew on every read), or None."""
     obj, moves = task.object, task.moves
     m = obj.orientations.size
     rng = obj.ranges[0]
-    c1 = task.initial_relative.indices[0]
     may = 1 in moves.downstream
     target: int | None = targets.relative[0]
     if targets.group_of[0] >= 0:

@@ -274,8 +274,9 @@ def close(
     inner = first_group(task, targets)
     if inner is None:
         best_here: tuple[float, int, int] | None = None  # (cost, s, d_1)
+        c1 = task.initial_relative.indices[0]
         for s in range(len(dp)):
-            steps = None if dp[s] == INF else base_steps(task, 0, s - s_off, targets)
+            steps = None if dp[s] == INF else base_steps(task, c1, 0, s - s_off, targets)
             if steps is not None and (best_here is None or dp[s] + abs(steps) < best_here[0]):
                 best_here = (dp[s] + abs(steps), s, steps)
         if best_here is None:
