@@ -212,13 +212,19 @@ def solve_units(
     for i in range(len(units) - 1, -1, -1):
         unit = units[i]
         u, s = trace.back(i, s)
-        a = unit.span.nearest(-u)
-        assert a is not None  # a finite cost was chosen
-        if len(unit.joints) == 1:
-            counts[unit.joints[0]] = (a + u, u)
-        else:
-            counts.update(zip(unit.joints, split(unit, a, u), strict=True))
+        _assign(counts, unit, u)
     return counts
+
+
+def _assign(counts: dict[int, tuple[int, int]], unit: Unit, u: int) -> None:
+    """The (downstream, upstream) counts of a unit's joints for its upstream total ``u``, at the
+    nearest allowed total (a finite cost was chosen, so there is one)."""
+    a = unit.span.nearest(-u)
+    assert a is not None
+    if len(unit.joints) == 1:
+        counts[unit.joints[0]] = (a + u, u)
+    else:
+        counts.update(zip(unit.joints, split(unit, a, u), strict=True))
 
 
 def _within_free_steps(
@@ -253,12 +259,7 @@ def _within_free_steps(
     for unit, (lo, hi) in zip(units, free, strict=True):
         u = lo + min(hi - lo, left)
         left -= u - lo
-        a = unit.span.nearest(-u)
-        assert a is not None
-        if len(unit.joints) == 1:
-            counts[unit.joints[0]] = (a + u, u)
-        else:
-            counts.update(zip(unit.joints, split(unit, a, u), strict=True))
+        _assign(counts, unit, u)
     return counts
 
 

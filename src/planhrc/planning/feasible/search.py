@@ -98,14 +98,7 @@ def _budget(incumbent: tuple[Rotation, ...] | None, lower: int, pops: int) -> Fe
             f"{pops} configurations searched)"
         )
         return FeasibleOutcome(SearchStatus.FOUND, incumbent, reason, lower, False, expanded=pops)
-    return FeasibleOutcome(
-        SearchStatus.TIMEOUT,
-        None,
-        f"search budget exceeded: no feasible plan found yet (≥ {lower} steps needed)",
-        lower,
-        False,
-        expanded=pops,
-    )
+    return no_plan_yet(lower, pops)
 
 
 class AStar:
@@ -300,11 +293,16 @@ def greedy(
             nodes.append(Node(nxt, node.angles, node.base, node.g + 1, idx, st.rotation, hs, False))
             opening = 0 if st.opens[node.rel[st.joint]] else 1
             heapq.heappush(heap, (bound.value(hs), opening, next(counter), len(nodes) - 1))
+    return no_plan_yet(lower, pops_before + pops)
+
+
+def no_plan_yet(lower: int, expanded: int) -> FeasibleOutcome:
+    """The budget ran out before any feasible plan was found."""
     return FeasibleOutcome(
         SearchStatus.TIMEOUT,
         None,
         f"search budget exceeded: no feasible plan found yet (≥ {lower} steps needed)",
         lower,
         False,
-        expanded=pops_before + pops,
+        expanded=expanded,
     )
