@@ -25,8 +25,9 @@ from typing import Any
 
 from planhrc.app.episode import build_episode
 from planhrc.ontology.kb import OntologyKnowledgeBase
-from planhrc.perception.analysis import Reading, SceneReader
+from planhrc.perception.analysis import SceneReader
 from planhrc.perception.camera import CameraPerceiver
+from planhrc.perception.detect import Reading
 from planhrc.perception.sources import Frame, FrameSource
 from planhrc.sim.episode import percentile
 from planhrc.sim.scenario import Scenario, load_scenario, parse_scenario

@@ -5,7 +5,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -19,19 +18,13 @@ from planhrc.perception.convention import (
     MarkerConvention,
     marker_axes,
 )
-from planhrc.perception.detect import MarkerDetector, MarkerObservation, calibrate_homography
+from planhrc.perception.detect import (
+    MarkerDetector,
+    MarkerObservation,
+    Reading,
+    calibrate_homography,
+)
 from planhrc.perception.tracking import predict, track, turned
-
-
-@dataclass(frozen=True)
-class Reading:
-    """One analysed frame: the perception, the markers seen and the homography used; ``tracked``
-    when the markers were found around an earlier frame's (``SceneReader.read(near=...)``)."""
-
-    perception: Perception
-    markers: tuple[MarkerObservation, ...]
-    homography: Homography | None
-    tracked: bool = False
 
 
 class SceneReader:

@@ -7,8 +7,9 @@ import numpy as np
 from planhrc.errors import InvalidValueError
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.perception import Perception
-from planhrc.perception.analysis import Reading, SceneReader
+from planhrc.perception.analysis import SceneReader
 from planhrc.perception.convention import DEFAULT_CONVENTION, Homography, MarkerConvention
+from planhrc.perception.detect import Reading
 from planhrc.perception.filtering import TemporalFilter
 from planhrc.perception.render import Camera, Imaging
 from planhrc.perception.sources import FrameSource, SceneFn, SimulatedFrames

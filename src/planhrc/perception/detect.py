@@ -8,6 +8,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from planhrc.model.perception import Perception
 from planhrc.perception.convention import FloatArray, Homography, MarkerConvention
 from planhrc.perception.corners import refine_corners
 
@@ -18,6 +19,17 @@ class MarkerObservation:
 
     marker_id: int
     corners: FloatArray
+
+
+@dataclass(frozen=True)
+class Reading:
+    """One analysed frame: the perception, the markers seen and the homography used; ``tracked``
+    when the markers were found around an earlier frame's (``SceneReader.read(near=...)``)."""
+
+    perception: Perception
+    markers: tuple[MarkerObservation, ...]
+    homography: Homography | None
+    tracked: bool = False
 
 
 class MarkerDetector:

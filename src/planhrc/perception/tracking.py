@@ -14,7 +14,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from functools import lru_cache
-from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
@@ -23,10 +22,7 @@ import numpy.typing as npt
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.perception.convention import FloatArray, Homography
 from planhrc.perception.corners import fit_corners, sample
-from planhrc.perception.detect import MarkerObservation
-
-if TYPE_CHECKING:
-    from planhrc.perception.analysis import Reading
+from planhrc.perception.detect import MarkerObservation, Reading
 
 #: Where each cell is read, in cells from its centre (a 3×3 pattern, averaged).
 _SPOTS = (-0.25, 0.0, 0.25)
