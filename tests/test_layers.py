@@ -43,7 +43,7 @@ def graph() -> grimp.ImportGraph:
     return grimp.build_graph(
         "planhrc",
         include_external_packages=True,
-        exclude_type_checking_imports=True,
+        exclude_type_checking_imports=False,
         cache_dir=None,
     )
 
