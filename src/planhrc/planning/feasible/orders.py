@@ -70,7 +70,7 @@ def _straighten(
         for k in todo:
             for way in _ways(space, k, rel[k - 1], zero):
                 plan = tuple(way)
-                if check_plan_from(feas, space, rel, angles, base, plan):
+                if check_plan_from(space, rel, angles, base, plan):
                     for rot in plan:
                         deg = space.degrees(rel, rot)
                         angles, b = feas.rotated(angles, base, rot.joint, deg, False)

@@ -49,6 +49,18 @@ def arrive(space: Space, nodes: list[Node], node: Node) -> bool:
     return True
 
 
+def settle(space: Space, nodes: list[Node], node: Node, closed: set[object]) -> bool:
+    """Arrive at a node taken off the open list and close its state: False when the motion into
+    it is blocked or the state is closed already."""
+    if not arrive(space, nodes, node):
+        return False
+    key = state_key(space, node.rel, node.base)
+    if key in closed:
+        return False
+    closed.add(key)
+    return True
+
+
 def children(
     space: Space, bound: Bound, node: Node, closed: set[object]
 ) -> list[tuple[Step, tuple[int, ...], tuple[int, int]]]:
@@ -138,12 +150,8 @@ class AStar:
             node = nodes[idx]
             if not space.base_matters and node.rel in closed:
                 continue
-            if not arrive(space, nodes, node):
+            if not settle(space, nodes, node, closed):
                 continue
-            key = state_key(space, node.rel, node.base)
-            if key in closed:
-                continue
-            closed.add(key)
             if f + neg_g == 0:  # h == 0: the goal holds
                 return unwind(nodes, idx)
             g = node.g + 1
@@ -271,12 +279,8 @@ def greedy(
         if not space.base_matters and node.rel in closed:
             continue
         pops += 1
-        if not arrive(space, nodes, node):
+        if not settle(space, nodes, node, closed):
             continue
-        key = state_key(space, node.rel, node.base)
-        if key in closed:
-            continue
-        closed.add(key)
         if h == 0:
             return FeasibleOutcome(
                 SearchStatus.FOUND,

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 from enum import StrEnum
+from typing import NamedTuple
 
 import numpy as np
 
@@ -54,36 +56,58 @@ class StepCheck:
     contact: Contact
 
 
+class Motion(NamedTuple):
+    """One step of a plan as a motion: the pose it starts from and the turn."""
+
+    angles: Array
+    base: tuple[float, float]
+    joint: int
+    degrees: float
+    upstream: bool
+
+
+def motions(
+    space: Space,
+    rel: tuple[int, ...],
+    angles: Array,
+    base: tuple[float, float],
+    plan: tuple[Rotation, ...],
+) -> Iterator[Motion | None]:
+    """Each step's motion from the pose the previous ones leave; None, and no more, at a step
+    that leaves a joint's range."""
+    for rot in plan:
+        nxt = space.apply(rel, rot)
+        if nxt is None:
+            yield None
+            return
+        deg = space.degrees(rel, rot)
+        up = rot.moving is MovingSide.UPSTREAM
+        yield Motion(angles, base, rot.joint, deg, up)
+        angles, b = space.feasibility.rotated(angles, base, rot.joint, deg, up)
+        base = (float(b[0]), float(b[1]))
+        rel = nxt
+
+
 def check_plan(
     feasibility: Feasibility, initial: Configuration, plan: tuple[Rotation, ...]
 ) -> StepCheck | None:
     """The first state or motion along the plan that is infeasible, or None when all are."""
     space = Space(feasibility, initial)
-    angles, base = space.pose(initial.to(Frame.RELATIVE).indices, space.base0)
+    rel = initial.to(Frame.RELATIVE).indices
+    angles, base = space.pose(rel, space.base0)
     contact = feasibility.state_contact(angles, base)
     if contact is not None:
         return StepCheck(-1, contact)
-    rel = initial.to(Frame.RELATIVE).indices
-    for i, rot in enumerate(plan):
-        nxt = space.apply(rel, rot)
-        if nxt is None:
-            raise ValueError(f"step {i + 1} ({rot.describe()}) leaves a joint's range")
-        degrees = space.degrees(rel, rot)
-        contact = feasibility.motion_contact(
-            angles, base, rot.joint, degrees, rot.moving is MovingSide.UPSTREAM, check_start=False
-        )
+    for i, m in enumerate(motions(space, rel, angles, base, plan)):
+        if m is None:
+            raise ValueError(f"step {i + 1} ({plan[i].describe()}) leaves a joint's range")
+        contact = feasibility.motion_contact(*m, check_start=False)
         if contact is not None:
             return StepCheck(i, contact)
-        angles, b = feasibility.rotated(
-            angles, base, rot.joint, degrees, rot.moving is MovingSide.UPSTREAM
-        )
-        base = (float(b[0]), float(b[1]))
-        rel = nxt
     return None
 
 
 def check_plan_from(
-    feas: Feasibility,
     space: Space,
     rel: tuple[int, ...],
     angles: Array,
@@ -91,38 +115,22 @@ def check_plan_from(
     plan: tuple[Rotation, ...],
 ) -> bool:
     """True when every motion of the plan from a feasible state is free of contacts."""
-    for rot in plan:
-        nxt = space.apply(rel, rot)
-        if nxt is None:
-            return False
-        deg = space.degrees(rel, rot)
-        up = rot.moving is MovingSide.UPSTREAM
-        if feas.motion_contact(angles, base, rot.joint, deg, up, check_start=False) is not None:
-            return False
-        angles, b = feas.rotated(angles, base, rot.joint, deg, up)
-        base = (float(b[0]), float(b[1]))
-        rel = nxt
-    return True
+    feas = space.feasibility
+    return all(
+        m is not None and feas.motion_contact(*m, check_start=False) is None
+        for m in motions(space, rel, angles, base, plan)
+    )
 
 
 def plan_clear(space: Space, rel: tuple[int, ...], plan: tuple[Rotation, ...]) -> bool:
     """True when every motion of the plan from the (feasible) configuration ``rel`` is free of
     contacts: :func:`check_plan_from` with the search's motion test."""
     angles, base = space.pose(rel, space.base0)
-    for rot in plan:
-        nxt = space.apply(rel, rot)
-        if nxt is None:
-            return False
-        deg = space.degrees(rel, rot)
-        up = rot.moving is MovingSide.UPSTREAM
-        if not space.motion.clear(
-            space.motion.shape(angles, base), angles, base, rot.joint, deg, up
-        ):
-            return False
-        angles, b = space.feasibility.rotated(angles, base, rot.joint, deg, up)
-        base = (float(b[0]), float(b[1]))
-        rel = nxt
-    return True
+    test = space.motion
+    return all(
+        m is not None and test.clear(test.shape(m.angles, m.base), *m)
+        for m in motions(space, rel, angles, base, plan)
+    )
 
 
 class Space:
