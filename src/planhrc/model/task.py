@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import StrEnum
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 from planhrc.errors import InvalidValueError, UnsupportedError
@@ -67,9 +68,10 @@ class PlanningTask:
         assert self.motion is not None
         return self.motion
 
-    @property
+    @cached_property
     def initial_relative(self) -> Configuration:
-        """The initial configuration in the relative frame."""
+        """The initial configuration in the relative frame (converted once: planners read it per
+        joint group)."""
         return self.initial.to(Frame.RELATIVE)
 
     def formulation_goal(self) -> Goal:
