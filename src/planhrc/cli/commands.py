@@ -19,7 +19,7 @@ from planhrc.planning.service import plan_and_validate
 if TYPE_CHECKING:
     from rich.console import Console
 
-    from planhrc.model.geometry import Geometry
+    from planhrc.model.physical import Geometry
 
 
 def parse_limits(specs: list[str], n: int) -> list[JointLimits | None] | None:
@@ -76,7 +76,7 @@ def geometry_from_args(args: argparse.Namespace, n: int) -> Geometry | None:
     """The physical model the options ask for, or None with ``--ignore-collisions``."""
     if args.ignore_collisions:
         return None
-    from planhrc.model.geometry import Geometry
+    from planhrc.model.physical import Geometry
 
     fold = args.max_fold
     if fold is not None and not 0 <= fold < 180:

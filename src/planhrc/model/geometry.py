@@ -17,16 +17,24 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
-from enum import StrEnum
 
 import numpy as np
 import numpy.typing as npt
 
-from planhrc.errors import InvalidValueError, UnsupportedError
+from planhrc.errors import InvalidValueError
 from planhrc.model.articulated import ArticulatedObject
+from planhrc.model.physical import (
+    ANCHORED_UPSTREAM,
+    DEFAULT_TOLERANCE,
+    TIE,
+    Contact,
+    ContactKind,
+    Geometry,
+    Region,
+    fold_contact,
+    require_physical,
+)
 from planhrc.model.pose import ObjectPose
-from planhrc.model.rotation import MotionModel
 from planhrc.model.sweep import (
     Array,
     convex_overlap,
@@ -39,133 +47,17 @@ from planhrc.model.sweep import (
     sweep_candidates,
 )
 
-#: Overlap below this depth (metres) is touching, not contact (SPEC §8).
-DEFAULT_TOLERANCE = 0.001
-_FOLD_EPS = 1e-6
-
-
-@dataclass(frozen=True)
-class Region:
-    """A named simple polygon on the table (metres): an obstacle, or the table's bounds."""
-
-    name: str
-    points: tuple[tuple[float, float], ...]
-
-    def __post_init__(self) -> None:
-        if len(self.points) < 3:
-            raise InvalidValueError(f"region {self.name!r} needs at least 3 points")
-        for p in self.points:
-            if len(p) != 2 or not all(math.isfinite(c) for c in p):
-                raise InvalidValueError(f"region {self.name!r}: point {p} is not a finite (x, y)")
-        pts = np.array(self.points, dtype=float)
-        area = 0.5 * float(
-            np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1])
-        )
-        if abs(area) < 1e-12:
-            raise InvalidValueError(f"region {self.name!r} has no area")
-
-    @classmethod
-    def rectangle(cls, name: str, x0: float, y0: float, x1: float, y1: float) -> Region:
-        """An axis-aligned rectangle between two corners."""
-        lo_x, hi_x, lo_y, hi_y = min(x0, x1), max(x0, x1), min(y0, y1), max(y0, y1)
-        return cls(name, ((lo_x, lo_y), (hi_x, lo_y), (hi_x, hi_y), (lo_x, hi_y)))
-
-    def array(self) -> Array:
-        """The points as an ``(V, 2)`` array."""
-        return np.array(self.points, dtype=float)
-
-
-@dataclass(frozen=True)
-class Geometry:
-    """The physical side of a task: where j1 is, fold limits per joint, table and obstacles."""
-
-    base: tuple[float, float] = (0.0, 0.0)
-    max_fold: tuple[float | None, ...] = ()
-    table: Region | None = None
-    obstacles: tuple[Region, ...] = ()
-    tolerance: float = DEFAULT_TOLERANCE
-
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.tolerance) and 0 <= self.tolerance < 0.05):
-            raise InvalidValueError(
-                f"contact tolerance must be in [0, 0.05) m, got {self.tolerance}"
-            )
-        for k, f in enumerate(self.max_fold, start=1):
-            if f is not None and not (math.isfinite(f) and 0 <= f < 180):
-                raise InvalidValueError(f"j{k}: max_fold must be in [0, 180) degrees, got {f}")
-        if not all(math.isfinite(c) for c in self.base):
-            raise InvalidValueError(f"base position {self.base} is not finite")
-
-    @property
-    def has_workspace(self) -> bool:
-        """True when a table boundary or obstacles constrain where the object may be."""
-        return self.table is not None or bool(self.obstacles)
-
-    def with_base(self, base: tuple[float, float]) -> Geometry:
-        """The same geometry with j1 elsewhere."""
-        return Geometry(base, self.max_fold, self.table, self.obstacles, self.tolerance)
-
-
-ANCHORED_UPSTREAM = (
-    "an anchored object has no upstream rotations: turning the side of a joint towards the "
-    "fixture would drag the fixture (SPEC §8); drop --upstream, or plan in the paper's abstract "
-    "model with --ignore-collisions"
-)
-
-
-def require_physical(obj: ArticulatedObject, motion: MotionModel) -> None:
-    """Raise unless the motion model is physically possible for the object (SPEC §8)."""
-    if obj.anchored and motion.has_upstream:
-        raise UnsupportedError(ANCHORED_UPSTREAM)
-
-
-class ContactKind(StrEnum):
-    """What makes a state or motion infeasible."""
-
-    LINKS = "links"
-    FOLD = "fold"
-    OBSTACLE = "obstacle"
-    TABLE = "table"
-
-
-@dataclass(frozen=True)
-class Contact:
-    """One reason a state or motion is infeasible; ``at_deg`` is how far into a motion it occurs."""
-
-    kind: ContactKind
-    first: int
-    second: int | None = None
-    region: str = ""
-    at_deg: float | None = None
-    detail: str = ""
-
-    @property
-    def links(self) -> tuple[int, ...]:
-        """The links (1-based) involved (the joint's two links for a fold)."""
-        if self.kind is ContactKind.FOLD:
-            return (self.first - 1, self.first) if self.first > 1 else (self.first,)
-        return (self.first,) if self.second is None else (self.first, self.second)
-
-    def describe(self) -> str:
-        """``l5 overlaps l1``, ``j4 folds flat back``, ``l2 meets obstacle 'box'``…"""
-        where = f" {self.at_deg:.1f} deg into the motion" if self.at_deg else ""
-        if self.kind is ContactKind.LINKS:
-            return f"l{self.first} overlaps l{self.second}{where}"
-        if self.kind is ContactKind.FOLD:
-            return f"j{self.first} {self.detail}{where}"
-        if self.kind is ContactKind.OBSTACLE:
-            return f"l{self.first} meets obstacle {self.region!r}{where}"
-        return f"l{self.first} leaves the table{where}"
-
-    def as_dict(self) -> dict[str, object]:
-        """A JSON-ready form."""
-        return {
-            "kind": self.kind.value,
-            "links": list(self.links),
-            "region": self.region or None,
-            "at_deg": self.at_deg,
-            "text": self.describe(),
-        }
+# The values live in planhrc.model.physical (no numpy); they are served from here too.
+__all__ = [
+    "ANCHORED_UPSTREAM",
+    "DEFAULT_TOLERANCE",
+    "Contact",
+    "ContactKind",
+    "Feasibility",
+    "Geometry",
+    "Region",
+    "require_physical",
+]
 
 
 class Feasibility:
@@ -174,19 +66,11 @@ class Feasibility:
     def __init__(self, obj: ArticulatedObject, geometry: Geometry | None = None):
         geometry = geometry or Geometry()
         n = obj.n
-        if geometry.max_fold and len(geometry.max_fold) != n:
-            raise InvalidValueError(
-                f"{len(geometry.max_fold)} max_fold values given for {n} joints j1..j{n}"
-            )
         self.object = obj
         self.geometry = geometry
         self._lengths: Array = np.array([lk.length for lk in obj.links])
         self._widths: Array = np.array([lk.width for lk in obj.links])
-        folds = list(geometry.max_fold) or [None] * n
-        limit = [180.0 - _FOLD_EPS if f is None else float(f) for f in folds]
-        if not obj.anchored:
-            limit[0] = math.inf  # l0 is virtual: θr_1 is the heading, not a fold
-        self._fold: Array = np.array(limit)
+        self._fold: Array = np.array(geometry.fold_limits(obj))
         self._pairs = np.triu_indices(n, k=2)
         self._half_tol = geometry.tolerance / 2
         self._obstacles = [r.array() for r in geometry.obstacles]
@@ -249,13 +133,7 @@ class Feasibility:
         return self._workspace_contact(angles, base)
 
     def _fold_contact(self, joint: int, folded: float, at: float | None = None) -> Contact:
-        limit = float(self._fold[joint - 1])
-        what = (
-            "folds flat back (|θr| = 180 deg)"
-            if limit >= 180 - 2 * _FOLD_EPS
-            else f"folds to {abs(folded):.1f} deg, beyond its max_fold {limit:g} deg"
-        )
-        return Contact(ContactKind.FOLD, joint, at_deg=at, detail=what)
+        return fold_contact(float(self._fold[joint - 1]), joint, folded, at)
 
     def _workspace_contact(self, angles: Array, base: Sequence[float] | Array) -> Contact | None:
         obstacles: list[Array] = self._obstacles
@@ -315,12 +193,14 @@ class Feasibility:
             t = first_sweep_contact(rects[mi], rects[hj], pivot, delta)
             if check_start:
                 t = np.where(convex_overlap(rects[mi], rects[hj]), 0.0, t)
-            i = int(np.argmin(t))
-            if np.isfinite(t[i]) and (best is None or t[i] < best[0]):
+            # The first pair, in order, of those meeting at the first angle (ties within float
+            # error are common in symmetric poses): the scalar tests choose alike.
+            i = int(np.flatnonzero(t <= t.min() + TIE)[0])
+            if np.isfinite(t[i]) and (best is None or t[i] < best[0] - TIE):
                 a, b = int(mi[i]) + 1, int(hj[i]) + 1
                 best = (float(t[i]), Contact(ContactKind.LINKS, max(a, b), min(a, b)))
         found = self._workspace_sweep(angles, base, moving, pivot, delta)
-        if found is not None and (best is None or found[0] < best[0]):
+        if found is not None and (best is None or found[0] < best[0] - TIE):
             best = found
         if best is None:
             return None
@@ -357,7 +237,7 @@ class Feasibility:
                     else not _inside(rects[k], poly)
                 )
                 tk = 0.0 if start_bad else float(t[k])
-                if math.isfinite(tk) and (best is None or tk < best[0]):
+                if math.isfinite(tk) and (best is None or tk < best[0] - TIE):
                     best = (tk, Contact(kind, int(link) + 1, region=region.name))
         return best
 

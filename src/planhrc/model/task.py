@@ -12,8 +12,8 @@ from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal, require_group
 from planhrc.model.rotation import MotionModel
 
-if TYPE_CHECKING:  # geometry needs numpy; the abstract model's command line must not pay for it
-    from planhrc.model.geometry import Geometry
+if TYPE_CHECKING:
+    from planhrc.model.physical import Geometry
 
 
 class Formulation(StrEnum):
@@ -51,7 +51,7 @@ class PlanningTask:
         if self.motion is None:
             object.__setattr__(self, "motion", MotionModel.for_object(self.object))
         if self.geometry is not None:
-            from planhrc.model.geometry import require_physical
+            from planhrc.model.physical import require_physical
 
             require_physical(self.object, self.moves)
         if self.formulation is Formulation.ABSOLUTE:

@@ -117,13 +117,12 @@ class BuiltinPlanner:
 
 def _solve_feasible(name: str, encoding: Encoding, timeout_s: float) -> PlanResult:
     """The built-in planner on a physical task: :func:`planhrc.planning.feasible.plan_feasible`."""
-    from planhrc.model.geometry import Feasibility
     from planhrc.planning.feasible import SearchStatus, plan_feasible
 
     task, vocabulary = encoding.task, encoding.vocabulary
     assert task is not None and vocabulary is not None and task.geometry is not None
     start, cpu0 = time.perf_counter(), time.process_time()
-    out = plan_feasible(task, Feasibility(task.object, task.geometry), timeout_s)
+    out = plan_feasible(task, None, timeout_s)  # numpy only if the search must run
     elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu0
     status = {
         SearchStatus.OPTIMAL: Status.SOLVED_OPTIMALLY,

@@ -9,8 +9,8 @@ from typing import TYPE_CHECKING
 from planhrc.model.rotation import Rotation
 from planhrc.pddl.actions import GroundAction
 
-if TYPE_CHECKING:  # geometry needs numpy; the abstract model's command line must not pay for it
-    from planhrc.model.geometry import Contact
+if TYPE_CHECKING:
+    from planhrc.model.physical import Contact
 
 
 class Status(StrEnum):

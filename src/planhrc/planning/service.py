@@ -39,11 +39,12 @@ def judge_physically(encoding: Encoding, result: PlanResult) -> PlanResult:
     task = encoding.task
     if task is None or task.geometry is None or result.physical is not None:
         return result
-    from planhrc.model.geometry import Feasibility  # numpy: physical tasks only
+    from planhrc.model.contacts import contact_tests
     from planhrc.planning.feasible import check_plan
 
+    tests = contact_tests(task.object, task.geometry, len(result.plan))
     try:
-        check = check_plan(Feasibility(task.object, task.geometry), task.initial, result.plan)
+        check = check_plan(tests, task.initial, result.plan)
     except ValueError as exc:
         return dataclasses.replace(result, physical=Physical(False), reason=str(exc))
     if check is None:

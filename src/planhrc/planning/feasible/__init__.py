@@ -9,17 +9,35 @@ heuristic and lazy edge evaluation: a motion is tested for contact only when its
 the open list (:mod:`.motion`: a cheap filter, the exact sweep, pair verdicts cached by relative
 pose), which keeps A*'s optimality. A plan is proven optimal when a search takes it off its open
 list; when the budget runs out, a greedy search supplies a feasible plan, marked not proven.
+
+The public names load on first use: checking the DP's plan on a small object needs no numpy
+(:mod:`planhrc.model.contacts`), the search does.
 """
 
-from planhrc.planning.feasible.planner import plan_feasible
-from planhrc.planning.feasible.space import (
-    NODE_LIMIT,
-    FeasibleOutcome,
-    SearchStatus,
-    StepCheck,
-    check_plan,
-)
+from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+from planhrc.lazy import lazy_getattr
+
+if TYPE_CHECKING:
+    from planhrc.planning.feasible.outcome import (
+        NODE_LIMIT,
+        FeasibleOutcome,
+        SearchStatus,
+        StepCheck,
+    )
+    from planhrc.planning.feasible.planner import plan_feasible
+    from planhrc.planning.feasible.walk import check_plan
+
+_HOME = {
+    "NODE_LIMIT": "planhrc.planning.feasible.outcome",
+    "FeasibleOutcome": "planhrc.planning.feasible.outcome",
+    "SearchStatus": "planhrc.planning.feasible.outcome",
+    "StepCheck": "planhrc.planning.feasible.outcome",
+    "check_plan": "planhrc.planning.feasible.walk",
+    "plan_feasible": "planhrc.planning.feasible.planner",
+}
 __all__ = [
     "NODE_LIMIT",
     "FeasibleOutcome",
@@ -28,3 +46,5 @@ __all__ = [
     "check_plan",
     "plan_feasible",
 ]
+
+__getattr__ = lazy_getattr(__name__, _HOME)

@@ -13,6 +13,7 @@ held link's centre. Pairs that pass the filter go to the exact test, so the verd
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -57,7 +58,10 @@ class MotionTest:
         self._pairs: dict[tuple[object, ...], bool] = {}  # pair verdicts by relative pose
 
     def shape(
-        self, angles: Array, base: tuple[float, float], indices: tuple[int, ...] | None = None
+        self,
+        angles: Sequence[float] | Array,
+        base: tuple[float, float],
+        indices: tuple[int, ...] | None = None,
     ) -> Shape:
         """The geometry of the state with absolute angles ``angles`` and j1 at ``base``
         (``indices``: its relative orientation indices, which let pair verdicts be reused)."""
@@ -92,7 +96,7 @@ class MotionTest:
     def clear(
         self,
         shape: Shape,
-        angles: Array,
+        angles: Sequence[float] | Array,
         base: tuple[float, float],
         joint: int,
         degrees: float,

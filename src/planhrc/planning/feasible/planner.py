@@ -4,32 +4,31 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from typing import TYPE_CHECKING
 
 from planhrc.model.configuration import Frame
-from planhrc.model.geometry import Feasibility
+from planhrc.model.contacts import ContactTests, contact_tests
 from planhrc.model.rotation import replay
 from planhrc.model.task import PlanningTask
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.feasible.bound import Bound
-from planhrc.planning.feasible.orders import via_straight
-from planhrc.planning.feasible.search import greedy, prove
-from planhrc.planning.feasible.space import (
-    NODE_LIMIT,
-    FeasibleOutcome,
-    SearchStatus,
-    Space,
-    plan_clear,
-    rotations_of,
-)
+from planhrc.planning.feasible.outcome import NODE_LIMIT, FeasibleOutcome, SearchStatus
+from planhrc.planning.feasible.walk import motions_clear, orientation_degrees, pose
+
+if TYPE_CHECKING:
+    from planhrc.model.geometry import Feasibility
 
 
 def plan_feasible(
     task: PlanningTask,
-    feasibility: Feasibility,
+    feasibility: Feasibility | None = None,
     timeout_s: float = 10.0,
     node_limit: int = NODE_LIMIT,
 ) -> FeasibleOutcome:
-    """The shortest plan whose every state and motion is feasible, or why there is none."""
+    """The shortest plan whose every state and motion is feasible, or why there is none.
+    Without ``feasibility`` (numpy's tests of ``task.geometry``) the collision-ignoring optimum is
+    checked with the tests :func:`planhrc.model.contacts.contact_tests` chooses, and numpy's are
+    built only if a search must run."""
     out = _plan_feasible(task, feasibility, timeout_s, node_limit)
     if out.plan is not None:
         # Every answer is re-checked from scratch: it reaches the goal, and is free of contacts.
@@ -42,7 +41,7 @@ def plan_feasible(
 
 
 def _plan_feasible(
-    task: PlanningTask, feasibility: Feasibility, timeout_s: float, node_limit: int
+    task: PlanningTask, feasibility: Feasibility | None, timeout_s: float, node_limit: int
 ) -> FeasibleOutcome:
     deadline = time.perf_counter() + max(0.0, timeout_s)
     relaxed = plan_exact(task, deadline)
@@ -50,20 +49,26 @@ def _plan_feasible(
         return FeasibleOutcome(SearchStatus.TIMEOUT, None, relaxed.reason)
     if relaxed.plan is None:
         return FeasibleOutcome(SearchStatus.UNSOLVABLE, None, relaxed.reason)
-    space = Space(feasibility, task.initial)
-    space.base_matters = task.moves.has_upstream and feasibility.geometry.has_workspace
+    tests: ContactTests = (
+        feasibility
+        if feasibility is not None
+        else contact_tests(task.object, task.geometry, len(relaxed.plan))
+    )
+    base_matters = task.moves.has_upstream and tests.geometry.has_workspace
+    deg = orientation_degrees(task.object)
+    base0 = tests.geometry.base
     rel0 = task.initial_relative.indices
     ends = [("initial", rel0)]
-    if task.goal.is_full and not space.base_matters:
+    if task.goal.is_full and not base_matters:
         ends.append(("goal", task.goal.to(Frame.RELATIVE).full_indices()))
     for which, rel in ends:
-        contact = feasibility.state_contact(*space.pose(rel, space.base0))
+        contact = tests.state_contact(pose(deg, rel), base0)
         if contact is not None:
             reason = f"the {which} configuration is infeasible: {contact.describe()}"
             return FeasibleOutcome(
                 SearchStatus.UNSOLVABLE, None, reason, len(relaxed.plan), None, contact
             )
-    bound = Bound(task, feasibility.fold_limits)
+    bound = Bound(task, tests.fold_limits)
     relaxed_len = len(relaxed.plan)
     blocked = bound.blocked_joint(rel0)
     if blocked is not None:
@@ -76,16 +81,36 @@ def _plan_feasible(
     def done(out: FeasibleOutcome) -> FeasibleOutcome:
         return dataclasses.replace(out, relaxed_length=relaxed_len, lower_bound=lower)
 
-    space.prepare(rotations_of(task), bound.lines)
-    if lower == relaxed_len and plan_clear(space, rel0, relaxed.plan):
+    if lower == relaxed_len and motions_clear(tests, rel0, pose(deg, rel0), base0, relaxed.plan):
         return done(FeasibleOutcome(SearchStatus.OPTIMAL, relaxed.plan, "", lower, True))
+    return done(_search(task, feasibility, bound, lower, deadline, node_limit))
+
+
+def _search(
+    task: PlanningTask,
+    feasibility: Feasibility | None,
+    bound: Bound,
+    lower: int,
+    deadline: float,
+    node_limit: int,
+) -> FeasibleOutcome:
+    """A* over feasible motions (numpy's tests), with the greedy fallbacks when it runs out."""
+    from planhrc.model.geometry import Feasibility
+    from planhrc.planning.feasible.orders import via_straight
+    from planhrc.planning.feasible.search import greedy, prove
+    from planhrc.planning.feasible.space import Space, rotations_of
+
+    feas = feasibility if feasibility is not None else Feasibility(task.object, task.geometry)
+    space = Space(feas, task.initial)
+    space.base_matters = task.moves.has_upstream and feas.geometry.has_workspace
+    space.prepare(rotations_of(task), bound.lines)
     # A* proves the optimum; a tenth of the budget is kept for a fallback plan if it cannot.
     reserve = 0.1 * max(0.0, deadline - time.perf_counter())
     out = prove(task, space, bound, deadline - reserve, node_limit, lower)
     if out.status is not SearchStatus.TIMEOUT:
-        return done(out)
+        return out
     late = greedy(task, space, bound, lower, out.expanded, deadline)
     via = via_straight(task, space) if late.plan is None or time.perf_counter() < deadline else None
     if via is not None and (late.plan is None or len(via) < len(late.plan)):
         late = dataclasses.replace(late, status=SearchStatus.FOUND, plan=via, reason=out.reason)
-    return done(late if late.plan is not None else out)
+    return late if late.plan is not None else out

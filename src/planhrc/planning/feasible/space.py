@@ -1,110 +1,45 @@
-"""The feasible search's ground: outcomes, plan checks, index arithmetic, the lower bound."""
+"""The feasible search's ground: its space of configurations, plan checks, index arithmetic.
+
+The outcome values live in :mod:`.outcome` and the walk of a plan in :mod:`.walk` (no numpy);
+both are served from here too."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from dataclasses import dataclass
-from enum import StrEnum
-from typing import NamedTuple
 
 import numpy as np
 
-from planhrc.model.configuration import Configuration, Frame
-from planhrc.model.geometry import Contact, Feasibility
+from planhrc.model.configuration import Configuration
+from planhrc.model.geometry import Feasibility
 from planhrc.model.rotation import Direction, MovingSide, Rotation
 from planhrc.model.sweep import Array
 from planhrc.model.task import PlanningTask
 from planhrc.planning.feasible.motion import MotionTest, Shape
+from planhrc.planning.feasible.outcome import NODE_LIMIT, FeasibleOutcome, SearchStatus, StepCheck
+from planhrc.planning.feasible.walk import (
+    check_plan,
+    motions,
+    motions_clear,
+    next_indices,
+    orientation_degrees,
+    turn_degrees,
+)
 
-#: Default cap on configurations A* takes off its open list (memory guard).
-NODE_LIMIT = 400_000
-
-
-class SearchStatus(StrEnum):
-    """How a feasibility search ended."""
-
-    OPTIMAL = "optimal"
-    FOUND = "found"
-    UNSOLVABLE = "unsolvable"
-    TIMEOUT = "timeout"
-
-
-@dataclass(frozen=True)
-class FeasibleOutcome:
-    """The result of a feasible search, with what it learnt about the collision-ignoring optimum."""
-
-    status: SearchStatus
-    plan: tuple[Rotation, ...] | None
-    reason: str = ""
-    relaxed_length: int | None = None
-    relaxed_feasible: bool | None = None
-    contact: Contact | None = None
-    expanded: int = 0
-    lower_bound: int | None = None  # the search's proven lower bound on any feasible plan
-
-    @property
-    def optimal(self) -> bool:
-        """True when the plan is proven shortest among feasible plans."""
-        return self.status is SearchStatus.OPTIMAL
-
-
-@dataclass(frozen=True)
-class StepCheck:
-    """The first infeasible step of a plan (index into the plan; -1 = the initial state)."""
-
-    index: int
-    contact: Contact
-
-
-class Motion(NamedTuple):
-    """One step of a plan as a motion: the pose it starts from and the turn."""
-
-    angles: Array
-    base: tuple[float, float]
-    joint: int
-    degrees: float
-    upstream: bool
-
-
-def motions(
-    space: Space,
-    rel: tuple[int, ...],
-    angles: Array,
-    base: tuple[float, float],
-    plan: tuple[Rotation, ...],
-) -> Iterator[Motion | None]:
-    """Each step's motion from the pose the previous ones leave; None, and no more, at a step
-    that leaves a joint's range."""
-    for rot in plan:
-        nxt = space.apply(rel, rot)
-        if nxt is None:
-            yield None
-            return
-        deg = space.degrees(rel, rot)
-        up = rot.moving is MovingSide.UPSTREAM
-        yield Motion(angles, base, rot.joint, deg, up)
-        angles, b = space.feasibility.rotated(angles, base, rot.joint, deg, up)
-        base = (float(b[0]), float(b[1]))
-        rel = nxt
-
-
-def check_plan(
-    feasibility: Feasibility, initial: Configuration, plan: tuple[Rotation, ...]
-) -> StepCheck | None:
-    """The first state or motion along the plan that is infeasible, or None when all are."""
-    space = Space(feasibility, initial)
-    rel = initial.to(Frame.RELATIVE).indices
-    angles, base = space.pose(rel, space.base0)
-    contact = feasibility.state_contact(angles, base)
-    if contact is not None:
-        return StepCheck(-1, contact)
-    for i, m in enumerate(motions(space, rel, angles, base, plan)):
-        if m is None:
-            raise ValueError(f"step {i + 1} ({plan[i].describe()}) leaves a joint's range")
-        contact = feasibility.motion_contact(*m, check_start=False)
-        if contact is not None:
-            return StepCheck(i, contact)
-    return None
+__all__ = [
+    "NODE_LIMIT",
+    "FeasibleOutcome",
+    "Node",
+    "SearchStatus",
+    "Space",
+    "Step",
+    "StepCheck",
+    "check_plan",
+    "check_plan_from",
+    "plan_clear",
+    "rotations_of",
+    "state_key",
+    "unwind",
+]
 
 
 def check_plan_from(
@@ -115,11 +50,7 @@ def check_plan_from(
     plan: tuple[Rotation, ...],
 ) -> bool:
     """True when every motion of the plan from a feasible state is free of contacts."""
-    feas = space.feasibility
-    return all(
-        m is not None and feas.motion_contact(*m, check_start=False) is None
-        for m in motions(space, rel, angles, base, plan)
-    )
+    return motions_clear(space.feasibility, rel, angles.tolist(), base, plan)
 
 
 def plan_clear(space: Space, rel: tuple[int, ...], plan: tuple[Rotation, ...]) -> bool:
@@ -129,7 +60,7 @@ def plan_clear(space: Space, rel: tuple[int, ...], plan: tuple[Rotation, ...]) -
     test = space.motion
     return all(
         m is not None and test.clear(test.shape(m.angles, m.base), *m)
-        for m in motions(space, rel, angles, base, plan)
+        for m in motions(space.obj, rel, angles.tolist(), base, plan)
     )
 
 
@@ -142,7 +73,8 @@ class Space:
         self.feasibility = feasibility
         self.base0 = feasibility.geometry.base
         o = obj.orientations
-        self.deg = np.array([float(a) for a in o.angles])
+        self.degs = orientation_degrees(obj)
+        self.deg = np.array(self.degs)
         self.m = o.size
         self.initial = initial
         self.base_matters = False  # True when upstream turns move j1 within a workspace
@@ -187,22 +119,11 @@ class Space:
 
     def apply(self, rel: tuple[int, ...], rot: Rotation) -> tuple[int, ...] | None:
         """The relative indices after one step, or None when it leaves a range."""
-        out = list(rel)
-        for k, d in rot.relative_delta().items():
-            nxt = self.obj.ranges[k - 1].step(rel[k - 1], d)
-            if nxt is None:
-                return None
-            out[k - 1] = nxt
-        return tuple(out)
+        return next_indices(self.obj, rel, rot)
 
     def degrees(self, rel: tuple[int, ...], rot: Rotation) -> float:
         """The signed angle the moving side turns by in this step."""
-        k = 1 if rot.moving is MovingSide.UPSTREAM else rot.joint
-        cur = rel[k - 1]
-        nxt = self.obj.ranges[k - 1].step(cur, rot.direction.sign)
-        assert nxt is not None
-        span = (self.deg[nxt] - self.deg[cur]) % 360.0
-        return float(span if rot.direction is Direction.CLOCKWISE else span - 360.0)
+        return turn_degrees(self.obj, self.degs, rel, rot)
 
     def _turn(self, x: int, y: int | None, rot: Rotation) -> float:
         if y is None:
