@@ -11,7 +11,14 @@ import pytest
 from planhrc.cli import main as cli
 from planhrc.cli.parsing import ArgumentParser
 from planhrc.errors import OrientationError
+from planhrc.model.articulated import ArticulatedObject
+from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.orientations import OrientationSet
+from planhrc.model.rotation import Direction, MovingSide, Rotation
+from planhrc.model.task import PlanningTask
+from planhrc.planning.exact import plan_exact
+
+from . import physics
 
 ZEROS_300 = ",".join(["0"] * 300)
 HALF_300 = ",".join(["0"] + ["180"] * 299)
@@ -38,33 +45,89 @@ def test_the_subcommand_table_matches_what_the_modules_register() -> None:
     assert registered == cli.COMMAND_MODULES
 
 
-@pytest.mark.parametrize(("physical", "upstream"), [(False, False), (False, True), (True, False)])
-def test_plan_json_loads_neither_rich_nor_numpy_nor_the_other_subcommands(
-    physical: bool, upstream: bool
-) -> None:
-    """The abstract model needs no numpy; the physical one (the default) needs it for geometry.
-    Upstream steps need it only when their free steps cannot reach every Σu (here they can).
-    Without VAL nothing of the process machinery (subprocess, tempfile, val) is loaded."""
-    extra = "" if physical else ", '--ignore-collisions'"
-    extra += ", '--upstream'" if upstream else ""
-    heavy = "'rich', 'cv2'" if physical else "'rich', 'numpy', 'cv2'"
+ZIGZAG_20 = ",".join(["0"] + ["30", "330"] * 9 + ["30"])  # benchmarks/cli_process.py's goal
+SPIRAL_20 = ",".join(["0"] + ["30"] * 19)  # curls into itself: infeasible as a state
+
+
+def _plan_modules(*argv: str) -> tuple[dict, list[str]]:  # type: ignore[type-arg]
+    """``plan --json`` run in a fresh interpreter: its JSON, and the heavy modules it loaded."""
     code = (
-        "import sys, io, contextlib\n"
+        "import sys, io, json, contextlib\n"
         "from planhrc.cli.main import main\n"
-        "with contextlib.redirect_stdout(io.StringIO()):\n"
-        "    main(['plan', '--links', '20', '--orientations', '12', '--init', ','.join(['0'] * 20),"
-        f" '--goal', ','.join(['0'] + ['30'] * 19), '--no-validate', '--json'{extra}])\n"
-        f"print(sorted(m for m in sys.modules if m.split('.')[0] in ({heavy},"
-        " 'owlready2', 'rclpy', 'jsonschema', 'matplotlib', 'sqlite3', 'pkgutil', 'subprocess',"
-        " 'tempfile') or m in ('planhrc.planning.val', 'planhrc.planning.process')"
+        "out = io.StringIO()\n"
+        "with contextlib.redirect_stdout(out):\n"
+        f"    main({list(argv)!r})\n"
+        "print(out.getvalue().strip())\n"
+        "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in ('rich', 'numpy',"
+        " 'cv2', 'owlready2', 'rclpy', 'jsonschema', 'matplotlib', 'sqlite3', 'pkgutil',"
+        " 'subprocess', 'tempfile') or m in ('planhrc.planning.val', 'planhrc.planning.process')"
         " or m.startswith('planhrc.cli.cmd_')"
         " or m.startswith(('planhrc.execution', 'planhrc.sim', 'planhrc.app'))"
-        " or (m.startswith('planhrc.planners.') and m != 'planhrc.planners.registry')))\n"
+        " or (m.startswith('planhrc.planners.') and m != 'planhrc.planners.registry'))))\n"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60
     )
-    assert out.stdout.strip() == "[]", out.stdout
+    result, modules = out.stdout.strip().splitlines()
+    return json.loads(result), json.loads(modules)
+
+
+@pytest.mark.parametrize(
+    ("physical", "upstream", "goal"),
+    [(False, False, SPIRAL_20), (False, True, SPIRAL_20), (True, False, ZIGZAG_20),
+     (True, False, SPIRAL_20)],
+)  # fmt: skip
+def test_plan_json_loads_neither_rich_nor_numpy_nor_the_other_subcommands(
+    physical: bool, upstream: bool, goal: str
+) -> None:
+    """The abstract model needs no numpy; nor does the physical one (the default) on a small
+    object, while the collision-ignoring optimum is free of contacts (or the goal itself is not):
+    pure-Python contact tests check it (model/scalar.py). Upstream steps need numpy only when their
+    free steps cannot reach every Σu (here they can). Without VAL nothing of the process machinery
+    (subprocess, tempfile, val) is loaded."""
+    argv = ["plan", "--links", "20", "--orientations", "12", "--init", ",".join(["0"] * 20)]
+    argv += ["--goal", goal, "--no-validate", "--json"]
+    argv += [] if physical else ["--ignore-collisions"]
+    argv += ["--upstream"] if upstream else []
+    result, modules = _plan_modules(*argv)
+    assert modules == []
+    if not physical:
+        assert result["status"] == "solved_optimally" and result["feasible"] is None
+    elif goal == ZIGZAG_20:  # the plan was checked: every state and motion is clear
+        assert result["status"] == "solved_optimally" and result["optimal"] is True
+        assert result["feasible"] is True and result["length"] == 19
+        assert result["collision_ignoring_length"] == 19
+    else:
+        assert result["status"] == "unsolvable" and result["feasible"] is False
+        assert "goal configuration is infeasible" in result["reason"]
+        assert result["infeasible"]["contact"]["kind"] == "links"
+
+
+def test_plan_loads_numpy_when_the_optimum_meets_a_contact_and_the_search_runs() -> None:
+    """The paper's demo on five links: the collision-ignoring optimum passes through a contact,
+    so the feasible A* search (numpy) runs and finds a feasible plan of the same length."""
+    argv = ["plan", "--links", "5", "--orientations", "8", "--init", "0,45,315,90,0"]
+    argv += ["--goal", "0,0,90,270,45", "--no-validate", "--json"]
+    result, modules = _plan_modules(*argv)
+    assert "numpy" in modules and not [m for m in modules if m.split(".")[0] != "numpy"]
+    assert result["status"] == "solved_optimally" and result["optimal"] is True
+    assert result["feasible"] is True and result["length"] == 9
+    assert result["collision_ignoring_length"] == 9
+    obj = ArticulatedObject.chain(5, OrientationSet.uniform(8))
+    init = Configuration.from_angles(obj, Frame.RELATIVE, ["0", "45", "315", "90", "0"])
+    plan = tuple(
+        Rotation(s["joint"], Direction(s["direction"]), MovingSide(s["moving"]))
+        for s in result["plan"]
+    )
+    ok, why = physics.plan_ok(init, plan)
+    assert ok, why
+    relaxed = plan_exact(
+        PlanningTask(
+            obj, init, Goal.from_angles(obj, Frame.RELATIVE, ["0", "0", "90", "270", "45"])
+        )
+    )
+    assert relaxed.plan is not None and relaxed.plan != plan  # the relaxed one meets a contact
+    assert not physics.plan_ok(init, relaxed.plan)[0]
 
 
 def test_help_still_lists_every_subcommand(capsys: pytest.CaptureFixture[str]) -> None:

@@ -25,6 +25,7 @@ from planhrc.model.geometry import ContactKind, Feasibility, Geometry, Region
 from planhrc.model.orientations import OrientationSet
 from planhrc.model.pose import ObjectPose
 from planhrc.model.rotation import MotionModel, Rotation, replay
+from planhrc.model.scalar import ScalarFeasibility
 from planhrc.model.task import Formulation, PlanningTask
 from planhrc.pddl.encoding import Encoding
 from planhrc.planning.backend import BuiltinPlanner
@@ -101,17 +102,24 @@ def test_max_fold_and_obstacles_and_table() -> None:
     assert off is not None and off.kind is ContactKind.TABLE and off.first == 4
 
 
+#: Both implementations of the contact tests: numpy's and the pure-Python one (model/scalar.py).
+IMPLEMENTATIONS = st.sampled_from([Feasibility, ScalarFeasibility])
+
+
 @given(
     n=st.integers(3, 7),
     m=st.integers(3, 12),
     seed=st.integers(0, 10**6),
+    impl=IMPLEMENTATIONS,
 )
 @settings(max_examples=120, deadline=None)
-def test_state_contacts_agree_with_shapely(n: int, m: int, seed: int) -> None:
+def test_state_contacts_agree_with_shapely(
+    n: int, m: int, seed: int, impl: type[Feasibility | ScalarFeasibility]
+) -> None:
     rng = random.Random(seed)
     obj = ArticulatedObject.chain(n, OrientationSet.uniform(m))
     config = Configuration(obj, Frame.RELATIVE, (0, *(rng.randrange(m) for _ in range(n - 1))))
-    mine = Feasibility(obj).pose_contact(ObjectPose.of(config))
+    mine = impl(obj).state_contact(config.absolute_degrees(), (0.0, 0.0))
     theirs = physics.state_ok(obj, physics.abs_degrees(config))
     assert (mine is None) == theirs, (config.describe(), mine)
 
@@ -122,10 +130,11 @@ def test_state_contacts_agree_with_shapely(n: int, m: int, seed: int) -> None:
     m=st.sampled_from([4, 6, 8, 12]),
     seed=st.integers(0, 10**6),
     upstream=st.booleans(),
+    impl=IMPLEMENTATIONS,
 )
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 def test_exact_sweep_never_misses_a_sampled_contact(
-    n: int, m: int, seed: int, upstream: bool
+    n: int, m: int, seed: int, upstream: bool, impl: type[Feasibility | ScalarFeasibility]
 ) -> None:
     rng = random.Random(seed)
     obj = ArticulatedObject.chain(n, OrientationSet.uniform(m))
@@ -141,7 +150,7 @@ def test_exact_sweep_never_misses_a_sampled_contact(
         rng.choice(list(Direction)),
         MovingSide.UPSTREAM if upstream else MovingSide.DOWNSTREAM,
     )
-    feas = Feasibility(obj)
+    feas = impl(obj)
     degrees = rot.direction.sign * steps * 360.0 / m
     mine = feas.motion_contact(angles, (0.0, 0.0), joint, degrees, upstream)
     # The independent check, merged steps sampled every 0.25 degrees.

@@ -17,11 +17,13 @@ from typing import Protocol
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.physical import Contact, Geometry
 
-#: Largest links × (motions + 1) checked in pure Python while numpy is not yet loaded: up to it
-#: the scalar check costs less than numpy's import (benchmarks/contact_kernels.py).
-SCALAR_WORK_COLD = 2000
-#: The same once numpy is loaded (its import already paid): only its per-call cost counts.
-SCALAR_LINKS_WARM = 8
+#: Largest links × (motions + 1) checked in pure Python while numpy is not loaded yet: below it
+#: the scalar check costs less than numpy's import plus its check (benchmarks/contact_kernels.py:
+#: the two cross near 17,000 for a zigzag, whose scalar cost grows fastest, and 30,000 folded).
+SCALAR_WORK_COLD = 12_000
+#: The same once numpy is loaded (its import already paid): per call, the two cross at 2,500 to
+#: 8,000 (50 links of a zigzag, 40 folded tight).
+SCALAR_WORK_WARM = 3_000
 
 
 class ContactTests(Protocol):
@@ -63,8 +65,7 @@ def contact_tests(obj: ArticulatedObject, geometry: Geometry | None, motions: in
     """The contact tests for checking a state and ``motions`` motions of ``obj``: pure Python when
     that is cheaper than numpy (its import included when it is not loaded yet), else numpy's."""
     work = obj.n * (motions + 1)
-    small = obj.n <= SCALAR_LINKS_WARM if "numpy" in sys.modules else work <= SCALAR_WORK_COLD
-    if small:
+    if work <= (SCALAR_WORK_WARM if "numpy" in sys.modules else SCALAR_WORK_COLD):
         from planhrc.model.scalar import ScalarFeasibility
 
         return ScalarFeasibility(obj, geometry)
