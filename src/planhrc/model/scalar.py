@@ -141,6 +141,12 @@ def first_sweep_contact(moving: Polygon, static: Polygon, pivot: Point, delta: f
     return _arc_hits(static, moving, px, py, -delta, best)
 
 
+def _centre(rect: Sequence[Point]) -> Point:
+    """The centre of a rectangle (the mean of its corners)."""
+    (ax, ay), (bx, by), (cx, cy), (dx, dy) = rect
+    return ((ax + bx + cx + dx) / 4, (ay + by + cy + dy) / 4)
+
+
 def rotate(point: Point, pivot: Point, angle: float) -> Point:
     """A point turned about a pivot by an angle in radians (counter-clockwise positive)."""
     c, s = math.cos(angle), math.sin(angle)
@@ -223,10 +229,18 @@ class ScalarFeasibility:
         n = len(angles)
         if n >= 3:
             rects = self.corners(angles, base, self._half_tol)
-            # Feasibility reports the last overlapping pair in (i, j) order, i < j − 1.
+            centres = [_centre(r) for r in rects]
+            radius = self._radius
+            # Feasibility reports the last overlapping pair in (i, j) order, i < j − 1; two links
+            # whose circumscribed discs are apart cannot overlap.
             for i in range(n - 3, -1, -1):
+                xi, yi = centres[i]
                 for j in range(n - 1, i + 1, -1):
-                    if convex_overlap(rects[j], rects[i]):
+                    xj, yj = centres[j]
+                    reach = radius[i] + radius[j] + _REACH_EPS
+                    if (xi - xj) ** 2 + (yi - yj) ** 2 <= reach * reach and convex_overlap(
+                        rects[j], rects[i]
+                    ):
                         return Contact(ContactKind.LINKS, j + 1, i + 1)
         return self._workspace_contact(angles, base)
 
@@ -313,8 +327,8 @@ class ScalarFeasibility:
         px, py = pivot
         centre = []
         for r in rects:
-            cx = (r[0][0] + r[1][0] + r[2][0] + r[3][0]) / 4 - px
-            cy = (r[0][1] + r[1][1] + r[2][1] + r[3][1]) / 4 - py
+            cx, cy = _centre(r)
+            cx, cy = cx - px, cy - py
             centre.append((cx, cy, math.hypot(cx, cy), math.atan2(cy, cx)))
         c, s = math.cos(delta), math.sin(delta)
         sign, span = math.copysign(1.0, delta), abs(delta)
@@ -327,11 +341,14 @@ class ScalarFeasibility:
                 if abs(a - b) < 2:
                     continue
                 hx, hy, hr, hphi = centre[b]
+                reach = radius[a] + radius[b] + _REACH_EPS
+                if abs(mr - hr) > reach:  # every gap below is at least the radial one
+                    continue
                 if (sign * (hphi - mphi)) % _TWO_PI <= span:
                     gap = abs(mr - hr)
                 else:
                     gap = min(math.hypot(hx - mx, hy - my), math.hypot(hx - ex, hy - ey))
-                if gap <= radius[a] + radius[b] + _REACH_EPS:
+                if gap <= reach:
                     out.append((a, b))
         return out
 
