@@ -75,7 +75,7 @@ def _plan_modules(*argv: str) -> tuple[dict, list[str]]:  # type: ignore[type-ar
 @pytest.mark.parametrize(
     ("physical", "upstream", "goal"),
     [(False, False, SPIRAL_20), (False, True, SPIRAL_20), (True, False, ZIGZAG_20),
-     (True, False, SPIRAL_20)],
+     (True, True, ZIGZAG_20), (True, False, SPIRAL_20)],
 )  # fmt: skip
 def test_plan_json_loads_neither_rich_nor_numpy_nor_the_other_subcommands(
     physical: bool, upstream: bool, goal: str
