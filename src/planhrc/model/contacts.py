@@ -19,11 +19,11 @@ from planhrc.model.physical import Contact, Geometry
 
 #: Largest links × (motions + 1) checked in pure Python while numpy is not loaded yet: below it
 #: the scalar check costs less than numpy's import plus its check (benchmarks/contact_kernels.py:
-#: the two cross near 17,000 for a zigzag, whose scalar cost grows fastest, and 30,000 folded).
-SCALAR_WORK_COLD = 12_000
-#: The same once numpy is loaded (its import already paid): per call, the two cross at 2,500 to
-#: 8,000 (50 links of a zigzag, 40 folded tight).
-SCALAR_WORK_WARM = 3_000
+#: they cross near 40,000 for a zigzag, whose scalar cost grows fastest, and 100,000 folded tight).
+SCALAR_WORK_COLD = 30_000
+#: The same once numpy is loaded (its import already paid): per call they cross near 18,000
+#: (a zigzag of 135 links) and 90,000 (folded tight).
+SCALAR_WORK_WARM = 12_000
 
 
 class ContactTests(Protocol):
