@@ -152,7 +152,112 @@ def _timer(frames: TimedFrames) -> Callable[[], float]:
     return lambda: frames.clock() - frames.render_s
 
 
-def measure(scenario: Scenario, episodes: int, clock: str = "wall") -> Latency:
+class Spans:
+    """Named time totals, snapshotted at each decision: where a decision's time went."""
+
+    def __init__(self, clock: Callable[[], float]) -> None:
+        self.clock = clock
+        self.totals: dict[str, float] = {}
+        self._last: dict[str, float] = {}
+        self.rows: list[tuple[str, float, dict[str, float]]] = []  # kind, ms, span ms
+
+    def wrap(self, name: str, fn: Callable[..., Any]) -> Callable[..., Any]:
+        """``fn``, with its time added to the span ``name``."""
+
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            t0 = self.clock()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self.totals[name] = self.totals.get(name, 0.0) + self.clock() - t0
+
+        return timed
+
+    def decided(self, kind: str, ms: float) -> None:
+        """Close a decision: the spans since the previous one are its."""
+        spent = {k: (v - self._last.get(k, 0.0)) * 1000 for k, v in self.totals.items()}
+        self._last = dict(self.totals)
+        self.rows.append((kind, ms, {k: v for k, v in spent.items() if v > 0}))
+
+    def report(self) -> list[str]:
+        """Per decision group (plan, step, wait): count, median, p95 and mean ms of each span."""
+        groups = {
+            "plan": ("plan", "replan", "restore"),
+            "step": ("execute", "resume"),
+            "wait": ("wait",),
+            "goal": ("goal_reached", "monitor"),
+        }
+        nested = {"read"}  # inside ``perceive``
+        lines = []
+        for group in ("plan", "step", "wait", "goal"):
+            kinds = groups[group]
+            rows = [r for r in self.rows if r[0] in kinds]
+            if not rows:
+                continue
+            total = [r[1] for r in rows]
+            names = sorted({k for r in rows for k in r[2]})
+            parts = [f"{k} {statistics.fmean([r[2].get(k, 0.0) for r in rows]):.2f}" for k in names]
+            rest = statistics.fmean(
+                [r[1] - sum(v for k, v in r[2].items() if k not in nested) for r in rows]
+            )
+            lines.append(
+                f"  {group:5s} n={len(rows):3d} median {statistics.median(total):6.2f} "
+                f"p95 {percentile(total, 95):6.2f} mean {statistics.fmean(total):6.2f} ms; "
+                f"mean ms: {', '.join(parts)}, rest {rest:.2f}"
+            )
+        return lines
+
+
+def _instrument(episode: Any, spans: Spans) -> None:
+    """Time the knowledge base's calls, the planner, VAL, the physical check and the trace."""
+    import planhrc.planning.service as service
+    import planhrc.planning.val as val
+
+    monitor = episode.monitor
+    kb = monitor.kb.inner if isinstance(monitor.kb, TimedKnowledge) else monitor.kb
+    for name in ("perceive", "encoding", "store_plan", "set_goal", "goal_state"):
+        setattr(kb, name, spans.wrap(f"kb.{name}", getattr(kb, name)))
+    if not hasattr(val.validate_plan, "__wrapped_span__"):
+        inner_val, inner_judge = val.validate_plan, service.judge_physically
+        val.validate_plan = spans.wrap("val", inner_val)
+        service.judge_physically = spans.wrap("physical", inner_judge)
+        val.validate_plan.__wrapped_span__ = inner_val  # type: ignore[attr-defined]
+        service.judge_physically.__wrapped_span__ = inner_judge  # type: ignore[attr-defined]
+    planner = monitor.settings.planner
+    object.__setattr__(planner, "solve", spans.wrap("planner", planner.solve))
+    perceiver = monitor.perceiver
+    perceiver.reader.read = spans.wrap("read", perceiver.reader.read)
+    perceiver.perceive = spans.wrap("perceive", perceiver.perceive)
+    observer = monitor.observer
+    perception = spans.wrap("trace", observer.on_perception)
+
+    class Observing:
+        def on_perception(self, p: Any) -> None:
+            perception(p)
+
+        def on_decision(self, d: Any) -> None:
+            spans.decided(d.kind.value, d.wall_s * 1000)
+            observer.on_decision(d)
+
+        def on_motion(self, o: Any) -> None:
+            observer.on_motion(o)
+
+    monitor.observer = Observing()
+
+
+def _uninstrument() -> None:
+    import planhrc.planning.service as service
+    import planhrc.planning.val as val
+
+    for module, name in ((val, "validate_plan"), (service, "judge_physically")):
+        inner = getattr(getattr(module, name), "__wrapped_span__", None)
+        if inner is not None:
+            setattr(module, name, inner)
+
+
+def measure(
+    scenario: Scenario, episodes: int, clock: str = "wall", spans: Spans | None = None
+) -> Latency:
     """Run the episodes with the ontology and the camera; decision times without rendering."""
     ms: list[float] = []
     render = read = knowledge = 0.0
@@ -181,6 +286,9 @@ def measure(scenario: Scenario, episodes: int, clock: str = "wall") -> Latency:
         reader = TimedReader(perceiver.reader, CLOCKS[clock])
         perceiver.reader = reader
         episode.monitor.timer = _timer(frames)
+        if spans is not None:
+            spans.clock = episode.monitor.timer
+            _instrument(episode, spans)
         summary = episode.run()
         reached += summary.reached
         ms += [d.wall_s * 1000 for d in episode.trace.decisions]
@@ -227,6 +335,11 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="cv2.setNumThreads for the run (default: OpenCV's own choice)",
     )
+    ap.add_argument(
+        "--breakdown",
+        action="store_true",
+        help="also print where the time of plan, step and wait decisions goes",
+    )
     args = ap.parse_args(argv)
     if args.opencv_threads is not None:
         import cv2
@@ -235,10 +348,14 @@ def main(argv: list[str] | None = None) -> int:
     print(f"machine: {_machine()}; load average {os.getloadavg()[0]:.2f} at the start")
     ok = True
     for scenario in (load_scenario("demo"), parse_scenario(LONG, "long-20x12")):
-        lat = measure(scenario, args.episodes, args.clock)
+        spans = Spans(CLOCKS[args.clock]) if args.breakdown else None
+        lat = measure(scenario, args.episodes, args.clock, spans)
         met = lat.median_ms <= args.median_ms and lat.p95_ms <= args.p95_ms
         ok &= met
         print(lat.describe() + ("" if met else "  <- target missed"))
+        if spans is not None:
+            print("\n".join(spans.report()))
+            _uninstrument()
     print(f"load average {os.getloadavg()[0]:.2f} at the end")
     return 0 if ok else 1
 

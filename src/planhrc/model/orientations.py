@@ -112,7 +112,7 @@ class OrientationSet:
             steps.add(self.angles[0] + FULL_TURN - self.angles[-1])
         return len(steps) == 1
 
-    @property
+    @cached_property
     def is_group(self) -> bool:
         """True when O = {i·360/|O|}: sums and differences of angles stay in O (frame changes)."""
         return self.circular and _is_group(self.angles)

@@ -108,10 +108,12 @@ class ABox:
         return ind
 
     def write_state(self, name: str, facts: State, old: State | None = None) -> Any:
-        """Set a state's ``madeof`` to the facts, touching only the difference from ``old``."""
+        """Set a state's ``madeof`` to the facts, touching only the difference from ``old`` (the
+        facts the stored state has; a state not stored yet is written whole)."""
+        known = self.index.find(name) is not None
         ind = self.state(name)
         with self.onto:
-            if old is None:
+            if old is None or not known:
                 ind.madeof = self.index.facts(facts)
             else:
                 for f in sorted(old - facts):
@@ -132,15 +134,24 @@ class ABox:
         goal: Any,
         formulation: Formulation,
         options: tuple[bool, bool],
+        old_init: State | None = None,
     ) -> Any:
-        """Problem(problem) with init and goal states (eq. 16, 25) and the domain it is stated in."""
-        init_ind = self.write_state(f"{name}_init", init)
+        """Problem(problem) with init and goal states (eq. 16, 25) and the domain it is stated in;
+        with ``old_init`` (the init facts the stored problem of that name has) only the facts
+        that differ are written, else the init state is written whole."""
+        p = self.index.find(name)
+        init_ind = self.write_state(f"{name}_init", init, old_init if p is not None else None)
+        domain = domain_model(self.tbox, formulation.value, *options)
         with self.onto:
-            p = self.tbox.Problem(name)
-            p.problemName = name
-            p.init = [init_ind]
-            p.goal = [goal]
-            p.describedBy = domain_model(self.tbox, formulation.value, *options)
+            if p is None:
+                p = self.tbox.Problem(name)
+                self.index.remember(p)
+                p.problemName = name
+                p.init = [init_ind]
+            if list(p.goal) != [goal]:
+                p.goal = [goal]
+            if p.describedBy != domain:
+                p.describedBy = domain
         return p
 
     def write_plan(self, name: str, problem: Any, steps: Sequence[tuple[Any, GroundAction]]) -> Any:
@@ -214,17 +225,22 @@ class ABox:
             )
         return tuple(out)
 
-    def destroy_plan(self, plan: str | None, problem: str) -> None:
-        """Remove a plan, its steps and conditional effects, its expected states and its problem."""
+    def destroy_plan(
+        self, plan: str | None, problem: str | None, keep_states: bool = False
+    ) -> None:
+        """Remove a plan, its steps and conditional effects, its expected states (unless
+        ``keep_states``: they are rewritten in place by the next plan) and its problem."""
         doomed = []
         p = None if plan is None else self.index.find(plan)
         if p is not None:
-            doomed += [p, *p.expectedState]
+            doomed.append(p)
+            if not keep_states:
+                doomed += p.expectedState
             for act in p.madeof:
                 doomed.append(act)
                 for c in act.condEff:
                     doomed += [c, *c.when, *c.whenNot, *c.effNegA, *c.effPosA]
-        q = self.index.find(problem)
+        q = None if problem is None else self.index.find(problem)
         if q is not None:
             doomed += [q, *q.init]
         with self.onto:

@@ -26,7 +26,7 @@ from planhrc.ontology.readback import StateReader, degrees_of
 from planhrc.ontology.reasoner import Consistency, check_consistency
 from planhrc.ontology.schemas import domain_model
 from planhrc.ontology.store import commit, export_rdfxml, open_world
-from planhrc.ontology.tbox import define_tbox
+from planhrc.ontology.tbox import VERSION, define_tbox
 from planhrc.ontology.translate import domain_pddl, problem_pddl
 from planhrc.pddl.actions import GroundAction
 from planhrc.pddl.encoding import Encoding
@@ -61,6 +61,8 @@ class OntologyKnowledgeBase:
     _configs: tuple[Configuration, ...]
     _pre: tuple[State, ...]
     _problem_of: Configuration | None
+    _problem_init: State | None
+    _written: tuple[State, ...]
 
     def __init__(
         self,
@@ -109,6 +111,7 @@ class OntologyKnowledgeBase:
         self._reader = StateReader(obj, formulation)
         self._connected = ab.connected_facts(obj)
         self._problem_of = None
+        self._domains: dict[tuple[str, str, bool, bool], str] = {}
         self._load()
         commit(self.world)
 
@@ -129,6 +132,7 @@ class OntologyKnowledgeBase:
         ind = self.abox.write_state(GOAL, facts, self._goal if known else None)
         ind.formulation = formulation.value
         self._goal, self._goal_value = facts, goal
+        self.domain_pddl()  # generated once per task, not in the first planning decision
         commit(self.world)
 
     def perceive(self, config: Configuration, time: float) -> State:
@@ -153,7 +157,7 @@ class OntologyKnowledgeBase:
         if task.moves != self.motion:
             raise InvalidValueError("the task has another motion model than the knowledge base")
         self._task(task.initial)  # a goal is stored
-        self.abox.destroy_plan(PLAN, PROBLEM)
+        self.abox.destroy_plan(PLAN, None, keep_states=True)
         self._plan, self._actions, self._expected, self._configs, self._pre = (), (), (), (), ()
         problem = self._write_problem(task.initial, PROBLEM)
         self._problem_of = task.initial
@@ -181,19 +185,14 @@ class OntologyKnowledgeBase:
         ground = checked_actions(NativeVocabulary(task), initial, steps, actions)
         problem = self.abox.index.find(PROBLEM) if self._problem_of == initial else None
         if problem is None:  # no encoding asked for this initial state: state the problem now
-            self.abox.destroy_plan(PLAN, PROBLEM)
+            self.abox.destroy_plan(PLAN, None, keep_states=True)
             problem = self._write_problem(initial, PROBLEM)
         schemas = {s.is_a[0].pddlName[0].lower(): s for s in self._domain().hasSchema}
         plan_ind = self.abox.write_plan(PLAN, problem, [(schemas[a.name], a) for a in ground])
         self._problem_of = None
         read = self.abox.read_steps(plan_ind)
         expected = expected_from_steps(state_of(initial, self.formulation), self._static, read)
-        states = []
-        for i, se in enumerate(expected):
-            ind = self.abox.write_state(f"state_e{i + 1}", se)
-            ind.stepIndex = i
-            states.append(ind)
-        plan_ind.expectedState = states
+        plan_ind.expectedState = self._write_expected(expected)
         self._plan, self._actions, self._expected = steps, ground, expected
         self._configs = self._reader.configurations(expected, initial)
         self._pre = tuple(self._normative(s) for s in read)
@@ -250,8 +249,14 @@ class OntologyKnowledgeBase:
         return self._current
 
     def domain_pddl(self) -> str:
-        """The PDDL domain of the current formulation and options, from the TBox."""
-        return domain_pddl(self.tbox, self.formulation.value, *self._options())
+        """The PDDL domain of the current formulation and options, from the TBox: generated once
+        per structural version (the TBox's version, the formulation and the options), since the
+        TBox does not change while the knowledge base is open."""
+        key = (VERSION, self.formulation.value, *self._options())
+        text = self._domains.get(key)
+        if text is None:
+            text = self._domains[key] = domain_pddl(self.tbox, self.formulation.value, *key[2:])
+        return text
 
     def problem_pddl(self, initial: Configuration | None = None, name: str = PROBLEM) -> str:
         """PDDL of a new Problem individual from ``initial`` to the goal, or of the stored one."""
@@ -321,11 +326,35 @@ class OntologyKnowledgeBase:
         )
 
     def _write_problem(self, initial: Configuration, name: str) -> Any:
+        """The problem from ``initial`` to the goal; ``problem_c`` is rewritten in place (only the
+        init facts that changed since the last one), any other name is stated afresh."""
         init = state_of(initial, self.formulation) | self._static
         goal = self.abox.state(GOAL)
         if name != PROBLEM:
             self.abox.destroy_plan(None, name)
-        return self.abox.problem(name, init, goal, self.formulation, self._options())
+            return self.abox.problem(name, init, goal, self.formulation, self._options())
+        old, self._problem_init = self._problem_init, None  # unknown should the write fail
+        problem = self.abox.problem(name, init, goal, self.formulation, self._options(), old)
+        self._problem_init = init
+        return problem
+
+    def _write_expected(self, expected: tuple[State, ...]) -> list[Any]:
+        """State(state_e1..state_e(N+1)): the individuals of the previous plan are rewritten in
+        place (only the facts that differ), the ones past N+1 removed."""
+        written, self._written = self._written, ()  # unknown should a write fail
+        states = []
+        for i, se in enumerate(expected):
+            old = written[i] if i < len(written) else None
+            ind = self.abox.write_state(f"state_e{i + 1}", se, old)
+            if ind.stepIndex != i:
+                ind.stepIndex = i
+            states.append(ind)
+        k = len(expected) + 1
+        while self.abox.index.find(f"state_e{k}") is not None:
+            self.abox.index.destroy(f"state_e{k}")
+            k += 1
+        self._written = expected
+        return states
 
     def _values(self, config: Configuration) -> dict[str, tuple[str, ...]]:
         c = config.to(self.formulation.frame)
@@ -371,6 +400,10 @@ class OntologyKnowledgeBase:
         self._goal = self.abox.read_state(GOAL)
         self._goal_value = self._reader.goal(self._goal) if self._goal else None
         self._plan, self._actions, self._expected, self._configs, self._pre = (), (), (), (), ()
+        self._written = ()
+        problem = idx.find(PROBLEM)
+        inits = list(problem.init) if problem is not None else []
+        self._problem_init = read_atoms(inits[0].madeof) if len(inits) == 1 else None
         plan = idx.find(PLAN)
         if plan is None or self._goal_value is None:
             return
@@ -385,6 +418,8 @@ class OntologyKnowledgeBase:
         self._plan = tuple(vocab.interpret(a) for a in self._actions)
         states = sorted(plan.expectedState, key=lambda s: s.stepIndex)
         self._expected = tuple(read_atoms(s.madeof) for s in states)
+        names = [f"state_e{i + 1}" for i in range(len(states))]
+        self._written = self._expected if [s.name for s in states] == names else ()
         self._configs = self._reader.configurations(self._expected, initial)
         self._pre = tuple(self._normative(s) for s in steps)
 
