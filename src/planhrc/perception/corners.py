@@ -51,9 +51,14 @@ def fit_corners(
     mid = (q + nxt) / 2 - q.mean(axis=1, keepdims=True)
     n = np.where((np.sum(n * mid, axis=-1) < 0)[..., None], -n, n)
     base = q[:, :, None, :] + ts[None, None, :, None] * (nxt - q)[:, :, None, :]  # M×4×T×2
-    pts = base[:, :, :, None, :] + offsets[:, None, None, :, None] * n[:, :, None, None, :]
-    flat = pts.reshape(len(q), -1, 2).astype(np.float32)
-    prof = sample(grey, flat).reshape(-1, SAMPLES_ACROSS)
+    # the profile points' x and y apart (M×(4·T·S) each): no strided copies of a pair axis
+    xs, ys = (
+        (base[..., k, None] + offsets[:, None, None, :] * n[:, :, None, None, k])
+        .astype(np.float32)
+        .reshape(len(q), -1)
+        for k in (0, 1)
+    )
+    prof = sample_xy(grey, xs, ys).reshape(-1, SAMPLES_ACROSS)
     grad = np.diff(prof, axis=1)  # R×(S−1), R = M·4·T
     rows = grad.shape[0]
     per_row_step = np.repeat(step, 4 * SAMPLES_ALONG)
@@ -81,14 +86,22 @@ def sample(grey: npt.NDArray[np.uint8], points: npt.NDArray[np.float32]) -> npt.
     """Bilinear grey levels at M groups of points (M×K×2; edge pixels replicated outside the
     image), converting to float only the pixels around each group. A BGR image is converted to
     grey around each group only (the same values as converting it whole)."""
+    xs = np.ascontiguousarray(points[..., 0], dtype=np.float32)
+    ys = np.ascontiguousarray(points[..., 1], dtype=np.float32)
+    return sample_xy(grey, xs, ys)
+
+
+def sample_xy(
+    grey: npt.NDArray[np.uint8], xs: npt.NDArray[np.float32], ys: npt.NDArray[np.float32]
+) -> npt.NDArray[np.float32]:
+    """``sample`` with the points' x and y given apart (M×K each)."""
     h, w = grey.shape[:2]
-    out = np.zeros(points.shape[:-1], dtype=np.float32)
-    if np.isfinite(points).all():
-        some = np.ones(len(points), dtype=bool)
-        by_axis = np.ascontiguousarray(points.transpose(0, 2, 1))  # M×2×K: fast reductions
-        lo, hi = by_axis.min(axis=2), by_axis.max(axis=2)  # M×2
+    out = np.zeros(xs.shape, dtype=np.float32)
+    if np.isfinite(xs).all() and np.isfinite(ys).all():
+        some = np.ones(len(xs), dtype=bool)
+        lo = np.stack([xs.min(axis=1), ys.min(axis=1)], axis=1)  # M×2
+        hi = np.stack([xs.max(axis=1), ys.max(axis=1)], axis=1)
     else:
-        xs, ys = points[..., 0], points[..., 1]
         finite = np.isfinite(xs) & np.isfinite(ys)
         some = np.asarray(finite.any(axis=1))
         lo = np.stack([np.where(finite, c, np.inf).min(axis=1) for c in (xs, ys)], axis=1)
@@ -99,7 +112,7 @@ def sample(grey: npt.NDArray[np.uint8], points: npt.NDArray[np.float32]) -> npt.
     y0s = np.clip(lo[:, 1], 0, h - 1).astype(int)
     x1s = np.minimum(np.maximum(hi[:, 0], x0s + 1), w).astype(int)
     y1s = np.minimum(np.maximum(hi[:, 1], y0s + 1), h).astype(int)
-    for k, group in enumerate(points):
+    for k in range(len(xs)):
         if not some[k]:
             continue
         x0, y0, x1, y1 = int(x0s[k]), int(y0s[k]), int(x1s[k]), int(y1s[k])
@@ -109,8 +122,8 @@ def sample(grey: npt.NDArray[np.uint8], points: npt.NDArray[np.float32]) -> npt.
         crop = region.astype(np.float32)
         values = cv2.remap(
             crop,
-            (group[:, 0] - np.float32(x0)).reshape(1, -1),
-            (group[:, 1] - np.float32(y0)).reshape(1, -1),
+            (xs[k] - np.float32(x0)).reshape(1, -1),
+            (ys[k] - np.float32(y0)).reshape(1, -1),
             cv2.INTER_LINEAR,
             borderMode=cv2.BORDER_REPLICATE,
         )

@@ -21,8 +21,8 @@ import numpy.typing as npt
 
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.perception.convention import FloatArray, Homography
-from planhrc.perception.corners import fit_corners, sample
-from planhrc.perception.detect import MarkerObservation, Reading
+from planhrc.perception.corners import fit_corners, sample_xy
+from planhrc.perception.detect import MarkerObservation, Reading, to_grey
 
 #: Where each cell is read, in cells from its centre (a 3×3 pattern, averaged).
 _SPOTS = (-0.25, 0.0, 0.25)
@@ -30,6 +30,8 @@ _SPOTS = (-0.25, 0.0, 0.25)
 _MARGIN = 0.35
 #: Least grey-level difference between the white margin and the black border.
 MIN_CONTRAST = 25.0
+#: From this many markers a frame is made grey whole once rather than around each marker.
+WHOLE_GREY_FROM = 8
 
 
 def predict(
@@ -63,9 +65,12 @@ def track(
         return []
     cells = int(marker_code(dictionary, predicted[0].marker_id).shape[0])
     quads = np.stack([m.corners for m in predicted]).astype(np.float64)
-    fitted, ok = fit_corners(image, quads, cells)  # BGR is made grey around each marker only
+    # BGR is made grey around each marker only, or once for the frame when there are many
+    # markers (read twice each: to fit, then for the code); the grey levels are the same
+    grey = to_grey(image) if image.ndim == 3 and len(quads) >= WHOLE_GREY_FROM else image
+    fitted, ok = fit_corners(grey, quads, cells)
     codes = np.stack([marker_code(dictionary, m.marker_id) for m in predicted])
-    ok &= _code_matches(image, fitted, codes)
+    ok &= _code_matches(grey, fitted, codes)
     return [
         MarkerObservation(m.marker_id, fitted[k]) for k, m in enumerate(predicted) if bool(ok[k])
     ]
@@ -123,8 +128,8 @@ def _code_matches(
     square = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]])
     quads = np.where(usable[:, None, None], quads, square)  # placeholders, reported as failed
     p = unit[None] @ _unit_to_quads(quads).transpose(0, 2, 1)  # M×P×3
-    points = (p[..., :2] / p[..., 2:3]).astype(np.float32)
-    values = sample(grey, points).astype(np.float64)  # M×P
+    xs, ys = ((p[..., k] / p[..., 2]).astype(np.float32) for k in (0, 1))
+    values = sample_xy(grey, xs, ys).astype(np.float64)  # M×P
     n = (3 * cells) ** 2
     grid = values[:, :n].reshape(m, cells, 3, cells, 3).mean(axis=(2, 4))  # M×C×C
     white = np.median(values[:, n:], axis=1)  # robust to a bright spot or a dark neighbour
