@@ -282,3 +282,33 @@ def test_the_loop_waits_when_a_followed_marker_is_covered() -> None:
     (d,) = monitor.step()
     assert d.kind is DecisionKind.WAIT and "perception uncertain" in d.reason
     assert "marker 1 not visible" in d.reason
+
+
+@pytest.mark.parametrize("links", [5, 12])  # below and above WHOLE_GREY_FROM markers
+def test_grey_made_whole_once_or_around_each_marker_gives_the_same_corners(links: int) -> None:
+    from planhrc.perception.corners import sample, sample_xy
+    from planhrc.perception.detect import to_grey
+    from planhrc.perception.tracking import WHOLE_GREY_FROM
+
+    obj = ArticulatedObject.chain(links, OrientationSet.uniform(12), length=0.06, width=0.03)
+    rng = np.random.default_rng(links)
+    pose = random_pose(obj, rng)
+    camera = Camera.framing(pose, margin=0.1)
+    first = render(Scene(pose), camera, imaging=CAMERA_LIKE, rng=rng)
+    near = SceneReader(obj).read(first.image, 0, camera.homography)
+    assert near.perception.certain
+    image = render(Scene(pose), camera, imaging=CAMERA_LIKE, rng=rng).image
+    ids = {link.marker_id for link in obj.links}
+    seen = [m for m in near.markers if m.marker_id in ids]
+    quads = np.stack([m.corners for m in seen])
+    bgr, grey = fit_corners(image, quads), fit_corners(to_grey(image), quads)
+    assert np.array_equal(bgr[0], grey[0]) and np.array_equal(bgr[1], grey[1])
+    assert bgr[1].all()
+    found = track(image, seen, "DICT_4X4_50")  # whole grey from WHOLE_GREY_FROM markers on
+    assert (len(seen) >= WHOLE_GREY_FROM) is (links >= WHOLE_GREY_FROM)
+    assert [m.marker_id for m in found] == [m.marker_id for m in seen]
+    for m, k in zip(found, range(len(seen)), strict=True):
+        assert np.array_equal(m.corners, grey[0][k])
+    points = quads.astype(np.float32)
+    xs, ys = np.ascontiguousarray(points[..., 0]), np.ascontiguousarray(points[..., 1])
+    assert np.array_equal(sample(image, points), sample_xy(image, xs, ys))
