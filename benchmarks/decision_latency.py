@@ -93,6 +93,13 @@ class TimedReader:
         self.read_s += self.clock() - t0
         return reading
 
+    def follow(self, images: Any, time_s: float, homographies: Any, near: Any) -> list[Reading]:
+        """The inner reader's readings of a burst followed in one pass, timed."""
+        t0 = self.clock()
+        readings = self.inner.follow(images, time_s, homographies, near)
+        self.read_s += self.clock() - t0
+        return readings
+
 
 class TimedKnowledge:
     """The ontology knowledge base, with the time spent in each of its calls added to a total."""
@@ -227,6 +234,7 @@ def _instrument(episode: Any, spans: Spans) -> None:
     object.__setattr__(planner, "solve", spans.wrap("planner", planner.solve))
     perceiver = monitor.perceiver
     perceiver.reader.read = spans.wrap("read", perceiver.reader.read)
+    perceiver.reader.follow = spans.wrap("read", perceiver.reader.follow)
     perceiver.perceive = spans.wrap("perceive", perceiver.perceive)
     observer = monitor.observer
     perception = spans.wrap("trace", observer.on_perception)

@@ -152,7 +152,15 @@ def test_the_perceiver_reads_a_whole_frame_every_so_often() -> None:
         whole.append(not reading.tracked)
         return reading
 
+    following = perceiver.reader.follow
+
+    def spy_follow(*args: object, **kwargs: object) -> object:
+        readings = following(*args, **kwargs)  # type: ignore[arg-type]
+        whole.extend(not r.tracked for r in readings)
+        return readings
+
     perceiver.reader.read = spy  # type: ignore[method-assign]
+    perceiver.reader.follow = spy_follow  # type: ignore[method-assign]
     for t in range(4):
         assert perceiver.perceive(float(t)).certain
     assert whole == [True, False, False, False] * 3  # 4 bursts of 3 frames
@@ -312,3 +320,44 @@ def test_grey_made_whole_once_or_around_each_marker_gives_the_same_corners(links
     points = quads.astype(np.float32)
     xs, ys = np.ascontiguousarray(points[..., 0]), np.ascontiguousarray(points[..., 1])
     assert np.array_equal(sample(image, points), sample_xy(image, xs, ys))
+
+
+def test_a_burst_followed_in_one_pass_reads_as_each_frame_followed_alone() -> None:
+    pose = ObjectPose.of(Configuration.from_angles(PAPER, Frame.RELATIVE, [0, 45, 45, 315, 90]))
+    frames = _Frames(pose)
+    reader = SceneReader(PAPER)
+    first = frames.grab()
+    near = reader.read(first.image, 0.0, first.homography)
+    burst = [frames.grab() for _ in range(3)]
+    together = reader.follow([f.image for f in burst], 1.0, [f.homography for f in burst], near)
+    assert len(together) == 3
+    for frame, reading in zip(burst, together, strict=True):
+        alone = reader.read(frame.image, 1.0, frame.homography, near)
+        assert reading.tracked and alone.tracked
+        assert reading.perception == alone.perception
+        assert [m.marker_id for m in reading.markers] == [m.marker_id for m in alone.markers]
+        for a, b in zip(reading.markers, alone.markers, strict=True):
+            assert np.array_equal(a.corners, b.corners)  # fitted on its own frame's pixels
+
+
+def test_following_a_burst_stops_at_the_first_frame_where_a_marker_moved() -> None:
+    turned = Configuration.from_angles(PAPER, Frame.RELATIVE, [0, 45, 90, 315, 90])
+    before = ObjectPose.of(Configuration.from_angles(PAPER, Frame.RELATIVE, [0, 45, 45, 315, 90]))
+    after = ObjectPose.of(turned)
+    camera = Camera.framing(before, margin=0.15)
+    rng = np.random.default_rng(7)
+    reader = SceneReader(PAPER)
+
+    def shot(pose: ObjectPose) -> np.ndarray:
+        return render(Scene(pose), camera, imaging=CAMERA_LIKE, rng=rng).image
+
+    near = reader.read(shot(before), 0.0, camera.homography)
+    images = [shot(before), shot(after), shot(before)]
+    followed = reader.follow(images, 1.0, [camera.homography] * 3, near)
+    assert len(followed) == 1 and followed[0].perception.certain  # l3..l5 turned in frame 2
+    assert reader.follow([], 1.0, [], near) == []
+    perceiver = CameraPerceiver(PAPER, _Frames(after))
+    perceiver.last = near  # a reading from before the turn: never followed into the new frames
+    result = perceiver.perceive(1.0)
+    assert result.certain and result.configuration is not None
+    assert result.configuration.to(Frame.RELATIVE) == turned

@@ -24,7 +24,7 @@ from planhrc.perception.detect import (
     Reading,
     calibrate_homography,
 )
-from planhrc.perception.tracking import predict, track, turned
+from planhrc.perception.tracking import predict, track, track_frames, turned
 
 
 class SceneReader:
@@ -105,6 +105,39 @@ class SceneReader:
         markers = self.detector.detect(image)
         hom = given or calibrate_homography(markers, self.convention)
         return Reading(self.interpret(markers, hom, time), tuple(markers), hom)
+
+    def follow(
+        self,
+        images: Sequence[npt.NDArray[np.uint8]],
+        time: float,
+        homographies: Sequence[Homography | None],
+        near: Reading,
+    ) -> list[Reading]:
+        """Several frames (a burst) read around one earlier reading in one pass: the readings of
+        the leading frames in which every needed marker was found again where ``near`` saw it,
+        up to the first frame in which one was not (that frame and the ones after it are left
+        to ``read``, which looks further). Each is the reading ``read(image, near=near)`` gives
+        when that first step finds every marker."""
+        if len(images) != len(homographies):
+            raise InvalidValueError(f"{len(images)} frames but {len(homographies)} homographies")
+        givens = [h or self.homography for h in homographies]
+        if not images or not self._complete(near.markers, any(g is None for g in givens)):
+            return []
+        guesses = []
+        for given in givens:
+            wanted = self._wanted(given is None)
+            mine = [m for m in near.markers if m.marker_id in wanted]
+            guesses.append(predict(mine, near.homography, given))
+        found = track_frames(images, guesses, self.convention.dictionary)
+        out = []
+        for markers, given in zip(found, givens, strict=True):
+            if not self._complete(markers, given is None):
+                break
+            hom = given or calibrate_homography(markers, self.convention)
+            if hom is None:
+                break
+            out.append(Reading(self.interpret(markers, hom, time), tuple(markers), hom, True))
+        return out
 
     def _wanted(self, calibrate: bool) -> set[int]:
         """The marker ids a frame needs: every link's, and the table's corners to calibrate."""

@@ -81,13 +81,35 @@ class CameraPerceiver:
         )
 
     def perceive(self, time: float) -> Perception:
-        """A fresh reading at ``time``: certain only if the frames agree within tolerance."""
+        """A fresh reading at ``time``: certain only if the frames agree within tolerance.
+
+        The burst's first frame is read around the last reading (``SceneReader.read``); the
+        frames after it, around the first, are read together in one pass when every marker is
+        found again in them (``SceneReader.follow``), else one by one as the first.
+        """
+        frames = [self.frames.grab() for _ in range(self.burst)]
         result: Perception | None = None
-        for _ in range(self.burst):
-            frame = self.frames.grab()
+        k = 0
+        while k < len(frames):
+            room = self.full_every - 1 - self._tracked  # frames that may still be followed
+            if k > 0 and self.track and self.last is not None and room > 0:
+                rest = frames[k : k + room]
+                for reading in self.reader.follow(
+                    [f.image for f in rest], time, [f.homography for f in rest], self.last
+                ):
+                    result = self._push(reading)
+                    k += 1
+                if k == len(frames):
+                    break
+            frame = frames[k]
             near = self.last if self.track and self._tracked < self.full_every - 1 else None
-            self.last = self.reader.read(frame.image, time, frame.homography, near)
-            self._tracked = self._tracked + 1 if self.last.tracked else 0
-            result = self.filter.push(self.last.perception)
+            result = self._push(self.reader.read(frame.image, time, frame.homography, near))
+            k += 1
         assert result is not None  # burst >= 1
         return result
+
+    def _push(self, reading: Reading) -> Perception:
+        """Keep a frame's reading as the last one and filter it."""
+        self.last = reading
+        self._tracked = self._tracked + 1 if reading.tracked else 0
+        return self.filter.push(reading.perception)

@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import cv2
 import numpy as np
 import numpy.typing as npt
 
 from planhrc.perception.convention import FloatArray
+
+#: One image, or one image per marker (the frames of a burst fitted in one pass).
+Images = npt.NDArray[np.uint8] | Sequence[npt.NDArray[np.uint8]]
 
 SAMPLES_ALONG = 20  # points per edge
 SAMPLES_ACROSS = 25  # profile samples on each edge's normal
@@ -23,10 +28,11 @@ def refine_corners(grey: npt.NDArray[np.uint8], quads: FloatArray, cells: int = 
 
 
 def fit_corners(
-    grey: npt.NDArray[np.uint8], quads: FloatArray, cells: int = 6
+    grey: Images, quads: FloatArray, cells: int = 6
 ) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
     """TL, TR, BR, BL corners of M markers (M×4×2) fitted to their edges near the given ones, and
-    for each marker whether the fit succeeded (all markers in one pass).
+    for each marker whether the fit succeeded (all markers in one pass; ``grey`` is one image,
+    or one image per marker).
 
     Along each edge, the dark-to-light step on the outward normal (within the black border
     cell) is located as the centroid of the rising intensity gradient around its peak,
@@ -92,10 +98,15 @@ def sample(grey: npt.NDArray[np.uint8], points: npt.NDArray[np.float32]) -> npt.
 
 
 def sample_xy(
-    grey: npt.NDArray[np.uint8], xs: npt.NDArray[np.float32], ys: npt.NDArray[np.float32]
+    grey: Images, xs: npt.NDArray[np.float32], ys: npt.NDArray[np.float32]
 ) -> npt.NDArray[np.float32]:
-    """``sample`` with the points' x and y given apart (M×K each)."""
-    h, w = grey.shape[:2]
+    """``sample`` with the points' x and y given apart (M×K each); ``grey`` is one image, or
+    one image per group (several frames read in one pass)."""
+    images = [grey] * len(xs) if isinstance(grey, np.ndarray) else list(grey)
+    if len(images) != len(xs):
+        raise ValueError(f"{len(images)} images for {len(xs)} groups of points")
+    h = np.array([im.shape[0] for im in images], dtype=np.int64)
+    w = np.array([im.shape[1] for im in images], dtype=np.int64)
     out = np.zeros(xs.shape, dtype=np.float32)
     if np.isfinite(xs).all() and np.isfinite(ys).all():
         some = np.ones(len(xs), dtype=bool)
@@ -116,7 +127,7 @@ def sample_xy(
         if not some[k]:
             continue
         x0, y0, x1, y1 = int(x0s[k]), int(y0s[k]), int(x1s[k]), int(y1s[k])
-        region = grey[y0:y1, x0:x1]
+        region = images[k][y0:y1, x0:x1]
         if region.ndim == 3:
             region = np.asarray(cv2.cvtColor(region, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
         crop = region.astype(np.float32)

@@ -21,7 +21,7 @@ import numpy.typing as npt
 
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.perception.convention import FloatArray, Homography
-from planhrc.perception.corners import fit_corners, sample_xy
+from planhrc.perception.corners import Images, fit_corners, sample_xy
 from planhrc.perception.detect import MarkerObservation, Reading, to_grey
 
 #: Where each cell is read, in cells from its centre (a 3×3 pattern, averaged).
@@ -61,19 +61,45 @@ def track(
     dictionary: str,
 ) -> list[MarkerObservation]:
     """The predicted markers found again in this frame (fitted corners), the others left out."""
-    if not predicted:
-        return []
-    cells = int(marker_code(dictionary, predicted[0].marker_id).shape[0])
-    quads = np.stack([m.corners for m in predicted]).astype(np.float64)
-    # BGR is made grey around each marker only, or once for the frame when there are many
-    # markers (read twice each: to fit, then for the code); the grey levels are the same
-    grey = to_grey(image) if image.ndim == 3 and len(quads) >= WHOLE_GREY_FROM else image
-    fitted, ok = fit_corners(grey, quads, cells)
-    codes = np.stack([marker_code(dictionary, m.marker_id) for m in predicted])
-    ok &= _code_matches(grey, fitted, codes)
-    return [
-        MarkerObservation(m.marker_id, fitted[k]) for k, m in enumerate(predicted) if bool(ok[k])
+    return track_frames([image], [predicted], dictionary)[0]
+
+
+def track_frames(
+    images: Sequence[npt.NDArray[np.uint8]],
+    predicted: Sequence[Sequence[MarkerObservation]],
+    dictionary: str,
+) -> list[list[MarkerObservation]]:
+    """``track`` on several frames in one pass (a burst): each frame's predicted markers found
+    again in it, the others left out; every corner is fitted on its own frame's pixels."""
+    if len(images) != len(predicted):
+        raise ValueError(f"{len(images)} frames but {len(predicted)} lists of predicted markers")
+    every = [m for guess in predicted for m in guess]
+    if not every:
+        return [[] for _ in images]
+    cells = int(marker_code(dictionary, every[0].marker_id).shape[0])
+    quads = np.stack([m.corners for m in every]).astype(np.float64)
+    # BGR is made grey around each marker only, or once for a frame with many markers (read
+    # twice each: to fit, then for the code); the grey levels are the same
+    greys = [
+        to_grey(image) if image.ndim == 3 and len(guess) >= WHOLE_GREY_FROM else image
+        for image, guess in zip(images, predicted, strict=True)
     ]
+    per_marker = [g for g, guess in zip(greys, predicted, strict=True) for _ in guess]
+    fitted, ok = fit_corners(per_marker, quads, cells)
+    codes = np.stack([marker_code(dictionary, m.marker_id) for m in every])
+    ok &= _code_matches(per_marker, fitted, codes)
+    out: list[list[MarkerObservation]] = []
+    k = 0
+    for guess in predicted:
+        out.append(
+            [
+                MarkerObservation(m.marker_id, fitted[k + i])
+                for i, m in enumerate(guess)
+                if bool(ok[k + i])
+            ]
+        )
+        k += len(guess)
+    return out
 
 
 @lru_cache(maxsize=8)
@@ -117,9 +143,10 @@ def _solve_or_nan(a: FloatArray, b: FloatArray) -> FloatArray:
 
 
 def _code_matches(
-    grey: npt.NDArray[np.uint8], quads: FloatArray, codes: npt.NDArray[np.bool_]
+    grey: Images, quads: FloatArray, codes: npt.NDArray[np.bool_]
 ) -> npt.NDArray[np.bool_]:
-    """For each quad (M×4×2), whether its cells read as its code (M×C×C) with a clear contrast."""
+    """For each quad (M×4×2), whether its cells read as its code (M×C×C) with a clear contrast
+    (``grey``: one image, or one per quad)."""
     m, cells = len(quads), codes.shape[1]
     unit = _cell_points(cells)
     x, y = quads[..., 0], quads[..., 1]
