@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import owlready2 as ow
 
-from planhrc.knowledge.state import State
+from planhrc.knowledge.state import Fact, State
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import MotionModel
@@ -62,10 +63,37 @@ def object_of(text: str) -> tuple[ArticulatedObject, MotionModel]:
     return obj, MotionModel(frozenset(d["downstream"]), frozenset(d["upstream"]))
 
 
+@dataclass(frozen=True)
+class _Condition:
+    """A schema's conditional effect as read from the TBox: its variables and lifted atoms."""
+
+    forall: tuple[Any, ...]
+    variables: dict[str, Any]
+    when: tuple[Fact, ...]
+    when_not: tuple[Fact, ...]
+    eff_neg: tuple[Fact, ...]
+    eff_pos: tuple[Fact, ...]
+
+
+@dataclass(frozen=True)
+class _Schema:
+    """An action schema as read from the TBox: the class its steps instantiate, its parameters'
+    variables in order and its lifted atoms."""
+
+    cls: Any
+    variables: tuple[str, ...]
+    pre: tuple[Fact, ...]
+    pre_not: tuple[Fact, ...]
+    eff_neg: tuple[Fact, ...]
+    eff_pos: tuple[Fact, ...]
+    conditions: tuple[_Condition, ...]
+
+
 class ABox:
     """The assertional ontology of one articulated object, importing the TBox."""
 
     def __init__(self, world: Any, tbox: Any) -> None:
+        self._templates: dict[str, _Schema] = {}
         self.tbox = tbox
         self.onto = world.get_ontology(IRI + "#")
         if tbox not in self.onto.imported_ontologies:
@@ -108,18 +136,15 @@ class ABox:
         return ind
 
     def write_state(self, name: str, facts: State, old: State | None = None) -> Any:
-        """Set a state's ``madeof`` to the facts, touching only the difference from ``old`` (the
-        facts the stored state has; a state not stored yet is written whole)."""
+        """Set a state's ``madeof`` to the facts in one assignment, from which owlready2 writes
+        only the triples that differ from the stored ones; ``old``: the facts the stored state
+        has, when known (nothing is written when they are the facts)."""
         known = self.index.find(name) is not None
         ind = self.state(name)
+        if known and old == facts:
+            return ind
         with self.onto:
-            if old is None or not known:
-                ind.madeof = self.index.facts(facts)
-            else:
-                for f in sorted(old - facts):
-                    ind.madeof.remove(self.index.fact(f))
-                for f in sorted(facts - old):
-                    ind.madeof.append(self.index.fact(f))
+            ind.madeof = self.index.facts(facts)
         return ind
 
     def read_state(self, name: str) -> State:
@@ -164,14 +189,13 @@ class ABox:
         return plan
 
     def _write_step(self, name: str, j: int, schema: Any, action: GroundAction) -> Any:
-        cls = next(c for c in schema.is_a if c.name != "ActionSchema")
-        params = sorted(schema.params, key=lambda p: p.position)
-        binding = {p.variableName: a for p, a in zip(params, action.args, strict=True)}
+        t = self._template(schema)
+        binding = dict(zip(t.variables, action.args, strict=True))
 
-        def ground(atoms: Any, variables: dict[str, Any] | None = None) -> list[Any]:
+        def ground(atoms: tuple[Fact, ...], variables: dict[str, Any] | None = None) -> list[Any]:
             out = []
-            for a in atoms:
-                fact = tuple(binding.get(t, t) for t in read_atom(a))
+            for atom in atoms:
+                fact = tuple(binding.get(a, a) for a in atom)
                 if variables is None:
                     out.append(self.index.fact(fact))
                 else:
@@ -179,23 +203,54 @@ class ABox:
             return out
 
         idx = self.index
-        act = cls(name)
+        act = t.cls(name)
         act.instantiates = schema
         act.stepIndex = j
         act.groundAction = str(action)
         act.params = [idx.obj(a) for a in dict.fromkeys(action.args)]
-        act.pre, act.preNot = ground(schema.pre), ground(schema.preNot)
-        act.effNeg, act.effPos = ground(schema.effNeg), ground(schema.effPos)
+        act.pre, act.preNot = ground(t.pre), ground(t.pre_not)
+        act.effNeg, act.effPos = ground(t.eff_neg), ground(t.eff_pos)
         conds = []
-        for k, c in enumerate(schema.condEff):
-            variables = {v.variableName: v for v in c.forall}
+        for k, c in enumerate(t.conditions):
             ce = self.tbox.CondPredicate(f"{name}_cond{k + 1}")
             ce.forall = list(c.forall)
-            ce.when, ce.whenNot = ground(c.when, variables), ground(c.whenNot, variables)
-            ce.effNegA, ce.effPosA = ground(c.effNegA, variables), ground(c.effPosA, variables)
+            ce.when, ce.whenNot = ground(c.when, c.variables), ground(c.when_not, c.variables)
+            ce.effNegA = ground(c.eff_neg, c.variables)
+            ce.effPosA = ground(c.eff_pos, c.variables)
             conds.append(ce)
         act.condEff = conds
         return act
+
+    def _template(self, schema: Any) -> _Schema:
+        """A TBox schema's class, parameters and lifted atoms, read once (the TBox is fixed)."""
+        t = self._templates.get(schema.name)
+        if t is None:
+            params = sorted(schema.params, key=lambda p: p.position)
+
+            def atoms(inds: Any) -> tuple[Fact, ...]:
+                return tuple(read_atom(a) for a in inds)
+
+            conditions = tuple(
+                _Condition(
+                    tuple(c.forall),
+                    {v.variableName: v for v in c.forall},
+                    atoms(c.when),
+                    atoms(c.whenNot),
+                    atoms(c.effNegA),
+                    atoms(c.effPosA),
+                )
+                for c in schema.condEff
+            )
+            t = self._templates[schema.name] = _Schema(
+                next(c for c in schema.is_a if c.name != "ActionSchema"),
+                tuple(str(p.variableName) for p in params),
+                atoms(schema.pre),
+                atoms(schema.preNot),
+                atoms(schema.effNeg),
+                atoms(schema.effPos),
+                conditions,
+            )
+        return t
 
     def read_steps(self, plan: Any) -> tuple[GroundStep, ...]:
         """The plan's steps as stored, ordered by ``stepIndex``."""
