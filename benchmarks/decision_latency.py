@@ -194,7 +194,7 @@ class Spans:
             "wait": ("wait",),
             "goal": ("goal_reached", "monitor"),
         }
-        nested = {"read"}  # inside ``perceive``
+        nested = {"read", "follow"}  # inside ``perceive``
         lines = []
         for group in ("plan", "step", "wait", "goal"):
             kinds = groups[group]
@@ -234,7 +234,7 @@ def _instrument(episode: Any, spans: Spans) -> None:
     object.__setattr__(planner, "solve", spans.wrap("planner", planner.solve))
     perceiver = monitor.perceiver
     perceiver.reader.read = spans.wrap("read", perceiver.reader.read)
-    perceiver.reader.follow = spans.wrap("read", perceiver.reader.follow)
+    perceiver.reader.follow = spans.wrap("follow", perceiver.reader.follow)
     perceiver.perceive = spans.wrap("perceive", perceiver.perceive)
     observer = monitor.observer
     perception = spans.wrap("trace", observer.on_perception)

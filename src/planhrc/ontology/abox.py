@@ -136,15 +136,30 @@ class ABox:
         return ind
 
     def write_state(self, name: str, facts: State, old: State | None = None) -> Any:
-        """Set a state's ``madeof`` to the facts in one assignment, from which owlready2 writes
-        only the triples that differ from the stored ones; ``old``: the facts the stored state
-        has, when known (nothing is written when they are the facts)."""
+        """Set a state's ``madeof`` to the facts. ``old``: the facts the stored state has, when
+        known; then only the triples of the facts that differ are written, in one batch (no
+        list of every fact built, no owlready2 list callback per change), else the list is
+        assigned whole."""
         known = self.index.find(name) is not None
         ind = self.state(name)
-        if known and old == facts:
+        if not known or old is None:
+            with self.onto:
+                ind.madeof = self.index.facts(facts)
             return ind
+        gone, new = old - facts, facts - old
+        if not gone and not new:
+            return ind
+        world, prop = self.onto.world, self.tbox.madeof.storid
         with self.onto:
-            ind.madeof = self.index.facts(facts)
+            for f in sorted(gone):
+                fact = self.index.fact(f)
+                world._del_obj_triple_spo(ind.storid, prop, fact.storid)
+                fact.__dict__.pop("INVERSE_madeof", None)
+            for f in sorted(new):
+                fact = self.index.fact(f)
+                self.onto._add_obj_triple_spo(ind.storid, prop, fact.storid)
+                fact.__dict__.pop("INVERSE_madeof", None)
+        ind.__dict__.pop("madeof", None)  # read again from the quadstore when next asked
         return ind
 
     def read_state(self, name: str) -> State:
