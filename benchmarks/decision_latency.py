@@ -7,7 +7,11 @@ every frame grab and subtracted through the monitor's injected timer). Prints on
 workload and the machine; exits 1 when a target is missed.
 
     .venv/bin/python benchmarks/decision_latency.py [--episodes 3] [--median-ms 10 --p95-ms 50]
-        [--clock wall|cpu] [--opencv-threads 1]
+        [--clock wall|cpu] [--opencv-threads 1] [--breakdown [--val-ms 10]]
+
+``--breakdown`` also prints, per kind of decision (plan, step, wait, goal), the mean time of each
+part: the knowledge base's calls, the camera reading (the burst's first frame ``read``, the frames
+followed after it ``follow``), the planner, VAL, the physical check and the trace.
 """
 
 from __future__ import annotations
@@ -186,8 +190,10 @@ class Spans:
         self._last = dict(self.totals)
         self.rows.append((kind, ms, {k: v for k, v in spent.items() if v > 0}))
 
-    def report(self) -> list[str]:
-        """Per decision group (plan, step, wait): count, median, p95 and mean ms of each span."""
+    def report(self, val_ms: float = 10.0) -> list[str]:
+        """Per decision group (plan, step, wait): count, median, p95 and mean ms of each span;
+        then all decisions with VAL's time taken out, and with VAL counted as ``val_ms`` (what
+        a VAL call costs once its process is started ahead: an estimate, not a measurement)."""
         groups = {
             "plan": ("plan", "replan", "restore"),
             "step": ("execute", "resume"),
@@ -212,6 +218,13 @@ class Spans:
                 f"p95 {percentile(total, 95):6.2f} mean {statistics.fmean(total):6.2f} ms; "
                 f"mean ms: {', '.join(parts)}, rest {rest:.2f}"
             )
+        bare = [r[1] - r[2].get("val", 0.0) for r in self.rows]
+        est = [b + (val_ms if "val" in r[2] else 0.0) for b, r in zip(bare, self.rows, strict=True)]
+        lines.append(
+            f"  without VAL: median {statistics.median(bare):.2f} p95 {percentile(bare, 95):.2f} ms"
+            f"; VAL counted as {val_ms:g} ms (estimate): median {statistics.median(est):.2f} "
+            f"p95 {percentile(est, 95):.2f} ms"
+        )
         return lines
 
 
@@ -222,7 +235,7 @@ def _instrument(episode: Any, spans: Spans) -> None:
 
     monitor = episode.monitor
     kb = monitor.kb.inner if isinstance(monitor.kb, TimedKnowledge) else monitor.kb
-    for name in ("perceive", "encoding", "store_plan", "set_goal", "goal_state"):
+    for name in ("perceive", "encoding", "store_plan", "set_goal"):
         setattr(kb, name, spans.wrap(f"kb.{name}", getattr(kb, name)))
     if not hasattr(val.validate_plan, "__wrapped_span__"):
         inner_val, inner_judge = val.validate_plan, service.judge_physically
@@ -348,6 +361,12 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="also print where the time of plan, step and wait decisions goes",
     )
+    ap.add_argument(
+        "--val-ms",
+        type=float,
+        default=10.0,
+        help="with --breakdown: what a VAL call is counted as in the estimate (default 10)",
+    )
     args = ap.parse_args(argv)
     if args.opencv_threads is not None:
         import cv2
@@ -362,7 +381,7 @@ def main(argv: list[str] | None = None) -> int:
         ok &= met
         print(lat.describe() + ("" if met else "  <- target missed"))
         if spans is not None:
-            print("\n".join(spans.report()))
+            print("\n".join(spans.report(args.val_ms)))
             _uninstrument()
     print(f"load average {os.getloadavg()[0]:.2f} at the end")
     return 0 if ok else 1
