@@ -47,3 +47,25 @@ def test_the_benchmark_can_count_cpu_time_instead() -> None:
     assert lat.name == "paper-fig14 (cpu)" and lat.reached == 1
     assert 0 < lat.median_ms <= lat.p95_ms <= lat.max_ms
     assert lat.render_ms_per_decision > 0  # CPU time spent rendering, taken out
+
+
+def test_the_breakdown_splits_decisions_by_kind_and_leaves_val_as_it_was() -> None:
+    bench = _module()
+    import planhrc.planning.val as val
+    from planhrc.sim.scenario import load_scenario
+
+    before = val.validate_plan
+    spans = bench.Spans(bench.CLOCKS["wall"])
+    lat = bench.measure(load_scenario("demo"), 1, "wall", spans)
+    bench._uninstrument()
+    assert val.validate_plan is before
+    assert len(spans.rows) == lat.decisions
+    kinds = {kind for kind, _, _ in spans.rows}
+    assert {"plan", "execute"} <= kinds
+    for kind, ms, parts in spans.rows:  # the parts are inside the decision's time
+        outer = sum(v for k, v in parts.items() if k not in ("read", "follow"))
+        assert outer <= ms + 0.5, (kind, ms, parts)
+        if kind == "plan":
+            assert {"kb.encoding", "kb.store_plan", "planner", "val"} <= parts.keys()
+    lines = spans.report(10.0)
+    assert lines[0].lstrip().startswith("plan") and "without VAL" in lines[-1]
