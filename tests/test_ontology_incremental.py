@@ -16,6 +16,7 @@ pytest.importorskip(
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from planhrc.knowledge.state import state_of
 from planhrc.model.configuration import Configuration, Frame
 from planhrc.model.rotation import replay
 from planhrc.model.task import Formulation, PlanningTask
@@ -188,3 +189,31 @@ def test_a_reopened_knowledge_base_keeps_rewriting_in_place(tmp_path: Path) -> N
     _plan(fresh, task, later)
     assert _live(again) == _live(fresh) and again.verify() == []
     again.close()
+
+
+def test_new_links_written_in_one_batch_are_the_triples_owlready2_writes_for_the_lists() -> None:
+    task = TASKS["absolute"]
+    kb = _kb(task)
+    abox, db = kb.abox, kb.world.graph.db
+    facts = state_of(task.initial, task.formulation) | kb.goal_state()
+    batch = abox.write_state("state_batch", facts)  # a new state: the batch insert
+    with abox.onto:
+        lists = kb.tbox.State("state_lists")
+        lists.madeof = abox.index.facts(facts)  # owlready2's own list assignment
+
+    def rows(ind: Any) -> list[tuple[int, int, int]]:
+        query = "SELECT c, p, o FROM objs WHERE s=?"
+        return sorted(db.execute(query, (ind.storid,)).fetchall())
+
+    assert rows(batch) == rows(lists) and len(rows(batch)) > len(facts)  # the type triple too
+    assert abox.read_state("state_batch") == facts == abox.read_state("state_lists")
+    kb.store_plan(task.initial, plan_exact(task).plan or ())
+    step = kb.abox.index.find("plan_c_a1")
+    again = {  # the step's lists as owlready2 reads them back from the quadstore
+        p: sorted(str(v.name) for v in getattr(step, p))
+        for p in ("params", "pre", "preNot", "effNeg", "effPos", "condEff")
+    }
+    assert again["params"] and again["pre"] and again["effPos"] and again["condEff"]
+    (cond,) = step.condEff
+    assert cond.forall and cond.when and cond.effPosA
+    assert kb.verify() == []

@@ -142,7 +142,10 @@ class ABox:
         assigned whole."""
         known = self.index.find(name) is not None
         ind = self.state(name)
-        if not known or old is None:
+        if not known:  # a new State: its facts in one batch
+            self.link_new(ind, {"madeof": self.index.facts(facts)})
+            return ind
+        if old is None:
             with self.onto:
                 ind.madeof = self.index.facts(facts)
             return ind
@@ -161,6 +164,21 @@ class ABox:
                 fact.__dict__.pop("INVERSE_madeof", None)
         ind.__dict__.pop("madeof", None)  # read again from the quadstore when next asked
         return ind
+
+    def link_new(self, ind: Any, links: dict[str, list[Any]]) -> None:
+        """Give a new individual (no values yet for these object properties) its values, all
+        triples in one batch insert: what assigning each list does (owlready2 then adds the
+        triples one by one, with a callback each), without the per-triple overhead; the
+        individual's and the values' cached properties are dropped, to be read again."""
+        graph = self.onto.graph
+        rows = []
+        for name, values in links.items():
+            prop = getattr(self.tbox, name).storid
+            rows += [(graph.c, ind.storid, prop, v.storid) for v in values]
+            ind.__dict__.pop(name, None)
+            for v in values:
+                v.__dict__.pop(f"INVERSE_{name}", None)
+        graph.db.executemany("INSERT OR IGNORE INTO objs VALUES (?, ?, ?, ?)", rows)
 
     def read_state(self, name: str) -> State:
         """The facts a state is made of."""
@@ -222,18 +240,31 @@ class ABox:
         act.instantiates = schema
         act.stepIndex = j
         act.groundAction = str(action)
-        act.params = [idx.obj(a) for a in dict.fromkeys(action.args)]
-        act.pre, act.preNot = ground(t.pre), ground(t.pre_not)
-        act.effNeg, act.effPos = ground(t.eff_neg), ground(t.eff_pos)
         conds = []
         for k, c in enumerate(t.conditions):
             ce = self.tbox.CondPredicate(f"{name}_cond{k + 1}")
-            ce.forall = list(c.forall)
-            ce.when, ce.whenNot = ground(c.when, c.variables), ground(c.when_not, c.variables)
-            ce.effNegA = ground(c.eff_neg, c.variables)
-            ce.effPosA = ground(c.eff_pos, c.variables)
+            self.link_new(
+                ce,
+                {
+                    "forall": list(c.forall),
+                    "when": ground(c.when, c.variables),
+                    "whenNot": ground(c.when_not, c.variables),
+                    "effNegA": ground(c.eff_neg, c.variables),
+                    "effPosA": ground(c.eff_pos, c.variables),
+                },
+            )
             conds.append(ce)
-        act.condEff = conds
+        self.link_new(
+            act,
+            {
+                "params": [idx.obj(a) for a in dict.fromkeys(action.args)],
+                "pre": ground(t.pre),
+                "preNot": ground(t.pre_not),
+                "effNeg": ground(t.eff_neg),
+                "effPos": ground(t.eff_pos),
+                "condEff": conds,
+            },
+        )
         return act
 
     def _template(self, schema: Any) -> _Schema:
