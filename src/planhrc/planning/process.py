@@ -11,7 +11,6 @@ import secrets
 import selectors
 import signal
 import subprocess
-import sys
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -19,6 +18,7 @@ from enum import StrEnum
 from pathlib import Path
 
 from planhrc.errors import ExternalToolError, InvalidValueError
+from planhrc.planning import spare
 from planhrc.planning.supervise import TOKEN_VARIABLE
 
 
@@ -53,7 +53,6 @@ class ProcessResult:
         return "\n".join(parts)
 
 
-SUPERVISOR = Path(__file__).with_name("supervise.py")
 MAX_CAPTURE = 8 * 1024 * 1024  # bytes kept of each stream: its first and its last halves
 GRACE_S = 5.0  # after a kill, how long the pipes may take to close
 
@@ -85,6 +84,15 @@ class _Capture:
         return (bytes(self.head) + middle + tail).decode("utf-8", errors="replace")
 
 
+def _cwd_error(cwd: Path, line: str) -> OSError:
+    """The exception for a working directory the supervisor could not enter (``cwd ERRNO TEXT``),
+    as ``subprocess.Popen`` raises it."""
+    _, number, *words = [*line.split(" ", 2), ""]
+    return OSError(
+        int(number) if number.isdigit() else 0, " ".join(w for w in words if w), str(cwd)
+    )
+
+
 def _start_error(program: str, line: str) -> Exception:
     """The exception for a program the supervisor could not start (``error ERRNO TEXT``)."""
     _, number, *words = [*line.split(" ", 2), ""]
@@ -108,45 +116,37 @@ def run_process(
 ) -> ProcessResult:
     """Run argv supervised, in its own session; on timeout or a signal kill all it started.
 
-    ``cleanup`` is a directory the supervisor removes should planhrc die during the run.
+    ``cleanup`` is a directory the supervisor removes should planhrc die during the run. The
+    run goes to the calling thread's spare supervisor when it has one (see :func:`prestart`).
     """
     if not (math.isfinite(timeout_s) and timeout_s > 0):
         raise InvalidValueError(f"timeout {timeout_s} s: must be a finite number of seconds > 0")
+    if not argv:
+        raise InvalidValueError("run_process: an empty argv names no program")
     token = secrets.token_hex(12)
     full_env = dict(os.environ if env is None else env)
     full_env[TOKEN_VARIABLE] = token
+    command = _command(argv, cwd, full_env, token, memory_mb or 0, cleanup)
     start = time.perf_counter()
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    status_r, status_w = os.pipe()
-    try:
-        proc = subprocess.Popen(
-            [sys.executable, "-I", "-S", "-B", str(SUPERVISOR), "--parent", str(os.getpid()),
-             "--token", token, "--status", str(status_w), "--memory", str(memory_mb or 0),
-             "--cleanup", str(cleanup or ""), "--", *argv],
-            cwd=cwd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-            env=full_env, pass_fds=(status_w,),
-        )  # fmt: skip
-    except BaseException:
-        os.close(status_r)
-        raise
-    finally:
-        os.close(status_w)
-    run = _Run(proc, status_r, start + timeout_s)
-    try:
-        run.collect()
-    except BaseException:  # SIGTERM, SIGHUP, Ctrl-C (raised by planning.signals): stop the run
-        run.stop()
-        raise
-    finally:
-        run.finish()
+    run = None
+    taken = spare.take()
+    if taken is not None:  # a spare lost before it read the command started nothing: go afresh
+        run = _supervised(taken, command, start + timeout_s, retry=True)
+    if run is None:
+        run = _supervised(spare.start(), command, start + timeout_s, retry=False)
+    assert run is not None
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    spare.replenish()
+    if run.cwd_error is not None:
+        raise _cwd_error(cwd, run.cwd_error)
     if run.error is not None:
         raise _start_error(argv[0], run.error)
     wall = run.wall_s if run.wall_s is not None else time.perf_counter() - start
     cpu = run.cpu_s
     if cpu is None:
-        after = resource.getrusage(resource.RUSAGE_CHILDREN)
         cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    code = proc.returncode
+    code = run.proc.returncode
     exit_kind = Exit.TIMEOUT if run.timed_out else Exit.EXITED
     if exit_kind is Exit.EXITED and code is not None and code < 0:
         exit_kind = Exit.SIGNALLED
@@ -162,17 +162,71 @@ def run_process(
     return ProcessResult(tuple(argv), exit_kind, code, out, err, wall, cpu)
 
 
+def prestart() -> None:
+    """Start a spare supervisor for the calling thread's next run, and one after each run.
+
+    A run then skips the supervisor's interpreter start; a caller that will validate or plan soon
+    calls this first, so that the start overlaps its own work.
+    """
+    spare.prestart()
+
+
+def _supervised(
+    supervisor: spare.Supervisor, command: bytes, deadline: float, retry: bool
+) -> _Run | None:
+    """One run on that supervisor; None (with ``retry``) if it was gone before reading it."""
+    supervisor.send(command)  # if it is gone, the pipes below are closed: the run ends at once
+    run = _Run(supervisor, deadline)
+    try:
+        run.collect()
+    except BaseException:  # SIGTERM, SIGHUP, Ctrl-C (raised by planning.signals): stop the run
+        run.stop()
+        raise
+    finally:
+        run.finish()
+    if retry and not run.accepted and not run.timed_out:
+        return None
+    return run
+
+
+def _command(
+    argv: Sequence[str],
+    cwd: Path,
+    env: Mapping[str, str],
+    token: str,
+    memory_mb: int,
+    cleanup: Path | None,
+) -> bytes:
+    """The supervisor's command (see ``supervise.py``): NUL-separated, after its length."""
+    program = [os.fsencode(a) for a in argv]
+    entries = []
+    for key, value in env.items():
+        if not key or "=" in key:
+            raise ValueError(f"illegal environment variable name: {key!r}")
+        entries.append(os.fsencode(key) + b"=" + os.fsencode(value))
+    where = os.fsencode(Path(cwd).absolute())
+    head = [token.encode(), b"%d" % memory_mb, os.fsencode(cleanup or ""), where]
+    fields = [*head, b"%d" % len(program), *program, *entries]
+    if any(b"\0" in f for f in fields):
+        raise ValueError("embedded null byte")
+    body = b"\0".join(fields)
+    return b"%08d" % len(body) + body
+
+
 class _Run:
     """Reads one supervised run's pipes until they close, within its deadline and a grace."""
 
-    def __init__(self, proc: subprocess.Popen[bytes], status: int, deadline: float) -> None:
-        self.proc = proc
-        self.status = status
+    def __init__(self, supervisor: spare.Supervisor, deadline: float) -> None:
+        self.supervisor = supervisor
+        self.proc = supervisor.proc
+        self.status = supervisor.status
         self.deadline = deadline
         self.streams = (_Capture(), _Capture())
         self.status_text = b""
+        self.accepted = False
         self.group: int | None = None
         self.error: str | None = None
+        self.cwd_error: str | None = None
         self.cpu_s: float | None = None
         self.wall_s: float | None = None
         self.timed_out = False
@@ -182,10 +236,14 @@ class _Run:
         self.status_text += data
         for line in self.status_text.decode(errors="replace").splitlines():
             word, _, rest = line.partition(" ")
-            if word == "pid" and rest.isdigit():
+            if word == "go":  # the supervisor has read the command
+                self.accepted = True
+            elif word == "pid" and rest.isdigit():
                 self.group = int(rest)
             elif word == "error":
                 self.error = line
+            elif word == "cwd":
+                self.cwd_error = line
             elif word == "rusage":  # the program's own CPU and wall time, without ours
                 user, system, wall = ([*rest.split(), "", "", ""])[:3]
                 with contextlib.suppress(ValueError):
@@ -241,10 +299,7 @@ class _Run:
         except subprocess.TimeoutExpired:
             self.proc.kill()
             self.proc.wait()
-        for pipe in (self.proc.stdout, self.proc.stderr):
-            if pipe is not None:
-                pipe.close()
-        os.close(self.status)
+        self.supervisor.close()
 
 
 def _kill_group(pid: int) -> None:

@@ -1,33 +1,47 @@
 """The supervisor between planhrc and an external program, so that the program cannot outlive it.
 
-``run_process`` starts this file (standard library only, ``python -I -S``) as its child; it starts
-the program in a session of its own, under a memory limit, and waits. It is tied to planhrc by
-``PR_SET_PDEATHSIG``: when planhrc dies, even by SIGKILL, the kernel sends it SIGUSR1 and it kills
-the program's process group, every process that carries the run's token in its environment (a
-planner that daemonised with ``setsid`` escapes the group, not its environment), and removes the
-run's temporary directory. SIGTERM or SIGHUP (planhrc stopping the run, a closed terminal) kill
-the same processes but keep the directory, which planhrc removes itself. (The kernel sends the
-death signal when the *thread* that started the supervisor ends; planhrc's run_process blocks
-that thread until the supervisor exits, so it ends early only when planhrc dies.)
+planhrc starts this file (``python -I -S -B``, builtin modules only, so that it starts in a few
+milliseconds) as a child, often ahead of need (a *spare*, ``planning.spare``). It arms
+``PR_SET_PDEATHSIG`` and waits on its command descriptor for its one run: the program's argv,
+working directory, environment (with the run's token), memory limit and cleanup directory. It
+starts the program in a session of its own, under the memory limit, and waits. When planhrc dies,
+even by SIGKILL, the kernel sends it SIGUSR1 and it kills the program's process group, every
+process that carries the run's token in its environment (a planner that daemonised with
+``setsid`` escapes the group, not its environment), and removes the run's temporary directory.
+SIGTERM or SIGHUP (planhrc stopping the run, a closed terminal) kill the same processes but keep
+the directory, which planhrc removes itself. (The kernel sends the death signal when the *thread*
+that started the supervisor ends: planhrc gives a supervisor runs only from that thread, which
+blocks until the run is over.) An end of file on the command descriptor before a command (planhrc
+gone, or retiring an unused spare) ends the supervisor quietly.
 
-Protocol on the status descriptor: ``pid N`` once the program runs (or ``error ERRNO TEXT`` when it
-cannot start), then ``rusage USER SYSTEM`` when it has ended. The supervisor exits with the
-program's code, or dies by the program's signal, so the caller sees what the program did.
+Command: eight ASCII digits, the length of the body, then the body: NUL-separated fields ``TOKEN
+MEMORY_MB CLEANUP CWD N ARG1..ARGN KEY=VALUE...``.
+
+Protocol on the status descriptor: ``go`` once the command is read (planhrc may retry a run on a
+fresh supervisor only before this line), ``pid N`` once the program runs (or ``error ERRNO TEXT``
+when it cannot start, ``cwd ERRNO TEXT`` when the working directory cannot be entered), then
+``rusage USER SYSTEM WALL`` when it has ended. The supervisor exits with the program's code, or
+dies by the program's signal, so the caller sees what the program did.
 """
 
-from __future__ import annotations
-
-import contextlib
-import ctypes
-import os
+import _ctypes
+import posix
 import resource
-import signal
 import sys
 import time
-from types import FrameType
+
+TYPE_CHECKING = False  # typing costs milliseconds of the start; mypy knows the name
+if TYPE_CHECKING:
+    import signal as _signal
+    from collections.abc import Callable
+else:
+    import _signal  # signal without its enum wrappers (6 ms to import)
 
 PR_SET_PDEATHSIG = 1
 TOKEN_VARIABLE = "PLANHRC_RUN_TOKEN"
+HEADER = 8  # digits of the command's length
+DEFAULT_PATH = b"/bin:/usr/bin"  # as os.get_exec_path without PATH
+STOPS = (_signal.SIGUSR1, _signal.SIGTERM, _signal.SIGHUP)
 
 
 class _Stop(Exception):
@@ -38,150 +52,242 @@ class _Stop(Exception):
         self.signum = signum
 
 
+class _Int(_ctypes._SimpleCData):  # type: ignore[type-arg]  # ctypes.c_int without the ctypes package (4 ms to import)
+    _type_ = "i"
+
+
+class _Function(_ctypes.CFuncPtr):  # a C function returning int, found in the process's libraries
+    _flags_ = _ctypes.FUNCFLAG_CDECL
+    _restype_ = _Int
+
+
+class _Process:
+    _handle = _ctypes.dlopen(None, 0)  # type: ignore[arg-type]  # the program and its libraries
+
+
 def set_parent_death_signal(signum: int) -> bool:
     """Ask the kernel to send ``signum`` when our parent dies (Linux ``prctl``); False elsewhere."""
     try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        return int(libc.prctl(PR_SET_PDEATHSIG, signum, 0, 0, 0)) == 0
+        prctl = _Function(("prctl", _Process()))  # type: ignore[arg-type]
+        return int(prctl(PR_SET_PDEATHSIG, signum, 0, 0, 0)) == 0
     except (OSError, AttributeError):
         return False
 
 
-def token_holders(token: str) -> list[int]:
+def token_holders(token: bytes) -> list[int]:
     """Processes (other than this one) whose environment carries the run's token."""
-    needle = f"{TOKEN_VARIABLE}={token}".encode() + b"\0"
-    me = os.getpid()
+    needle = TOKEN_VARIABLE.encode() + b"=" + token + b"\0"
+    me = posix.getpid()
     found = []
     try:
-        entries = os.listdir("/proc")
+        entries = posix.listdir("/proc")
     except OSError:
         return []
     for entry in entries:
         if not entry.isdigit() or int(entry) == me:
             continue
         try:
-            with open(f"/proc/{entry}/environ", "rb") as fh:
-                if needle in fh.read() + b"\0":
-                    found.append(int(entry))
+            fd = posix.open(f"/proc/{entry}/environ", posix.O_RDONLY)
         except OSError:  # gone, or not ours
             continue
+        try:
+            chunks = []
+            while chunk := posix.read(fd, 65536):
+                chunks.append(chunk)
+        except OSError:
+            continue
+        finally:
+            posix.close(fd)
+        if needle in b"".join(chunks) + b"\0":
+            found.append(int(entry))
     return found
 
 
-def kill_all(group: int | None, token: str) -> None:
+def _quietly(call: "Callable[..., object]", *args: object) -> None:
+    """``call(*args)``, an OSError ignored (``contextlib.suppress`` costs 5 ms of the start)."""
+    try:
+        call(*args)
+    except OSError:
+        return
+
+
+def kill_all(group: int | None, token: bytes) -> None:
     """SIGKILL the program's process group and every process carrying the token."""
     if group is not None:
-        with contextlib.suppress(OSError):
-            os.killpg(group, signal.SIGKILL)
+        _quietly(posix.killpg, group, _signal.SIGKILL)
+    if not token:
+        return
     for _ in range(10):  # a process may fork while we look: look again until none is left
         pids = token_holders(token)
         if not pids:
             return
         for pid in pids:
-            with contextlib.suppress(OSError):
-                os.kill(pid, signal.SIGKILL)
+            _quietly(posix.kill, pid, _signal.SIGKILL)
 
 
-STOPS = (signal.SIGUSR1, signal.SIGTERM, signal.SIGHUP)
+def _join(directory: bytes, name: bytes) -> bytes:
+    return name if not directory else directory.rstrip(b"/") + b"/" + name
 
 
-def _exec_child(program: list[str], memory_mb: int, status: int, errors: int) -> None:
+def execvpe(program: list[bytes], env: dict[bytes, bytes]) -> None:
+    """``os.execvpe`` without the os module: search the environment's PATH, as it does."""
+    name = program[0]
+    if b"/" in name:
+        posix.execve(name, program, env)
+    first: OSError | None = None
+    last: OSError = FileNotFoundError(2, "No such file or directory")
+    for directory in env.get(b"PATH", DEFAULT_PATH).split(b":"):
+        try:
+            posix.execve(_join(directory, name), program, env)
+        except (FileNotFoundError, NotADirectoryError) as exc:
+            last = exc
+        except OSError as exc:
+            last = exc
+            first = first or exc
+    raise first or last
+
+
+class Order:
+    """One run, as read from the command descriptor."""
+
+    def __init__(self, body: bytes) -> None:
+        fields = body.split(b"\0")
+        self.token, memory, self.cleanup, self.cwd, count = fields[:5]
+        self.memory_mb = int(memory)
+        n = int(count)
+        self.program = fields[5 : 5 + n]
+        pairs = (entry.partition(b"=") for entry in fields[5 + n :])
+        self.env = {key: value for key, _, value in pairs}
+
+
+def _exec_child(order: Order, status: int, errors: int) -> None:
     """In the forked child: own session, memory limit, death signal, then exec (never returns)."""
     try:
-        for s in (*STOPS, signal.SIGINT):
-            signal.signal(s, signal.SIG_DFL)
-        os.close(status)
-        os.setsid()
-        if memory_mb > 0:
-            limit = memory_mb * 1024 * 1024
+        for s in (*STOPS, _signal.SIGINT):
+            _signal.signal(s, _signal.SIG_DFL)
+        posix.close(status)
+        posix.setsid()
+        if order.memory_mb > 0:
+            limit = order.memory_mb * 1024 * 1024
             resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-        set_parent_death_signal(signal.SIGKILL)  # if the supervisor itself is killed
-        os.execvp(program[0], program)
-    except OSError as exc:
-        with contextlib.suppress(OSError):
-            os.write(errors, f"{exc.errno or 0} {exc.strerror or exc}".encode())
+        set_parent_death_signal(_signal.SIGKILL)  # if the supervisor itself is killed
+        execvpe(order.program, order.env)
+    except Exception as exc:
+        text = getattr(exc, "strerror", None) or str(exc)
+        _quietly(posix.write, errors, f"{getattr(exc, 'errno', 0) or 0} {text}".encode())
     finally:
-        os._exit(127)
+        posix._exit(127)
 
 
-def spawn(program: list[str], memory_mb: int, status: int) -> int:
+def spawn(order: Order, status: int) -> int:
     """Start the program; its pid, or OSError (with the errno the exec failed with)."""
-    read_end, write_end = os.pipe()  # close-on-exec: EOF at once when the exec succeeds
-    pid = os.fork()
+    read_end, write_end = posix.pipe()  # close-on-exec: EOF at once when the exec succeeds
+    pid = posix.fork()
     if pid == 0:
-        os.close(read_end)
-        _exec_child(program, memory_mb, status, write_end)
-    os.close(write_end)
+        posix.close(read_end)
+        _exec_child(order, status, write_end)
+    posix.close(write_end)
     try:
-        failure = os.read(read_end, 4096).decode(errors="replace")
+        failure = posix.read(read_end, 4096).decode(errors="replace")
     finally:
-        os.close(read_end)
+        posix.close(read_end)
     if failure:
-        os.waitpid(pid, 0)
+        posix.waitpid(pid, 0)
         number, _, text = failure.partition(" ")
         raise OSError(int(number) if number.isdigit() else 0, text)
     return pid
 
 
+def _read_exactly(fd: int, size: int) -> bytes | None:
+    data = b""
+    while len(data) < size:
+        chunk = posix.read(fd, size - len(data))
+        if not chunk:
+            return None
+        data += chunk
+    return data
+
+
+def read_order(fd: int) -> Order | None:
+    """The command, or None at an end of file before a whole one (nothing to run)."""
+    header = _read_exactly(fd, HEADER)
+    body = _read_exactly(fd, int(header)) if header is not None and header.isdigit() else None
+    return None if body is None else Order(body)
+
+
 def _report(fd: int, line: str) -> None:
-    with contextlib.suppress(OSError):
-        os.write(fd, (line + "\n").encode())
+    _quietly(posix.write, fd, (line + "\n").encode())
+
+
+def _errno_line(word: str, exc: OSError) -> str:
+    return f"{word} {exc.errno or 0} {exc.strerror or exc}"
 
 
 def supervise(argv: list[str]) -> int:
-    """``--parent PID --token T --status FD --memory MB --cleanup DIR -- PROGRAM ARGS...``."""
-    split = argv.index("--")
-    opts = dict(zip(argv[:split:2], argv[1:split:2], strict=True))
-    program = argv[split + 1 :]
-    parent, token, status = int(opts["--parent"]), opts["--token"], int(opts["--status"])
-    memory, cleanup = int(opts.get("--memory", "0")), opts.get("--cleanup", "")
+    """``--parent PID --status FD --command FD``: wait for the command, run it, report."""
+    opts = dict(zip(argv[::2], argv[1::2], strict=True))
+    parent, status, command = int(opts["--parent"]), int(opts["--status"]), int(opts["--command"])
+    for fd in (status, command):
+        posix.set_inheritable(fd, False)
 
-    def stop(signum: int, frame: FrameType | None) -> None:
+    def stop(signum: int, frame: object) -> None:
         # once: the death signal may come again (it follows the parent thread by thread as a
         # multi-threaded planhrc dies), and a second raise would cut the cleanup short
         for s in STOPS:
-            signal.signal(s, signal.SIG_IGN)
+            _signal.signal(s, _signal.SIG_IGN)
         raise _Stop(signum)
 
     for s in STOPS:
-        signal.signal(s, stop)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is planhrc's to handle
+        _signal.signal(s, stop)
+    _signal.signal(_signal.SIGINT, _signal.SIG_IGN)  # Ctrl-C is planhrc's to handle
+    order: Order | None = None
     child: int | None = None
     rc = 0
     try:
-        set_parent_death_signal(signal.SIGUSR1)
-        if os.getppid() != parent:  # planhrc died before the death signal was armed
-            raise _Stop(signal.SIGUSR1)
+        set_parent_death_signal(_signal.SIGUSR1)
+        if posix.getppid() != parent:  # planhrc died before the death signal was armed
+            raise _Stop(_signal.SIGUSR1)
+        order = read_order(command)
+        if order is None:  # planhrc retired this spare, or is gone
+            return 0
+        posix.close(command)
+        _report(status, "go")
+        try:
+            posix.chdir(order.cwd)
+        except OSError as exc:
+            _report(status, _errno_line("cwd", exc))
+            return 127
         start = time.perf_counter()
         try:
-            child = spawn(program, memory, status)
+            child = spawn(order, status)
         except OSError as exc:
-            _report(status, f"error {exc.errno or 0} {exc.strerror or exc}")
+            _report(status, _errno_line("error", exc))
             return 127
         _report(status, f"pid {child}")
-        _, code, usage = os.wait4(child, 0)
+        _, code, usage = posix.wait4(child, 0)
         wall = time.perf_counter() - start
-        rc = os.waitstatus_to_exitcode(code)
-        kill_all(child, token)  # descendants left behind, in the group or escaped from it
+        rc = posix.waitstatus_to_exitcode(code)
+        kill_all(child, order.token)  # descendants left behind, in the group or escaped from it
         _report(status, f"rusage {usage.ru_utime:.6f} {usage.ru_stime:.6f} {wall:.6f}")
     except _Stop as request:
-        kill_all(child, token)
+        kill_all(child, order.token if order is not None else b"")
         if child is not None:
-            with contextlib.suppress(ChildProcessError):
-                os.waitpid(child, 0)
-        if (request.signum == signal.SIGUSR1 or os.getppid() != parent) and cleanup:
+            _quietly(posix.waitpid, child, 0)
+        gone = request.signum == _signal.SIGUSR1 or posix.getppid() != parent
+        if gone and order is not None and order.cleanup:
             import shutil
 
-            shutil.rmtree(cleanup, ignore_errors=True)
+            shutil.rmtree(order.cleanup, ignore_errors=True)
         return 128 + request.signum
     if rc < 0:  # die the program's death, without a core file
         resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
         for s in STOPS:
-            signal.signal(s, signal.SIG_DFL)
-        signal.signal(-rc, signal.SIG_DFL)
-        os.kill(os.getpid(), -rc)
+            _signal.signal(s, _signal.SIG_DFL)
+        if -rc not in (_signal.SIGKILL, _signal.SIGSTOP):  # these two have no handler to reset
+            _signal.signal(-rc, _signal.SIG_DFL)
+        posix.kill(posix.getpid(), -rc)
     return rc
 
 
 if __name__ == "__main__":
-    sys.exit(supervise(sys.argv[1:]))
+    posix._exit(supervise(sys.argv[1:]))  # nothing to flush: skip the interpreter's finalisation
