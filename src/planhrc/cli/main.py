@@ -171,6 +171,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     console = _console(args.command)
 
     def handler() -> int:
+        if args.command in ("plan", "solve") and not args.no_validate:
+            # VAL will judge the plan: its supervisor starts now, beside the imports and planning
+            from planhrc.planning.spare import prestart
+
+            prestart()
         from planhrc.cli import commands
 
         run = getattr(args, "run", None) or getattr(commands, f"cmd_{args.command}")

@@ -7,7 +7,6 @@ import errno
 import math
 import os
 import resource
-import secrets
 import selectors
 import signal
 import subprocess
@@ -19,7 +18,10 @@ from pathlib import Path
 
 from planhrc.errors import ExternalToolError, InvalidValueError
 from planhrc.planning import spare
-from planhrc.planning.supervise import TOKEN_VARIABLE
+
+#: Every program planhrc runs carries a token of its own run in this variable: the supervisor
+#: kills what carries it (a descendant that escaped the process group) when the run ends.
+TOKEN_VARIABLE = "PLANHRC_RUN_TOKEN"
 
 
 class Exit(StrEnum):
@@ -123,10 +125,10 @@ def run_process(
         raise InvalidValueError(f"timeout {timeout_s} s: must be a finite number of seconds > 0")
     if not argv:
         raise InvalidValueError("run_process: an empty argv names no program")
-    token = secrets.token_hex(12)
+    token = os.urandom(12).hex()  # as secrets.token_hex, without its 10 ms of imports
     full_env = dict(os.environ if env is None else env)
     full_env[TOKEN_VARIABLE] = token
-    command = _command(argv, cwd, full_env, token, memory_mb or 0, cleanup)
+    command = _command(argv, cwd, full_env, f"{TOKEN_VARIABLE}={token}", memory_mb or 0, cleanup)
     start = time.perf_counter()
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     run = None
@@ -193,7 +195,7 @@ def _command(
     argv: Sequence[str],
     cwd: Path,
     env: Mapping[str, str],
-    token: str,
+    marker: str,
     memory_mb: int,
     cleanup: Path | None,
 ) -> bytes:
@@ -205,7 +207,7 @@ def _command(
             raise ValueError(f"illegal environment variable name: {key!r}")
         entries.append(os.fsencode(key) + b"=" + os.fsencode(value))
     where = os.fsencode(Path(cwd).absolute())
-    head = [token.encode(), b"%d" % memory_mb, os.fsencode(cleanup or ""), where]
+    head = [marker.encode(), b"%d" % memory_mb, os.fsencode(cleanup or ""), where]
     fields = [*head, b"%d" % len(program), *program, *entries]
     if any(b"\0" in f for f in fields):
         raise ValueError("embedded null byte")

@@ -18,6 +18,10 @@ def plan_and_validate(
     val_timeout_s: float = 60.0,
 ) -> PlanResult:
     """The backend's result, with every returned plan checked by VAL (within ``val_timeout_s``)."""
+    if validate:  # VAL's supervisor starts while the backend plans
+        from planhrc.planning.process import prestart
+
+        prestart()
     result = backend.solve(encoding, timeout_s)
     if not result.has_plan:
         return result

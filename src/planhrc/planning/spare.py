@@ -124,6 +124,14 @@ def prestart() -> None:
     replenish()
 
 
+def release() -> None:
+    """The calling thread keeps no spare any more: its idle one, if any, is retired."""
+    with _lock:
+        idle = _spares.pop(threading.current_thread(), None)
+    if idle is not None:
+        idle.discard()
+
+
 def replenish() -> None:
     """Start the calling thread's next spare, if it asked for spares and has none idle."""
     thread = threading.current_thread()

@@ -14,8 +14,9 @@ that started the supervisor ends: planhrc gives a supervisor runs only from that
 blocks until the run is over.) An end of file on the command descriptor before a command (planhrc
 gone, or retiring an unused spare) ends the supervisor quietly.
 
-Command: eight ASCII digits, the length of the body, then the body: NUL-separated fields ``TOKEN
-MEMORY_MB CLEANUP CWD N ARG1..ARGN KEY=VALUE...``.
+Command: eight ASCII digits, the length of the body, then the body: NUL-separated fields ``MARKER
+MEMORY_MB CLEANUP CWD N ARG1..ARGN KEY=VALUE...``, where MARKER is the token's environment entry
+(``NAME=TOKEN``), also among the KEY=VALUE entries.
 
 Protocol on the status descriptor: ``go`` once the command is read (planhrc may retry a run on a
 fresh supervisor only before this line), ``pid N`` once the program runs (or ``error ERRNO TEXT``
@@ -38,7 +39,6 @@ else:
     import _signal  # signal without its enum wrappers (6 ms to import)
 
 PR_SET_PDEATHSIG = 1
-TOKEN_VARIABLE = "PLANHRC_RUN_TOKEN"
 HEADER = 8  # digits of the command's length
 DEFAULT_PATH = b"/bin:/usr/bin"  # as os.get_exec_path without PATH
 STOPS = (_signal.SIGUSR1, _signal.SIGTERM, _signal.SIGHUP)
@@ -74,9 +74,9 @@ def set_parent_death_signal(signum: int) -> bool:
         return False
 
 
-def token_holders(token: bytes) -> list[int]:
-    """Processes (other than this one) whose environment carries the run's token."""
-    needle = TOKEN_VARIABLE.encode() + b"=" + token + b"\0"
+def token_holders(marker: bytes) -> list[int]:
+    """Processes (other than this one) whose environment carries the run's token (``NAME=TOKEN``)."""
+    needle = b"\0" + marker + b"\0"
     me = posix.getpid()
     found = []
     try:
@@ -98,7 +98,7 @@ def token_holders(token: bytes) -> list[int]:
             continue
         finally:
             posix.close(fd)
-        if needle in b"".join(chunks) + b"\0":
+        if needle in b"\0" + b"".join(chunks) + b"\0":
             found.append(int(entry))
     return found
 
@@ -111,14 +111,14 @@ def _quietly(call: "Callable[..., object]", *args: object) -> None:
         return
 
 
-def kill_all(group: int | None, token: bytes) -> None:
+def kill_all(group: int | None, marker: bytes) -> None:
     """SIGKILL the program's process group and every process carrying the token."""
     if group is not None:
         _quietly(posix.killpg, group, _signal.SIGKILL)
-    if not token:
+    if not marker:
         return
     for _ in range(10):  # a process may fork while we look: look again until none is left
-        pids = token_holders(token)
+        pids = token_holders(marker)
         if not pids:
             return
         for pid in pids:
@@ -152,7 +152,7 @@ class Order:
 
     def __init__(self, body: bytes) -> None:
         fields = body.split(b"\0")
-        self.token, memory, self.cleanup, self.cwd, count = fields[:5]
+        self.marker, memory, self.cleanup, self.cwd, count = fields[:5]
         self.memory_mb = int(memory)
         n = int(count)
         self.program = fields[5 : 5 + n]
@@ -267,10 +267,10 @@ def supervise(argv: list[str]) -> int:
         _, code, usage = posix.wait4(child, 0)
         wall = time.perf_counter() - start
         rc = posix.waitstatus_to_exitcode(code)
-        kill_all(child, order.token)  # descendants left behind, in the group or escaped from it
+        kill_all(child, order.marker)  # descendants left behind, in the group or escaped from it
         _report(status, f"rusage {usage.ru_utime:.6f} {usage.ru_stime:.6f} {wall:.6f}")
     except _Stop as request:
-        kill_all(child, order.token if order is not None else b"")
+        kill_all(child, order.marker if order is not None else b"")
         if child is not None:
             _quietly(posix.waitpid, child, 0)
         gone = request.signum == _signal.SIGUSR1 or posix.getppid() != parent

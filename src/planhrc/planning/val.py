@@ -26,7 +26,6 @@ from pathlib import Path
 from planhrc.errors import ExternalToolError
 from planhrc.pddl.actions import GroundAction
 from planhrc.pddl.plans import format_plan
-from planhrc.pddl.sexpr import replace_section, section_atoms
 from planhrc.planning.process import Exit, ProcessResult, run_process
 from planhrc.planning.result import Validation
 
@@ -167,6 +166,8 @@ def _validate_segments(
     note: str,
 ) -> Validation:
     """Each segment judged by VAL from the state the previous one reached (see the module doc)."""
+    from planhrc.pddl.sexpr import replace_section, section_atoms  # long plans only: 6 ms
+
     state = section_atoms(problem, ":init")
     if state is None:
         return Validation(None, "", _join(note, "the initial state is not a list of atoms"))
