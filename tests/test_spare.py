@@ -115,6 +115,21 @@ def test_the_run_goes_to_the_waiting_spare_and_a_new_one_follows(tmp_path: Path)
     assert again.stdout == f"{second}\n"
 
 
+def test_a_thread_that_keeps_no_spare_gets_none_after_its_run(tmp_path: Path) -> None:
+    prestart(keep=False)  # one run (the command line's VAL): no spare after it
+    assert wait_for(lambda: len(supervisors()) == 1, 30)
+    (first,) = supervisors()
+    prestart()  # a later call without a choice keeps the thread's choice, and its spare
+    assert supervisors() == [first]
+    assert (
+        run_process([sys.executable, "-c", PPID], cwd=tmp_path, timeout_s=30).stdout == f"{first}\n"
+    )
+    assert not supervisors()
+    prestart(keep=True)
+    run_process([sys.executable, "-c", PPID], cwd=tmp_path, timeout_s=30)
+    assert len(supervisors()) == 1
+
+
 @pytest.mark.parametrize("reap_first", [True, False])
 def test_a_dead_spare_falls_back_to_a_fresh_supervisor(reap_first: bool, tmp_path: Path) -> None:
     dead = ready_spare()

@@ -175,7 +175,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             # VAL will judge the plan: its supervisor starts now, beside the imports and planning
             from planhrc.planning.spare import prestart
 
-            prestart()
+            prestart(keep=False)  # one run: no spare after it
         from planhrc.cli import commands
 
         run = getattr(args, "run", None) or getattr(commands, f"cmd_{args.command}")

@@ -164,13 +164,14 @@ def run_process(
     return ProcessResult(tuple(argv), exit_kind, code, out, err, wall, cpu)
 
 
-def prestart() -> None:
-    """Start a spare supervisor for the calling thread's next run, and one after each run.
+def prestart(keep: bool | None = None) -> None:
+    """Start a spare supervisor for the calling thread's next run (and, with ``keep``, one after
+    each run: see ``planning.spare.prestart``).
 
     A run then skips the supervisor's interpreter start; a caller that will validate or plan soon
     calls this first, so that the start overlaps its own work.
     """
-    spare.prestart()
+    spare.prestart(keep)
 
 
 def _supervised(

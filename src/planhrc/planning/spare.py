@@ -3,8 +3,8 @@
 A supervisor (``planning/supervise.py``) spends an interpreter start and its imports (tens of
 milliseconds) before it can run anything. A *spare* is one started ahead: it has done that start
 and waits on its command pipe. :func:`prestart` asks for one for the calling thread; the thread's
-next run takes it, and after each run :func:`replenish` starts the next (a fork and an exec in the
-calling thread; the interpreter's start goes on beside planhrc).
+next run takes it, and after each run :func:`replenish` starts the next if the thread keeps one
+(a fork and an exec in the calling thread; the interpreter's start goes on beside planhrc).
 
 A spare is tied to the thread that started it, since the kernel's parent-death signal follows
 that thread: only that thread gives it a run, while it blocks until the run is over. A spare
@@ -96,53 +96,79 @@ def start() -> Supervisor:
     return Supervisor(proc, command_w, status_r)
 
 
+class _Slot:
+    """A thread that asked for spares: its idle spare, and whether it wants one after each run."""
+
+    def __init__(self, keep: bool) -> None:
+        self.spare: Supervisor | None = None
+        self.keep = keep
+
+
 _lock = threading.Lock()
-#: The threads that asked for spares, each with its idle spare (None while it has none).
-_spares: dict[threading.Thread, Supervisor | None] = {}
+_slots: dict[threading.Thread, _Slot] = {}
 _closed = False  # set at interpreter exit: no more spares
 _inherited: list[Supervisor] = []  # a forked child's copies of its parent's spares: never used
 
 
 def take() -> Supervisor | None:
     """The calling thread's spare if it has a live one (it is then no longer a spare)."""
-    thread = threading.current_thread()
     with _lock:
-        spare = _spares.get(thread)
-        if spare is None:
+        slot = _slots.get(threading.current_thread())
+        if slot is None or slot.spare is None:
             return None
-        _spares[thread] = None
-    if spare.proc.poll() is not None:  # died (killed by someone): reap it, start afresh
+        spare, slot.spare = slot.spare, None
+    if spare.proc.poll() is not None:  # killed by someone: reap it, start afresh
         spare.discard()
         return None
     return spare
 
 
-def prestart() -> None:
-    """Have a spare supervisor ready for the calling thread's runs: now, and after each run."""
+def prestart(keep: bool | None = None) -> None:
+    """Have a spare supervisor ready for the calling thread's next run.
+
+    ``keep``: whether the thread also gets a new spare after each run (a loop that validates
+    every decision) or not (a command that runs VAL once); None keeps the thread's earlier
+    choice, and is True for a thread that has not chosen.
+    """
     with _lock:
-        _spares.setdefault(threading.current_thread(), None)
-    replenish()
+        slot = _slots.setdefault(threading.current_thread(), _Slot(keep is not False))
+        if keep is not None:
+            slot.keep = keep
+    _fill(want_keep=False)
 
 
 def release() -> None:
     """The calling thread keeps no spare any more: its idle one, if any, is retired."""
     with _lock:
-        idle = _spares.pop(threading.current_thread(), None)
-    if idle is not None:
-        idle.discard()
+        slot = _slots.pop(threading.current_thread(), None)
+    if slot is not None and slot.spare is not None:
+        slot.spare.discard()
 
 
 def replenish() -> None:
-    """Start the calling thread's next spare, if it asked for spares and has none idle."""
-    thread = threading.current_thread()
+    """After a run: start the calling thread's next spare if it keeps one (and retire the spares
+    of threads that have ended)."""
     _sweep()
+    _fill(want_keep=True)
+
+
+def _fill(want_keep: bool) -> None:
+    """Start a spare for the calling thread if it has a slot (that keeps spares) but no spare."""
+    thread = threading.current_thread()
+
+    def empty() -> bool:
+        slot = _slots.get(thread)
+        return (
+            not _closed and slot is not None and slot.spare is None and (slot.keep or not want_keep)
+        )
+
     with _lock:
-        if _closed or thread not in _spares or _spares[thread] is not None:
+        if not empty():
             return
     spare = start()
     with _lock:
-        if not _closed and thread in _spares and _spares[thread] is None:
-            _spares[thread] = spare
+        if empty():
+            _slots[thread].spare = spare
             return
     spare.discard()
 
@@ -150,8 +176,8 @@ def replenish() -> None:
 def _sweep() -> None:
     """Retire the spares of threads that have ended."""
     with _lock:
-        ended = [t for t in _spares if not t.is_alive()]
-        idle = [s for s in (_spares.pop(t) for t in ended) if s is not None]
+        ended = [t for t in _slots if not t.is_alive()]
+        idle = [s.spare for s in (_slots.pop(t) for t in ended) if s.spare is not None]
     for spare in idle:
         spare.discard()
 
@@ -161,8 +187,8 @@ def _retire_all() -> None:
     global _closed
     with _lock:
         _closed = True
-        idle = [s for s in _spares.values() if s is not None]
-        _spares.clear()
+        idle = [s.spare for s in _slots.values() if s.spare is not None]
+        _slots.clear()
     for spare in idle:
         spare.discard()
 
@@ -171,11 +197,11 @@ def _forget_in_child() -> None:
     """In a forked child: the spares are the parent's (its children, tied to its threads)."""
     global _lock
     _lock = threading.Lock()
-    for spare in _spares.values():
-        if spare is not None:
-            spare._close_command()
-            _inherited.append(spare)  # kept, so that no finaliser of the child touches it
-    _spares.clear()
+    for slot in _slots.values():
+        if slot.spare is not None:
+            slot.spare._close_command()
+            _inherited.append(slot.spare)  # kept, so that no finaliser of the child touches it
+    _slots.clear()
 
 
 atexit.register(_retire_all)
