@@ -236,17 +236,24 @@ def test_a_forked_child_forgets_its_parents_spare(tmp_path: Path) -> None:
 # --- planhrc as a process of its own: killed, or exiting --------------------------------------
 
 HOLDER = """
-import os, sys, time
+import os, signal, sys, time
 from pathlib import Path
 from planhrc.planning.process import run_process
+from planhrc.planning.signals import signals_as_exceptions
 sys.path.insert(0, sys.argv[1])
 from tests.test_spare import ready_spare
+if sys.argv[3] == "blocked":  # a thread that blocks signals (a C library's): inherited masks
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGUSR1, signal.SIGTERM, signal.SIGHUP})
 mine = ready_spare()
 print(mine, flush=True)
 if sys.argv[2] == "run":
-    record, work = Path(sys.argv[3]), Path(sys.argv[4])
-    run_process([sys.executable, "-c", sys.argv[5], str(record)], cwd=work, timeout_s=120,
-                cleanup=work)
+    record, work = Path(sys.argv[4]), Path(sys.argv[5])
+    try:
+        with signals_as_exceptions():
+            run_process([sys.executable, "-c", sys.argv[6], str(record)], cwd=work,
+                        timeout_s=120, cleanup=work)
+    except KeyboardInterrupt:
+        sys.exit(143)
 time.sleep(120)
 """
 
@@ -279,8 +286,9 @@ def _kill_all(pids: list[int]) -> None:
             os.kill(p, signal.SIGKILL)
 
 
-def test_a_waiting_spare_dies_with_a_killed_planhrc() -> None:
-    holder = _holder("wait")
+@pytest.mark.parametrize("mask", ["unblocked", "blocked"])
+def test_a_waiting_spare_dies_with_a_killed_planhrc(mask: str) -> None:
+    holder = _holder("wait", mask)
     try:
         assert holder.stdout is not None
         mine = int(holder.stdout.readline())
@@ -294,10 +302,14 @@ def test_a_waiting_spare_dies_with_a_killed_planhrc() -> None:
         _kill_all([mine] if "mine" in locals() else [])
 
 
-def test_a_program_on_a_spare_dies_with_a_killed_planhrc(tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    ("sig", "mask"),
+    [(signal.SIGKILL, "unblocked"), (signal.SIGKILL, "blocked"), (signal.SIGTERM, "unblocked")],
+)
+def test_a_program_on_a_spare_dies_with_planhrc(sig: int, mask: str, tmp_path: Path) -> None:
     record, work = tmp_path / "record", tmp_path / "work"
     work.mkdir()
-    holder = _holder("run", str(record), str(work), ESCAPER)
+    holder = _holder("run", mask, str(record), str(work), ESCAPER)
     pids: list[int] = []
     try:
         assert holder.stdout is not None
@@ -306,10 +318,11 @@ def test_a_program_on_a_spare_dies_with_a_killed_planhrc(tmp_path: Path) -> None
         program, daemon, parent = (int(x) for x in record.read_text().split())
         pids = [mine, program, daemon]
         assert parent == mine  # the program runs under the spare
-        holder.kill()
-        holder.wait()
+        holder.send_signal(sig)
+        assert holder.wait(timeout=30) == (-sig if sig == signal.SIGKILL else 128 + sig)
         assert wait_for(lambda: not any(alive(p) for p in pids), 15), [p for p in pids if alive(p)]
-        assert wait_for(lambda: not work.exists(), 15)  # the run's directory removed
+        if sig == signal.SIGKILL:  # the supervisor removes the run's directory; else planhrc does
+            assert wait_for(lambda: not work.exists(), 15)
     finally:
         holder.kill()
         holder.communicate()

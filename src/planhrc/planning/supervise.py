@@ -160,17 +160,20 @@ class Order:
         self.env = {key: value for key, _, value in pairs}
 
 
-def _exec_child(order: Order, status: int, errors: int) -> None:
+def _exec_child(order: Order, status: int, errors: int, mask: "set[int]", parent: int) -> None:
     """In the forked child: own session, memory limit, death signal, then exec (never returns)."""
     try:
         for s in (*STOPS, _signal.SIGINT):
             _signal.signal(s, _signal.SIG_DFL)
+        _signal.pthread_sigmask(_signal.SIG_SETMASK, mask)  # the program's: as planhrc's
         posix.close(status)
         posix.setsid()
         if order.memory_mb > 0:
             limit = order.memory_mb * 1024 * 1024
             resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
         set_parent_death_signal(_signal.SIGKILL)  # if the supervisor itself is killed
+        if posix.getppid() != parent:  # it was, before the death signal was armed
+            return
         execvpe(order.program, order.env)
     except Exception as exc:
         text = getattr(exc, "strerror", None) or str(exc)
@@ -179,13 +182,17 @@ def _exec_child(order: Order, status: int, errors: int) -> None:
         posix._exit(127)
 
 
-def spawn(order: Order, status: int) -> int:
-    """Start the program; its pid, or OSError (with the errno the exec failed with)."""
+def spawn(order: Order, status: int, mask: "set[int]") -> int:
+    """Start the program, with signal mask ``mask``; its pid, or OSError (with the errno the exec
+    failed with). The stop signals are blocked on return: the caller unblocks them once it holds
+    the pid, so that a stop can kill the program's group, not miss a program just started."""
     read_end, write_end = posix.pipe()  # close-on-exec: EOF at once when the exec succeeds
+    me = posix.getpid()
+    _signal.pthread_sigmask(_signal.SIG_BLOCK, STOPS)
     pid = posix.fork()
     if pid == 0:
         posix.close(read_end)
-        _exec_child(order, status, write_end)
+        _exec_child(order, status, write_end, mask, me)
     posix.close(write_end)
     try:
         failure = posix.read(read_end, 4096).decode(errors="replace")
@@ -239,6 +246,8 @@ def supervise(argv: list[str]) -> int:
 
     for s in STOPS:
         _signal.signal(s, stop)
+    # planhrc's thread may block signals, and the mask is inherited: ours must arrive
+    mask = _signal.pthread_sigmask(_signal.SIG_UNBLOCK, STOPS)
     _signal.signal(_signal.SIGINT, _signal.SIG_IGN)  # Ctrl-C is planhrc's to handle
     order: Order | None = None
     child: int | None = None
@@ -259,10 +268,12 @@ def supervise(argv: list[str]) -> int:
             return 127
         start = time.perf_counter()
         try:
-            child = spawn(order, status)
+            child = spawn(order, status, mask)
         except OSError as exc:
             _report(status, _errno_line("error", exc))
             return 127
+        finally:
+            _signal.pthread_sigmask(_signal.SIG_UNBLOCK, STOPS)  # a stop now finds its group
         _report(status, f"pid {child}")
         _, code, usage = posix.wait4(child, 0)
         wall = time.perf_counter() - start
@@ -285,6 +296,7 @@ def supervise(argv: list[str]) -> int:
             _signal.signal(s, _signal.SIG_DFL)
         if -rc not in (_signal.SIGKILL, _signal.SIGSTOP):  # these two have no handler to reset
             _signal.signal(-rc, _signal.SIG_DFL)
+        _signal.pthread_sigmask(_signal.SIG_UNBLOCK, {-rc})
         posix.kill(posix.getpid(), -rc)
     return rc
 
