@@ -47,7 +47,8 @@ def wait_for(condition: Callable[[], bool], timeout: float) -> bool:
 
 
 def supervisors(parent: int | None = None) -> list[int]:
-    """Live supervisors started by ``parent`` (default: this process), from their command lines."""
+    """Live supervisors started by ``parent`` (default: this process), from their command lines
+    (empty for a moment while a process execs: callers wait for what they expect)."""
     wanted = ["--parent", str(os.getpid() if parent is None else parent)]
     found = []
     for entry in os.listdir("/proc"):
@@ -94,7 +95,7 @@ def test_a_run_on_a_spare_gives_what_a_fresh_run_gives(tmp_path: Path) -> None:
     argv = [sys.executable, "-c", code + "; sys.exit(3)"]
     env = {"PICK": "me", "PATH": os.environ["PATH"]}
     fresh = run_process(argv, cwd=tmp_path, timeout_s=30, env=env)
-    assert not supervisors()  # nothing kept without prestart
+    assert not wait_for(lambda: bool(supervisors()), 0.5)  # nothing kept without prestart
     ready_spare()
     warm = run_process(argv, cwd=tmp_path, timeout_s=30, env=env)
     _same(fresh, warm)
@@ -120,14 +121,14 @@ def test_a_thread_that_keeps_no_spare_gets_none_after_its_run(tmp_path: Path) ->
     assert wait_for(lambda: len(supervisors()) == 1, 30)
     (first,) = supervisors()
     prestart()  # a later call without a choice keeps the thread's choice, and its spare
-    assert supervisors() == [first]
+    assert not wait_for(lambda: supervisors() != [first], 0.5)
     assert (
         run_process([sys.executable, "-c", PPID], cwd=tmp_path, timeout_s=30).stdout == f"{first}\n"
     )
-    assert not supervisors()
+    assert not wait_for(lambda: bool(supervisors()), 0.5)  # none follows it
     prestart(keep=True)
     run_process([sys.executable, "-c", PPID], cwd=tmp_path, timeout_s=30)
-    assert len(supervisors()) == 1
+    assert wait_for(lambda: len(supervisors()) == 1, 30)
 
 
 @pytest.mark.parametrize("reap_first", [True, False])

@@ -134,6 +134,7 @@ def prestart(keep: bool | None = None) -> None:
         slot = _slots.setdefault(threading.current_thread(), _Slot(keep is not False))
         if keep is not None:
             slot.keep = keep
+    _sweep()
     _fill(want_keep=False)
 
 
