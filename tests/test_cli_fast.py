@@ -60,7 +60,8 @@ def _plan_modules(*argv: str) -> tuple[dict, list[str]]:  # type: ignore[type-ar
         "print(out.getvalue().strip())\n"
         "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in ('rich', 'numpy',"
         " 'cv2', 'owlready2', 'rclpy', 'jsonschema', 'matplotlib', 'sqlite3', 'pkgutil',"
-        " 'subprocess', 'tempfile') or m in ('planhrc.planning.val', 'planhrc.planning.process')"
+        " 'subprocess', 'tempfile') or m in ('planhrc.planning.val', 'planhrc.planning.process', 'planhrc.pddl.native',"
+        " 'planhrc.pddl.formulations', 'planhrc.pddl.schema')"
         " or m.startswith('planhrc.cli.cmd_')"
         " or m.startswith(('planhrc.execution', 'planhrc.sim', 'planhrc.app'))"
         " or (m.startswith('planhrc.planners.') and m != 'planhrc.planners.registry'))))\n"
@@ -84,7 +85,7 @@ def test_plan_json_loads_neither_rich_nor_numpy_nor_the_other_subcommands(
     object, while the collision-ignoring optimum is free of contacts (or the goal itself is not):
     pure-Python contact tests check it (model/scalar.py). Upstream steps need numpy only when their
     free steps cannot reach every Σu (here they can). Without VAL nothing of the process machinery
-    (subprocess, tempfile, val) is loaded."""
+    (subprocess, tempfile, val) is loaded, nor the domain description (no PDDL text is rendered)."""
     argv = ["plan", "--links", "20", "--orientations", "12", "--init", ",".join(["0"] * 20)]
     argv += ["--goal", goal, "--no-validate", "--json"]
     argv += [] if physical else ["--ignore-collisions"]

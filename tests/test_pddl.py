@@ -7,7 +7,11 @@ from pddl.parser.domain import DomainParser
 from pddl.parser.problem import ProblemParser
 
 from planhrc.errors import PDDLError
-from planhrc.model.task import Formulation
+from planhrc.model.articulated import ArticulatedObject
+from planhrc.model.configuration import Configuration, Frame, Goal
+from planhrc.model.orientations import OrientationSet
+from planhrc.model.task import Formulation, PlanningTask
+from planhrc.pddl.encoding import Encoding
 from planhrc.pddl.actions import GroundAction
 from planhrc.pddl.native import DomainOptions, generate_domain, generate_problem
 from planhrc.pddl.plans import format_plan, parse_plan
@@ -83,3 +87,21 @@ def test_plan_round_trip_and_bad_line() -> None:
     assert parse_plan(format_plan(actions)) == actions
     with pytest.raises(PDDLError, match=r"plan:2: 'rotate l1' is not a plan step"):
         parse_plan("(a x)\nrotate l1\n")
+
+
+@pytest.mark.parametrize("formulation", list(Formulation))
+def test_a_native_encoding_renders_its_texts_when_first_read(formulation: Formulation) -> None:
+    """``Encoding.native`` renders nothing up front (planning without VAL needs no text); read, the
+    texts are the generated domain and problem, rendered once."""
+    obj = ArticulatedObject.chain(4, OrientationSet.uniform(8))
+    task = PlanningTask(
+        obj,
+        Configuration.from_angles(obj, Frame.RELATIVE, ["0", "45", "0", "90"]),
+        Goal.from_angles(obj, Frame.RELATIVE, ["0", "0", "315", "90"]),
+        formulation,
+    )
+    enc = Encoding.native(task)
+    assert "domain" not in vars(enc.texts) and "problem" not in vars(enc.texts)
+    assert enc.domain == generate_domain(DomainOptions.of(task))
+    assert enc.problem == generate_problem(task)
+    assert enc.domain is enc.domain and enc == Encoding.native(task)

@@ -22,9 +22,8 @@ from planhrc.knowledge.state import (
 from planhrc.model.configuration import Configuration, Goal
 from planhrc.model.rotation import Rotation, replay
 from planhrc.model.task import Formulation, PlanningTask
-from planhrc.pddl.actions import GroundAction, Vocabulary, render_plan
+from planhrc.pddl.actions import GroundAction, NativeVocabulary, Vocabulary, render_plan
 from planhrc.pddl.encoding import Encoding
-from planhrc.pddl.native import NativeVocabulary
 
 
 class KnowledgeBase(Protocol):

@@ -163,7 +163,7 @@ class OntologyKnowledgeBase:
         self._problem_of = task.initial
         commit(self.world)
         kind = f"ontology-{self.formulation.value}"
-        return Encoding(
+        return Encoding.of_texts(
             task, self.domain_pddl(), problem_pddl(problem), NativeVocabulary(task), kind
         )
 

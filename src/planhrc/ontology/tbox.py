@@ -14,8 +14,8 @@ from typing import Any
 import owlready2 as ow
 
 from planhrc.errors import InvalidValueError
-from planhrc.pddl.formulations import ACTIONS as DOMAIN_ACTIONS
 from planhrc.pddl.formulations import PREDICATES
+from planhrc.pddl.names import ACTIONS as DOMAIN_ACTIONS
 
 IRI = "http://planhrc.org/ontology/tbox"
 NAMESPACE = IRI + "#"

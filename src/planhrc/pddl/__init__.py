@@ -7,10 +7,10 @@ from typing import TYPE_CHECKING
 from planhrc.lazy import lazy_getattr
 
 if TYPE_CHECKING:
-    from planhrc.pddl.actions import GroundAction, Vocabulary, render_plan
+    from planhrc.pddl.actions import GroundAction, NativeVocabulary, Vocabulary, render_plan
     from planhrc.pddl.encoding import Encoding
     from planhrc.pddl.formulations import PREDICATES, DomainOptions, describe_domain
-    from planhrc.pddl.native import NativeVocabulary, generate_domain, generate_problem
+    from planhrc.pddl.native import generate_domain, generate_problem
     from planhrc.pddl.plans import format_plan, parse_plan
     from planhrc.pddl.schema import (
         ActionSchema,
@@ -30,7 +30,7 @@ _HOME = {
     "PREDICATES": "planhrc.pddl.formulations",
     "DomainOptions": "planhrc.pddl.formulations",
     "describe_domain": "planhrc.pddl.formulations",
-    "NativeVocabulary": "planhrc.pddl.native",
+    "NativeVocabulary": "planhrc.pddl.actions",
     "generate_domain": "planhrc.pddl.native",
     "generate_problem": "planhrc.pddl.native",
     "format_plan": "planhrc.pddl.plans",

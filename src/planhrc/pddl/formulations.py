@@ -23,7 +23,7 @@ from planhrc.model.configuration import Configuration, Goal
 from planhrc.model.orientations import OrientationSet
 from planhrc.model.rotation import MotionModel
 from planhrc.model.task import Formulation, PlanningTask
-from planhrc.pddl.names import joint_name, link_name, orientation_name
+from planhrc.pddl.names import ACTIONS, joint_name, link_name, orientation_name
 from planhrc.pddl.schema import (
     ActionSchema,
     Conditional,
@@ -60,15 +60,8 @@ PREDICATES = (
 )
 _SPELLING = {(p.name.lower(), p.arity): p.name for p in PREDICATES}
 
+
 #: The rotation actions: (clockwise?, upstream?) → name.
-ACTIONS = {
-    (True, False): "RotateClockwise",
-    (False, False): "RotateAntiClockwise",
-    (True, True): "RotateUpstreamClockwise",
-    (False, True): "RotateUpstreamAntiClockwise",
-}
-
-
 @dataclass(frozen=True)
 class DomainOptions:
     """What changes the generated domain: the formulation, upstream rotations, joint limits."""

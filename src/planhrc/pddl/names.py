@@ -1,10 +1,20 @@
-"""Names of PDDL objects: links l0..ln, joints j0..jn, orientation constants named by angle."""
+"""Names of PDDL objects (links l0..ln, joints j0..jn, orientation constants named by angle) and of
+the formulations' four actions."""
 
 from __future__ import annotations
 
 from fractions import Fraction
 
 from planhrc.model.orientations import format_angle
+
+#: The action schemas' names by (clockwise, upstream): the formulations' declarative description
+#: (:mod:`planhrc.pddl.formulations`) names its schemas with them.
+ACTIONS = {
+    (True, False): "RotateClockwise",
+    (False, False): "RotateAntiClockwise",
+    (True, True): "RotateUpstreamClockwise",
+    (False, True): "RotateUpstreamAntiClockwise",
+}
 
 
 def link_name(k: int) -> str:

@@ -32,9 +32,8 @@ from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.orientations import JointLimits, OrientationSet
 from planhrc.model.rotation import Direction, MotionModel, MovingSide, Rotation
 from planhrc.model.task import Formulation, PlanningTask
-from planhrc.pddl.actions import GroundAction, StateView
+from planhrc.pddl.actions import GroundAction, NativeVocabulary, StateView
 from planhrc.pddl.encoding import Encoding
-from planhrc.pddl.native import NativeVocabulary
 
 Fact = tuple[str, ...]
 
@@ -193,7 +192,7 @@ def load_encoding(domain_path: Path, problem_path: Path) -> Encoding:
     where = str(problem_path)
     if name.startswith("articulated-object-"):
         task = _read_native(p, name, where)
-        return Encoding(
+        return Encoding.of_texts(
             task, dtext, ptext, NativeVocabulary(task), f"native-{task.formulation.value}"
         )
     if "hasangle" not in preds:
@@ -258,7 +257,7 @@ def _read_relative(p: _Problem, dtext: str, ptext: str, where: str) -> Encoding:
             render[(k, d, MovingSide.DOWNSTREAM)] = fn
             interp[(_dir_name(sign), (jn,))] = Rotation(k, d)
     vocab = TableVocabulary(render, interp, lambda a: (a.args[2],) if len(a.args) == 5 else a.args)
-    return Encoding(task, dtext, ptext, vocab, "published-relative")
+    return Encoding.of_texts(task, dtext, ptext, vocab, "published-relative")
 
 
 def _read_oriented(p: _Problem, dtext: str, ptext: str, where: str) -> Encoding:
@@ -358,7 +357,9 @@ def _read_oriented(p: _Problem, dtext: str, ptext: str, where: str) -> Encoding:
             else a.args
         )
 
-    return Encoding(task, dtext, ptext, TableVocabulary(render, interp, keys), "published-oriented")
+    return Encoding.of_texts(
+        task, dtext, ptext, TableVocabulary(render, interp, keys), "published-oriented"
+    )
 
 
 def _absolute_moves(
@@ -497,7 +498,7 @@ def _absolute_encoding(
             return (a.args[0],) if a.args else ()
         return (a.args[0], a.args[2]) if len(a.args) == 5 else a.args
 
-    return Encoding(task, dtext, ptext, TableVocabulary(render, interp, keys), kind)
+    return Encoding.of_texts(task, dtext, ptext, TableVocabulary(render, interp, keys), kind)
 
 
 def _read_native(p: _Problem, domain_name: str, where: str) -> PlanningTask:

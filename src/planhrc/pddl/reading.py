@@ -44,11 +44,11 @@ def load_any(domain_path: Path, problem_path: Path) -> Encoding:
         return _general(checked, dtext, ptext, f"not an articulated-object problem: {found}")
     task, vocabulary = found
     kind = f"recognised-{task.formulation.value}"
-    return Encoding(task, dtext, ptext, vocabulary, kind)
+    return Encoding.of_texts(task, dtext, ptext, vocabulary, kind)
 
 
 def _general(checked: CheckedPDDL, dtext: str, ptext: str, reason: str) -> Encoding:
-    return Encoding(None, dtext, ptext, None, "pddl", reason, _trivial(checked.problem))
+    return Encoding.of_texts(None, dtext, ptext, None, "pddl", reason, _trivial(checked.problem))
 
 
 def _trivial(problem: SList) -> bool | None:
