@@ -11,8 +11,8 @@ from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.orientations import OrientationSet
 from planhrc.model.task import Formulation, PlanningTask
-from planhrc.pddl.encoding import Encoding
 from planhrc.pddl.actions import GroundAction
+from planhrc.pddl.encoding import Encoding
 from planhrc.pddl.native import DomainOptions, generate_domain, generate_problem
 from planhrc.pddl.plans import format_plan, parse_plan
 
