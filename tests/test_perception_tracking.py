@@ -292,11 +292,10 @@ def test_the_loop_waits_when_a_followed_marker_is_covered() -> None:
     assert "marker 1 not visible" in d.reason
 
 
-@pytest.mark.parametrize("links", [5, 12])  # below and above WHOLE_GREY_FROM markers
-def test_grey_made_whole_once_or_around_each_marker_gives_the_same_corners(links: int) -> None:
+@pytest.mark.parametrize("links", [5, 12])
+def test_grey_made_whole_or_around_each_marker_gives_the_same_corners(links: int) -> None:
     from planhrc.perception.corners import sample, sample_xy
     from planhrc.perception.detect import to_grey
-    from planhrc.perception.tracking import WHOLE_GREY_FROM
 
     obj = ArticulatedObject.chain(links, OrientationSet.uniform(12), length=0.06, width=0.03)
     rng = np.random.default_rng(links)
@@ -312,11 +311,10 @@ def test_grey_made_whole_once_or_around_each_marker_gives_the_same_corners(links
     bgr, grey = fit_corners(image, quads), fit_corners(to_grey(image), quads)
     assert np.array_equal(bgr[0], grey[0]) and np.array_equal(bgr[1], grey[1])
     assert bgr[1].all()
-    found = track(image, seen, "DICT_4X4_50")  # whole grey from WHOLE_GREY_FROM markers on
-    assert (len(seen) >= WHOLE_GREY_FROM) is (links >= WHOLE_GREY_FROM)
+    found = track(image, seen, "DICT_4X4_50")  # the regions around the markers, made grey
     assert [m.marker_id for m in found] == [m.marker_id for m in seen]
-    for m, k in zip(found, range(len(seen)), strict=True):
-        assert np.array_equal(m.corners, grey[0][k])
+    for m, k in zip(found, range(len(seen)), strict=True):  # regions stacked otherwise there
+        assert np.allclose(m.corners, grey[0][k], atol=1e-3)
     points = quads.astype(np.float32)
     xs, ys = np.ascontiguousarray(points[..., 0]), np.ascontiguousarray(points[..., 1])
     assert np.array_equal(sample(image, points), sample_xy(image, xs, ys))
@@ -334,10 +332,13 @@ def test_a_burst_followed_in_one_pass_reads_as_each_frame_followed_alone() -> No
     for frame, reading in zip(burst, together, strict=True):
         alone = reader.read(frame.image, 1.0, frame.homography, near)
         assert reading.tracked and alone.tracked
-        assert reading.perception == alone.perception
+        # the frames' regions are stacked together for one remap: a coordinate moves by at
+        # most 1/2048 px in float32 there, so the fits agree to far below the noise (~0.1 deg)
+        assert reading.perception.configuration == alone.perception.configuration
+        assert reading.perception.measured == pytest.approx(alone.perception.measured, abs=0.01)
         assert [m.marker_id for m in reading.markers] == [m.marker_id for m in alone.markers]
         for a, b in zip(reading.markers, alone.markers, strict=True):
-            assert np.array_equal(a.corners, b.corners)  # fitted on its own frame's pixels
+            assert np.allclose(a.corners, b.corners, atol=0.02)  # fitted on its own frame
 
 
 def test_following_a_burst_stops_at_the_first_frame_where_a_marker_moved() -> None:

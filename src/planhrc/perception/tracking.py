@@ -21,8 +21,8 @@ import numpy.typing as npt
 
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.perception.convention import FloatArray, Homography
-from planhrc.perception.corners import Images, fit_corners, sample_xy
-from planhrc.perception.detect import MarkerObservation, Reading, to_grey
+from planhrc.perception.corners import Images, Patches, fit_corners, sample_xy, search_pad
+from planhrc.perception.detect import MarkerObservation, Reading
 
 #: Where each cell is read, in cells from its centre (a 3×3 pattern, averaged).
 _SPOTS = (-0.25, 0.0, 0.25)
@@ -30,8 +30,6 @@ _SPOTS = (-0.25, 0.0, 0.25)
 _MARGIN = 0.35
 #: Least grey-level difference between the white margin and the black border.
 MIN_CONTRAST = 25.0
-#: From this many markers a frame is made grey whole once rather than around each marker.
-WHOLE_GREY_FROM = 8
 
 
 def predict(
@@ -78,16 +76,12 @@ def track_frames(
         return [[] for _ in images]
     cells = int(marker_code(dictionary, every[0].marker_id).shape[0])
     quads = np.stack([m.corners for m in every]).astype(np.float64)
-    # BGR is made grey around each marker only, or once for a frame with many markers (read
-    # twice each: to fit, then for the code); the grey levels are the same
-    greys = [
-        to_grey(image) if image.ndim == 3 and len(guess) >= WHOLE_GREY_FROM else image
-        for image, guess in zip(images, predicted, strict=True)
-    ]
-    per_marker = [g for g, guess in zip(greys, predicted, strict=True) for _ in guess]
-    fitted, ok = fit_corners(per_marker, quads, cells)
+    per_marker = [image for image, guess in zip(images, predicted, strict=True) for _ in guess]
+    # each marker's region made grey once, read twice: to fit, then for the code
+    patches = Patches.around(per_marker, quads, search_pad(quads, cells))
+    fitted, ok = fit_corners(per_marker, quads, cells, patches)
     codes = np.stack([marker_code(dictionary, m.marker_id) for m in every])
-    ok &= _code_matches(per_marker, fitted, codes)
+    ok &= _code_matches(per_marker, fitted, codes, patches)
     out: list[list[MarkerObservation]] = []
     k = 0
     for guess in predicted:
@@ -143,10 +137,13 @@ def _solve_or_nan(a: FloatArray, b: FloatArray) -> FloatArray:
 
 
 def _code_matches(
-    grey: Images, quads: FloatArray, codes: npt.NDArray[np.bool_]
+    grey: Images,
+    quads: FloatArray,
+    codes: npt.NDArray[np.bool_],
+    patches: Patches | None = None,
 ) -> npt.NDArray[np.bool_]:
     """For each quad (M×4×2), whether its cells read as its code (M×C×C) with a clear contrast
-    (``grey``: one image, or one per quad)."""
+    (``grey``: one image, or one per quad; ``patches``: their regions already gathered)."""
     m, cells = len(quads), codes.shape[1]
     unit = _cell_points(cells)
     x, y = quads[..., 0], quads[..., 1]
@@ -156,7 +153,8 @@ def _code_matches(
     quads = np.where(usable[:, None, None], quads, square)  # placeholders, reported as failed
     p = unit[None] @ _unit_to_quads(quads).transpose(0, 2, 1)  # M×P×3
     xs, ys = ((p[..., k] / p[..., 2]).astype(np.float32) for k in (0, 1))
-    values = sample_xy(grey, xs, ys).astype(np.float64)  # M×P
+    sampled = sample_xy(grey, xs, ys) if patches is None else patches.sample(xs, ys)
+    values = sampled.astype(np.float64)  # M×P
     n = (3 * cells) ** 2
     grid = values[:, :n].reshape(m, cells, 3, cells, 3).mean(axis=(2, 4))  # M×C×C
     white = np.median(values[:, n:], axis=1)  # robust to a bright spot or a dark neighbour
