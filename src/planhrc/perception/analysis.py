@@ -24,7 +24,7 @@ from planhrc.perception.detect import (
     Reading,
     calibrate_homography,
 )
-from planhrc.perception.tracking import predict, track, track_frames, turned
+from planhrc.perception.tracking import held, predict, track, track_frames, turn_guess, turned
 
 
 class SceneReader:
@@ -81,6 +81,11 @@ class SceneReader:
             guess = predict(
                 [m for m in near.markers if m.marker_id in wanted], near.homography, given
             )
+            stayed = held(image, guess, self.convention.dictionary)
+            if not stayed.all():  # some moved: look where a turn put them before fitting
+                moved = self._turned_first(image, near, guess, stayed, given, time)
+                if moved is not None:
+                    return moved
             markers = track(image, guess, self.convention.dictionary)
             hom_now = given or calibrate_homography(markers, self.convention)
             if not self._complete(markers, calibrate) and hom_now is not None:
@@ -105,6 +110,38 @@ class SceneReader:
         markers = self.detector.detect(image)
         hom = given or calibrate_homography(markers, self.convention)
         return Reading(self.interpret(markers, hom, time), tuple(markers), hom)
+
+    def _turned_first(
+        self,
+        image: npt.NDArray[np.uint8],
+        near: Reading,
+        guess: list[MarkerObservation],
+        stayed: npt.NDArray[np.bool_],
+        given: Homography | None,
+        time: float,
+    ) -> Reading | None:
+        """The reading when the markers whose code did not read where they were (``stayed``
+        false) are those of the links on one side of a joint, turned by whole steps of O: the
+        ones that stayed and the turned ones fitted in one pass (``tracking.turn_guess``).
+        None when any needed marker is not then found and confirmed (the caller looks further)."""
+        kept = [m for m, ok in zip(guess, stayed, strict=True) if ok]
+        hom_guess = given or calibrate_homography(kept, self.convention)
+        if hom_guess is None:
+            return None
+        found = {m.marker_id for m in kept}
+        gone = {k for k, i in enumerate(self._links, start=1) if i not in found}
+        dictionary = self.convention.dictionary
+        turn = turn_guess(image, self.object, near, hom_guess, gone, dictionary)
+        if not turn:
+            return None
+        markers = track(image, kept + turn, dictionary)
+        calibrate = given is None
+        if not self._complete(markers, calibrate):
+            return None
+        hom = given or calibrate_homography(markers, self.convention)
+        if hom is None:
+            return None
+        return Reading(self.interpret(markers, hom, time), tuple(markers), hom, True)
 
     def follow(
         self,

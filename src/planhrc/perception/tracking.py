@@ -97,12 +97,13 @@ def track_frames(
 
 
 @lru_cache(maxsize=8)
-def _cell_points(cells: int) -> FloatArray:
-    """Where a marker is read, in its unit square: 3×3 spots in each cell (row by row), then a
-    ring just outside the border (homogeneous coordinates, P×3)."""
-    u = ((np.arange(cells) + 0.5)[:, None] + np.array(_SPOTS)[None, :]).ravel() / cells
+def _cell_points(cells: int, spots: tuple[float, ...] = _SPOTS, ring: int = 4) -> FloatArray:
+    """Where a marker is read, in its unit square: ``spots``×``spots`` in each cell (row by
+    row), then a ring just outside the border, ``ring`` points per cell of each side
+    (homogeneous coordinates, P×3)."""
+    u = ((np.arange(cells) + 0.5)[:, None] + np.array(spots)[None, :]).ravel() / cells
     gu, gv = np.meshgrid(u, u)  # rows of spots (v) by columns (u)
-    t = np.linspace(0, 1, 4 * cells + 1)[:-1]
+    t = np.linspace(0, 1, ring * cells + 1)[:-1]
     lo, hi = -_MARGIN / cells, 1 + _MARGIN / cells
     ring_u = np.concatenate([t, np.full_like(t, hi), 1 - t, np.full_like(t, lo)])
     ring_v = np.concatenate([np.full_like(t, lo), t, np.full_like(t, hi), 1 - t])
@@ -111,29 +112,24 @@ def _cell_points(cells: int) -> FloatArray:
 
 
 def _unit_to_quads(quads: FloatArray) -> FloatArray:
-    """The homographies (M×3×3) taking the unit square's TL, TR, BR, BL to each quad's corners."""
-    m = len(quads)
-    a = np.zeros((m, 8, 8))
-    unit = ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0))
-    for i, (u, v) in enumerate(unit):
-        x, y = quads[:, i, 0], quads[:, i, 1]
-        a[:, 2 * i, 0:3] = (u, v, 1.0)
-        a[:, 2 * i, 6], a[:, 2 * i, 7] = -u * x, -v * x
-        a[:, 2 * i + 1, 3:6] = (u, v, 1.0)
-        a[:, 2 * i + 1, 6], a[:, 2 * i + 1, 7] = -u * y, -v * y
-    b = quads.reshape(m, 8)[..., None]
-    try:
-        h = np.linalg.solve(a, b)[..., 0]
-    except np.linalg.LinAlgError:  # a degenerate quad: NaN for it, which then reads as no code
-        h = np.stack([_solve_or_nan(a[k], b[k]) for k in range(m)])
-    return np.concatenate([h, np.ones((m, 1))], axis=1).reshape(m, 3, 3)
-
-
-def _solve_or_nan(a: FloatArray, b: FloatArray) -> FloatArray:
-    try:
-        return np.asarray(np.linalg.solve(a, b)[:, 0], dtype=np.float64)
-    except np.linalg.LinAlgError:
-        return np.full(8, np.nan)
+    """The homographies (M×3×3) taking the unit square's TL, TR, BR, BL to each quad's corners
+    (the square-to-quad closed form; NaN for a degenerate quad, which then reads as no code)."""
+    x, y = quads[..., 0], quads[..., 1]
+    dx1, dx2, dx3 = x[:, 1] - x[:, 2], x[:, 3] - x[:, 2], x[:, 0] - x[:, 1] + x[:, 2] - x[:, 3]
+    dy1, dy2, dy3 = y[:, 1] - y[:, 2], y[:, 3] - y[:, 2], y[:, 0] - y[:, 1] + y[:, 2] - y[:, 3]
+    den = dx1 * dy2 - dx2 * dy1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = np.where(den == 0, np.nan, (dx3 * dy2 - dx2 * dy3) / den)
+        h = np.where(den == 0, np.nan, (dx1 * dy3 - dx3 * dy1) / den)
+    m = np.empty((len(quads), 3, 3))
+    m[:, 0, 0] = x[:, 1] - x[:, 0] + g * x[:, 1]
+    m[:, 0, 1] = x[:, 3] - x[:, 0] + h * x[:, 3]
+    m[:, 0, 2] = x[:, 0]
+    m[:, 1, 0] = y[:, 1] - y[:, 0] + g * y[:, 1]
+    m[:, 1, 1] = y[:, 3] - y[:, 0] + h * y[:, 3]
+    m[:, 1, 2] = y[:, 0]
+    m[:, 2, 0], m[:, 2, 1], m[:, 2, 2] = g, h, 1.0
+    return m
 
 
 def _code_matches(
@@ -141,11 +137,15 @@ def _code_matches(
     quads: FloatArray,
     codes: npt.NDArray[np.bool_],
     patches: Patches | None = None,
+    quick: bool = False,
 ) -> npt.NDArray[np.bool_]:
     """For each quad (M×4×2), whether its cells read as its code (M×C×C) with a clear contrast
-    (``grey``: one image, or one per quad; ``patches``: their regions already gathered)."""
+    (``grey``: one image, or one per quad; ``patches``: their regions already gathered;
+    ``quick``: each cell read at its centre only and the margin at one point per cell, a
+    first look that confirms nothing)."""
     m, cells = len(quads), codes.shape[1]
-    unit = _cell_points(cells)
+    spots = (0.0,) if quick else _SPOTS
+    unit = _cell_points(cells, spots, 1 if quick else 4)
     x, y = quads[..., 0], quads[..., 1]
     area = 0.5 * np.abs((x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y).sum(axis=1))
     usable = np.isfinite(quads).all(axis=(1, 2)) & (area > 16.0)  # at least 4×4 px
@@ -155,8 +155,9 @@ def _code_matches(
     xs, ys = ((p[..., k] / p[..., 2]).astype(np.float32) for k in (0, 1))
     sampled = sample_xy(grey, xs, ys) if patches is None else patches.sample(xs, ys)
     values = sampled.astype(np.float64)  # M×P
-    n = (3 * cells) ** 2
-    grid = values[:, :n].reshape(m, cells, 3, cells, 3).mean(axis=(2, 4))  # M×C×C
+    k = len(spots)
+    n = (k * cells) ** 2
+    grid = values[:, :n].reshape(m, cells, k, cells, k).mean(axis=(2, 4))  # M×C×C
     white = np.median(values[:, n:], axis=1)  # robust to a bright spot or a dark neighbour
     border = np.ones((cells, cells), dtype=bool)
     border[1:-1, 1:-1] = False
@@ -164,6 +165,18 @@ def _code_matches(
     bits = grid > ((white + black) / 2)[:, None, None]
     matches = (white - black >= MIN_CONTRAST) & (bits == codes).all(axis=(1, 2))
     return np.asarray(usable & matches)
+
+
+def held(
+    image: npt.NDArray[np.uint8], predicted: Sequence[MarkerObservation], dictionary: str
+) -> npt.NDArray[np.bool_]:
+    """For each predicted marker, whether its own code reads at the predicted corners as they
+    are (no fit: a quick look telling the markers that stayed from those that moved)."""
+    if not predicted:
+        return np.zeros(0, dtype=bool)
+    quads = np.stack([m.corners for m in predicted]).astype(np.float64)
+    codes = np.stack([marker_code(dictionary, m.marker_id) for m in predicted])
+    return _code_matches(image, quads, codes, quick=True)
 
 
 def turned(
@@ -176,7 +189,23 @@ def turned(
 ) -> list[MarkerObservation]:
     """The lost links' markers, when they turned together about one joint (a rotation of the
     plan, or a human's) by a whole number of steps of O: found by trying each turn on the
-    marker next to the joint, then fitting all of them where that turn puts them.
+    marker next to the joint, then fitting all of them where that turn puts them
+    (``turn_guess``, then ``track``)."""
+    guess = turn_guess(image, obj, before, hom, lost, dictionary)
+    return track(image, guess, dictionary) if guess else []
+
+
+def turn_guess(
+    image: npt.NDArray[np.uint8],
+    obj: ArticulatedObject,
+    before: Reading,
+    hom: Homography,
+    lost: set[int],
+    dictionary: str,
+) -> list[MarkerObservation]:
+    """Where the lost links' markers are when they turned together about one joint by a whole
+    number of steps of O (unfitted corners, a guess for ``track``): the one turn under which
+    the code of the marker next to the joint reads.
 
     ``lost``: link indices (1-based) not found again; they must be the links on one side of a
     joint (every link from some lk on, or every link up to some lk). Returns [] when they are
@@ -203,14 +232,19 @@ def turned(
     step = 360.0 / o.size
     turns = [s * k * step for k in range(1, o.size // 2 + 1) for s in (1, -1)][: o.size - 1]
 
-    def moved(marker_id: int, degrees: float) -> MarkerObservation:
-        r = np.radians(degrees)
-        rot = np.array([[np.cos(r), -np.sin(r)], [np.sin(r), np.cos(r)]])
-        table = (was.to_table(by_id[marker_id].corners) - pivot) @ rot.T + pivot
-        return MarkerObservation(marker_id, hom.to_image(table))
+    def moved(marker_ids: Sequence[int], degrees: Sequence[float]) -> FloatArray:
+        """The markers' corners in this image under each turn (T×K×4×2), mapped in one go."""
+        r = np.radians(np.asarray(degrees, dtype=np.float64))
+        c, s = np.cos(r), np.sin(r)
+        rot = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)  # T×2×2
+        corners = np.concatenate([by_id[i].corners for i in marker_ids])  # (K·4)×2
+        table = was.to_table(corners) - pivot
+        turned_table = np.einsum("tij,pj->tpi", rot, table) + pivot  # T×(K·4)×2
+        image_points = hom.to_image(turned_table.reshape(-1, 2))
+        return image_points.reshape(len(r), len(marker_ids), 4, 2)
 
     # read the code where each turn puts the marker next to the joint (cheap: no edge fit)
-    tries = np.stack([moved(link.marker_id, d).corners for d in turns])
+    tries = moved([link.marker_id], turns)[:, 0]
     code = marker_code(dictionary, link.marker_id)
     ok = _code_matches(image, tries, np.broadcast_to(code, (len(turns), *code.shape)))
     fits = [d for d, hit in zip(turns, ok, strict=True) if hit]
@@ -219,4 +253,4 @@ def turned(
     ids = [obj.links[k - 1].marker_id for k in sorted(lost)]
     if any(i not in by_id for i in ids):
         return []
-    return track(image, [moved(i, fits[0]) for i in ids], dictionary)
+    return [MarkerObservation(i, q) for i, q in zip(ids, moved(ids, fits)[0], strict=True)]
