@@ -73,14 +73,16 @@ def fit_corners(
     per_row_step = np.repeat(step, 4 * SAMPLES_ALONG)
     half = np.maximum(1, np.round(WINDOW_PX / per_row_step)).astype(int)
     peak = np.argmax(grad, axis=1)
-    idx = np.arange(grad.shape[1])[None, :]
-    weights = np.where(np.abs(idx - peak[:, None]) <= half[:, None], np.maximum(grad, 0), 0)
-    pos = (weights * idx).sum(axis=1) / np.maximum(weights.sum(axis=1), 1e-6)
+    idx = np.arange(grad.shape[1])
+    # the rising gradient within ``half`` samples of its peak, and its centroid
+    window = (idx >= (peak - half)[:, None]) & (idx <= (peak + half)[:, None])
+    weights = np.maximum(grad, 0) * window
+    pos = (weights @ idx.astype(np.float32)) / np.maximum(weights.sum(axis=1), 1e-6)
     off0 = np.repeat(offsets[:, 0], 4 * SAMPLES_ALONG)
     dist = (off0 + (pos + 0.5) * per_row_step).reshape(len(q), 4, SAMPLES_ALONG)
     strength = grad[np.arange(rows), peak].reshape(len(q), 4, SAMPLES_ALONG)
     edge = base + dist[..., None] * n[:, :, None, :]  # M×4×T×2
-    good = strength > 0.25 * np.maximum(np.median(strength, axis=2, keepdims=True), 1.0)
+    good = strength > 0.25 * np.maximum(median_last(strength)[..., None], 1.0)
     centre, direction = _fit_lines(edge, good)
     out = _intersect(centre[:, [3, 0, 1, 2]], direction[:, [3, 0, 1, 2]], centre, direction)
     ok = (
@@ -89,6 +91,15 @@ def fit_corners(
         & (np.abs(out - q).max(axis=(1, 2)) <= np.maximum(2.0, cell))
     )
     return out, ok
+
+
+def median_last(values: npt.NDArray[np.floating]) -> npt.NDArray[np.floating]:
+    """``np.median(values, axis=-1)`` by one sort (cheaper for the short rows read here)."""
+    k = values.shape[-1]
+    ordered = np.sort(values, axis=-1)
+    if k % 2:
+        return ordered[..., k // 2]
+    return (ordered[..., k // 2 - 1] + ordered[..., k // 2]) / 2
 
 
 def search_pad(quads: FloatArray, cells: int) -> FloatArray:

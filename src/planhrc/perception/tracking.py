@@ -21,7 +21,14 @@ import numpy.typing as npt
 
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.perception.convention import FloatArray, Homography
-from planhrc.perception.corners import Images, Patches, fit_corners, sample_xy, search_pad
+from planhrc.perception.corners import (
+    Images,
+    Patches,
+    fit_corners,
+    median_last,
+    sample_xy,
+    search_pad,
+)
 from planhrc.perception.detect import MarkerObservation, Reading
 
 #: Where each cell is read, in cells from its centre (a 3×3 pattern, averaged).
@@ -158,7 +165,7 @@ def _code_matches(
     k = len(spots)
     n = (k * cells) ** 2
     grid = values[:, :n].reshape(m, cells, k, cells, k).mean(axis=(2, 4))  # M×C×C
-    white = np.median(values[:, n:], axis=1)  # robust to a bright spot or a dark neighbour
+    white = median_last(values[:, n:])  # robust to a bright spot or a dark neighbour
     border = np.ones((cells, cells), dtype=bool)
     border[1:-1, 1:-1] = False
     black = grid[:, border].mean(axis=1)
