@@ -172,19 +172,22 @@ class Patches:
             self.atlas[k], self.row[k] = len(sheets) - 1, rows
             rows += heights[k]
         self.sheets: list[npt.NDArray[np.float32]] = []
+        colour = all(images[k].ndim == 3 for k in range(m))  # BGR pasted, made grey at once
         for members in sheets:
             width = max((int(self.w[k]) for k in members), default=1)
-            sheet = np.zeros((max(1, sum(heights[k] for k in members)), width), np.float32)
+            shape = (max(1, sum(heights[k] for k in members)), width)
+            sheet = np.zeros((*shape, 3) if colour else shape, np.uint8)
             for k in members:
                 if not some[k]:
                     continue
                 x0, y0 = int(lo[k, 0]), int(lo[k, 1])
                 region = images[k][y0 : int(hi[k, 1]), x0 : int(hi[k, 0])]
-                if region.ndim == 3:
+                if region.ndim == 3 and not colour:
                     region = np.asarray(cv2.cvtColor(region, cv2.COLOR_BGR2GRAY), np.uint8)
                 r = int(self.row[k])
                 sheet[r : r + region.shape[0], : region.shape[1]] = region
-            self.sheets.append(sheet)
+            grey = cv2.cvtColor(sheet, cv2.COLOR_BGR2GRAY) if colour else sheet
+            self.sheets.append(np.asarray(grey, dtype=np.float32))
 
     @classmethod
     def covering(
@@ -241,8 +244,11 @@ class Patches:
             raise ValueError(f"{len(xs)} groups of points for {len(self.x0)} regions")
         # within the region (its edge pixel replicated), then moved to the region's rows in
         # its sheet (float32: a coordinate is rounded by at most 1/2048 px there)
-        u = np.minimum(np.maximum(xs - self.x0[:, None], 0.0), (self.w - 1)[:, None])
-        v = np.minimum(np.maximum(ys - self.y0[:, None], 0.0), (self.h - 1)[:, None])
+        u = np.subtract(xs, self.x0[:, None], dtype=np.float32)
+        v = np.subtract(ys, self.y0[:, None], dtype=np.float32)
+        for c, size in ((u, self.w), (v, self.h)):
+            np.maximum(c, 0.0, out=c)
+            np.minimum(c, (size - 1)[:, None], out=c)
         v += self.row[:, None]
         out = np.zeros(xs.shape, dtype=np.float32)
         for a, sheet in enumerate(self.sheets):
