@@ -150,7 +150,7 @@ class SceneReader:
         homographies: Sequence[Homography | None],
         near: Reading,
     ) -> list[Reading]:
-        """Several frames (a burst) read around one earlier reading in one pass: the readings of
+        """Several frames (a burst) read around one earlier reading: the readings of
         the leading frames in which every needed marker was found again where ``near`` saw it,
         up to the first frame in which one was not (that frame and the ones after it are left
         to ``read``, which looks further). Each is the reading ``read(image, near=near)`` gives
@@ -165,9 +165,11 @@ class SceneReader:
             wanted = self._wanted(given is None)
             mine = [m for m in near.markers if m.marker_id in wanted]
             guesses.append(predict(mine, near.homography, given))
-        found = track_frames(images, guesses, self.convention.dictionary)
         out = []
-        for markers, given in zip(found, givens, strict=True):
+        for image, guess, given in zip(images, guesses, givens, strict=True):
+            # frame by frame: one frame's samples stay in the processor's cache, and a frame
+            # that lost a marker ends the pass before the next one is fitted
+            (markers,) = track_frames([image], [guess], self.convention.dictionary)
             if not self._complete(markers, given is None):
                 break
             hom = given or calibrate_homography(markers, self.convention)
