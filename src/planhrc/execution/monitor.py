@@ -18,8 +18,9 @@ from planhrc.knowledge.base import KnowledgeBase, first_compatible
 from planhrc.knowledge.state import State, compatible
 from planhrc.model.chain import ChainState
 from planhrc.model.configuration import Configuration, Goal
-from planhrc.model.geometry import Feasibility, Geometry
+from planhrc.model.contacts import contact_tests
 from planhrc.model.perception import Perceiver
+from planhrc.model.physical import Geometry
 from planhrc.model.rotation import (
     MotionModel,
     Rotation,
@@ -115,7 +116,8 @@ class Monitor:
         self.stuck: State | None = None
         self.planned_once = False
         g = settings.geometry
-        self.feasibility = Feasibility(goal.object, g) if g is not None else None
+        # one state and one motion tested per decision: the cheaper of the two implementations
+        self.feasibility = contact_tests(goal.object, g, 1) if g is not None else None
         self.base = g.base if g is not None else (0.0, 0.0)  # where j1 was last seen
         self.feasible_plans: list[bool | None] = []  # the physical verdict of every plan made
         knowledge.set_goal(goal, settings.formulation)
