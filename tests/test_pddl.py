@@ -105,3 +105,12 @@ def test_a_native_encoding_renders_its_texts_when_first_read(formulation: Formul
     assert enc.domain == generate_domain(DomainOptions.of(task))
     assert enc.problem == generate_problem(task)
     assert enc.domain is enc.domain and enc == Encoding.native(task)
+
+
+def test_an_encoding_built_the_old_way_is_refused_with_the_new_way_named() -> None:
+    """``Encoding(task, domain, problem, ...)`` (before the texts were one value) fails at once,
+    naming ``Encoding.of_texts``, instead of building an encoding whose ``domain`` breaks later."""
+    with pytest.raises(TypeError, match="of_texts"):
+        Encoding(None, "(define (domain d))", "(define (problem p))", None)  # type: ignore[arg-type]
+    enc = Encoding.of_texts(None, "(define (domain d))", "(define (problem p))", None, "pddl")
+    assert (enc.domain, enc.problem) == ("(define (domain d))", "(define (problem p))")

@@ -378,3 +378,30 @@ def test_plan_with_val_leaves_no_supervisor(tmp_path: Path) -> None:
     assert proc.returncode == 0, err
     assert '"valid": true' in out
     assert not supervisors(proc.pid)
+
+
+def test_a_spare_that_cannot_start_changes_no_outcome(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A spare only saves time: when one cannot be started (no process or descriptor left), neither
+    ``prestart`` nor the refill after a run raises, and the finished run's result stands."""
+    real = spare.start
+    calls: list[str] = []
+
+    def fails_after_the_run() -> spare.Supervisor:
+        calls.append("start")
+        if len(calls) == 2:  # the run's own start (1) works; the spare after it (2) cannot
+            raise OSError(24, "Too many open files")
+        return real()
+
+    monkeypatch.setattr(spare, "start", lambda: (_ for _ in ()).throw(OSError(11, "again")))
+    prestart()  # keeps spares from now on, but none can start: no error
+    assert supervisors() == []
+    monkeypatch.setattr(spare, "start", fails_after_the_run)
+    res = run_process([sys.executable, "-c", PPID], cwd=tmp_path, timeout_s=30)
+    assert (res.exit, res.returncode, res.stderr) == (Exit.EXITED, 3, "to stderr\n")
+    assert calls == ["start", "start"] and supervisors() == []
+    monkeypatch.setattr(spare, "start", real)
+    again = run_process([sys.executable, "-c", PPID], cwd=tmp_path, timeout_s=30)
+    assert again.returncode == 3  # and the next run, with a spare again after it
+    assert wait_for(lambda: len(supervisors()) == 1, 30)

@@ -55,6 +55,13 @@ class Encoding:
     unsupported: str = ""
     trivial: bool | None = None  # does the goal hold initially (None: ask the task)
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.texts, GivenTexts | NativeTexts):  # the pre-texts signature
+            raise TypeError(
+                "Encoding(task, texts, vocabulary, ...) takes GivenTexts or NativeTexts; for a "
+                "domain and a problem as text use Encoding.of_texts(task, domain, problem, ...)"
+            )
+
     @property
     def domain(self) -> str:
         """The domain's PDDL text."""

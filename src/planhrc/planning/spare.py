@@ -166,7 +166,10 @@ def _fill(want_keep: bool) -> None:
     with _lock:
         if not empty():
             return
-    spare = start()
+    try:
+        spare = start()
+    except OSError:  # no process or descriptor to spare now: a spare only saves time, so the run
+        return  # (or the one just finished) goes on, and a run without one starts its own
     with _lock:
         if empty():
             _slots[thread].spare = spare
