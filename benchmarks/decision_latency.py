@@ -32,7 +32,7 @@ from planhrc.ontology.kb import OntologyKnowledgeBase
 from planhrc.perception.analysis import SceneReader
 from planhrc.perception.camera import CameraPerceiver
 from planhrc.perception.detect import Reading
-from planhrc.perception.sources import Frame, FrameSource
+from planhrc.perception.sources import TimedFrames
 from planhrc.sim.episode import percentile
 from planhrc.sim.scenario import Scenario, load_scenario, parse_scenario
 
@@ -62,22 +62,6 @@ def _cpu_time() -> float:
 
 
 CLOCKS: dict[str, Callable[[], float]] = {"wall": time.perf_counter, "cpu": _cpu_time}
-
-
-class TimedFrames:
-    """A frame source that adds the time spent rendering each frame to a running total."""
-
-    def __init__(self, inner: FrameSource, clock: Callable[[], float] = time.perf_counter) -> None:
-        self.inner = inner
-        self.clock = clock
-        self.render_s = 0.0
-
-    def grab(self) -> Frame:
-        """The inner source's frame, timed."""
-        t0 = self.clock()
-        frame = self.inner.grab()
-        self.render_s += self.clock() - t0
-        return frame
 
 
 class TimedReader:

@@ -115,6 +115,38 @@ def test_the_loop_through_camera_images() -> None:
     assert K.RESUME in [d.kind for d in ep.trace.decisions]
 
 
+def test_a_camera_episode_leaves_the_simulators_rendering_out_of_its_decisions() -> None:
+    """The rendered camera images are the simulator's work: the monitor's clock (a decision's
+    time in the trace and summary) runs without what their grabs took, as with a real camera."""
+    pytest.importorskip("cv2", reason="camera perception needs OpenCV: pip install '.[camera]'")
+    from planhrc.perception.sources import TimedFrames
+
+    ep = build_episode(dataclasses.replace(load_scenario("paper-fig17"), perception_mode="camera"))
+    frames = ep.monitor.perceiver.frames  # type: ignore[attr-defined]
+    assert isinstance(frames, TimedFrames)
+    before = ep.monitor.timer()
+    frames.grab()
+    assert frames.render_s > 0
+    frames.render_s += 5.0  # as if grabs had taken 5 s more: the clock leaves them out too
+    assert ep.monitor.timer() < before - 4.0
+
+
+def test_timed_frames_total_what_the_grabs_took() -> None:
+    pytest.importorskip("cv2", reason="the frame sources need OpenCV")
+    from planhrc.perception.sources import Frame, TimedFrames
+
+    ticks = iter([1.0, 1.25, 2.0, 2.5])
+
+    class Source:
+        def grab(self) -> Frame:
+            return Frame(image=None)  # type: ignore[arg-type]
+
+    timed = TimedFrames(Source(), clock=lambda: next(ticks))
+    timed.grab()
+    timed.grab()
+    assert timed.render_s == 0.75
+
+
 def test_auto_perception_says_what_it_chose() -> None:
     sc = load_scenario("paper-fig14")
     ep = build_episode(dataclasses.replace(sc, perception_mode="simulated"))

@@ -109,7 +109,7 @@ def build_episode(
 ) -> Episode:
     """A scenario's episode with its perception mode honoured (camera when it asks or can);
     the knowledge base is the in-memory one unless given (see ``default_knowledge_base``)."""
-    return assemble(
+    episode = assemble(
         scenario,
         knowledge,
         perceiver,
@@ -119,3 +119,20 @@ def build_episode(
         start,
         perceiver_for=None if perceiver is not None else lambda w: make_perceiver(scenario, w),
     )
+    if perceiver is None and episode.perceiver_label == CAMERA_LABEL:
+        _leave_out_rendering(episode)
+    return episode
+
+
+def _leave_out_rendering(episode: Episode) -> None:
+    """The monitor's clock without the simulator's rendering of the camera images: a decision's
+    time (trace, summary) is the loop's own, as it would be with a real camera's frames."""
+    from planhrc.perception.camera import CameraPerceiver
+    from planhrc.perception.sources import TimedFrames
+
+    camera = episode.monitor.perceiver
+    assert isinstance(camera, CameraPerceiver)
+    frames = TimedFrames(camera.frames)
+    camera.frames = frames
+    clock = episode.monitor.timer
+    episode.monitor.timer = lambda: clock() - frames.render_s

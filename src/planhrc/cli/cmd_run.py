@@ -15,7 +15,12 @@ from rich.live import Live
 from rich.progress import Progress
 from rich.table import Table
 
-from planhrc.app.episode import build_episode, default_knowledge_base, ontology_knowledge_base
+from planhrc.app.episode import (
+    CAMERA_LABEL,
+    build_episode,
+    default_knowledge_base,
+    ontology_knowledge_base,
+)
 from planhrc.cli.cmd_dashboard import add_live_options, run_live
 from planhrc.cli.rundir import RunPlan, apply_overrides, fresh_run, open_trace, resumed_run
 from planhrc.errors import InvalidValueError, UnsupportedError
@@ -220,6 +225,7 @@ def _storyboard(episode: Episode, path: Path) -> Path:
 
 
 def _print_summary(s: EpisodeSummary, console: Console) -> None:
+    camera = s.perceiver == CAMERA_LABEL
     verdict = "[green]goal reached and held[/]" if s.reached else f"[red]{s.end_reason}[/]"
     table = Table("", "value", show_header=False)
     table.add_row("outcome", verdict)
@@ -235,7 +241,8 @@ def _print_summary(s: EpisodeSummary, console: Console) -> None:
     table.add_row(
         "time per decision",
         f"mean {s.decision_ms_mean:.2f} ms, median {s.decision_ms_median:.2f} ms, "
-        f"p95 {s.decision_ms_p95:.2f} ms, max {s.decision_ms_max:.2f} ms",
+        f"p95 {s.decision_ms_p95:.2f} ms, max {s.decision_ms_max:.2f} ms"
+        + ("; the simulator's rendering of the images not counted" if camera else ""),
     )
     table.add_row("knowledge", s.knowledge)
     table.add_row("perception", s.perceiver)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,6 +42,24 @@ class FrameSource(Protocol):
     def grab(self) -> Frame:
         """The next frame."""
         ...
+
+
+class TimedFrames:
+    """A frame source whose grabs are timed, in total (``render_s``): over the simulated camera,
+    the simulator's rendering, which the loop's clock leaves out (a real camera delivers frames)."""
+
+    def __init__(self, inner: FrameSource, clock: Callable[[], float] = time.perf_counter) -> None:
+        self.inner = inner
+        self.clock = clock
+        self.render_s = 0.0
+
+    def grab(self) -> Frame:
+        """The inner source's frame, timed."""
+        t0 = self.clock()
+        try:
+            return self.inner.grab()
+        finally:
+            self.render_s += self.clock() - t0
 
 
 SceneFn = Callable[[], ObjectPose | Scene]
