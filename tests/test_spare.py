@@ -15,7 +15,7 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -24,26 +24,9 @@ from planhrc.errors import ExternalToolError
 from planhrc.planning import spare
 from planhrc.planning.process import Exit, ProcessResult, prestart, run_process
 
+from .processes import alive, wait_for
+
 PPID = "import os, sys; print(os.getppid()); print('to stderr', file=sys.stderr); sys.exit(3)"
-
-
-def alive(pid: int) -> bool:
-    """True while the process exists and is not a zombie."""
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return False
-    return stat.rsplit(")", 1)[1].split()[0] != "Z"
-
-
-def wait_for(condition: Callable[[], bool], timeout: float) -> bool:
-    """Poll ``condition`` until it holds or ``timeout`` seconds pass."""
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if condition():
-            return True
-        time.sleep(0.01)
-    return condition()
 
 
 def supervisors(parent: int | None = None) -> list[int]:
