@@ -119,11 +119,11 @@ def test_a_camera_episode_leaves_the_simulators_rendering_out_of_its_decisions()
     """The rendered camera images are the simulator's work: the monitor's clock (a decision's
     time in the trace and summary) runs without what their grabs took, as with a real camera."""
     pytest.importorskip("cv2", reason="camera perception needs OpenCV: pip install '.[camera]'")
-    from planhrc.perception.sources import TimedFrames
+    from planhrc.perception.sources import SimulatedFrames
 
     ep = build_episode(dataclasses.replace(load_scenario("paper-fig17"), perception_mode="camera"))
     frames = ep.monitor.perceiver.frames  # type: ignore[attr-defined]
-    assert isinstance(frames, TimedFrames)
+    assert isinstance(frames, SimulatedFrames)
     before = ep.monitor.timer()
     frames.grab()
     assert frames.render_s > 0

@@ -128,11 +128,11 @@ def _leave_out_rendering(episode: Episode) -> None:
     """The monitor's clock without the simulator's rendering of the camera images: a decision's
     time (trace, summary) is the loop's own, as it would be with a real camera's frames."""
     from planhrc.perception.camera import CameraPerceiver
-    from planhrc.perception.sources import TimedFrames
+    from planhrc.perception.sources import SimulatedFrames
 
     camera = episode.monitor.perceiver
     assert isinstance(camera, CameraPerceiver)
-    frames = TimedFrames(camera.frames)
-    camera.frames = frames
-    clock = episode.monitor.timer
-    episode.monitor.timer = lambda: clock() - frames.render_s
+    frames = camera.frames
+    if isinstance(frames, SimulatedFrames):
+        clock = episode.monitor.timer
+        episode.monitor.timer = lambda: clock() - frames.render_s

@@ -45,8 +45,8 @@ class FrameSource(Protocol):
 
 
 class TimedFrames:
-    """A frame source whose grabs are timed, in total (``render_s``): over the simulated camera,
-    the simulator's rendering, which the loop's clock leaves out (a real camera delivers frames)."""
+    """A frame source whose grabs are timed by a clock of one's choice, in total (``render_s``);
+    the latency benchmark times the simulated camera's rendering so in wall or CPU time."""
 
     def __init__(self, inner: FrameSource, clock: Callable[[], float] = time.perf_counter) -> None:
         self.inner = inner
@@ -82,14 +82,21 @@ class SimulatedFrames:
         self.imaging = imaging
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.last: RenderedFrame | None = None
+        #: wall seconds spent rendering, in total: the simulator's work, which the loop's clock
+        #: leaves out (a real camera delivers its frames)
+        self.render_s = 0.0
 
     def grab(self) -> Frame:
         """Render the current scene; ``camera=None`` frames the object wherever it lies."""
-        s = self.scene()
-        scene = s if isinstance(s, Scene) else Scene(s)
-        camera = self.camera or Camera.framing(scene.pose, margin=max(0.1, _longest(scene)))
-        self.last = render(scene, camera, self.convention, self.imaging, self.rng)
-        return Frame(self.last.image, self.last.homography)
+        t0 = time.perf_counter()
+        try:
+            s = self.scene()
+            scene = s if isinstance(s, Scene) else Scene(s)
+            camera = self.camera or Camera.framing(scene.pose, margin=max(0.1, _longest(scene)))
+            self.last = render(scene, camera, self.convention, self.imaging, self.rng)
+            return Frame(self.last.image, self.last.homography)
+        finally:
+            self.render_s += time.perf_counter() - t0
 
 
 def _longest(scene: Scene) -> float:
