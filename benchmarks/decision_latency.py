@@ -32,7 +32,7 @@ from planhrc.ontology.kb import OntologyKnowledgeBase
 from planhrc.perception.analysis import SceneReader
 from planhrc.perception.camera import CameraPerceiver
 from planhrc.perception.detect import Reading
-from planhrc.perception.sources import TimedFrames
+from planhrc.perception.sources import Frame, FrameSource
 from planhrc.sim.episode import percentile
 from planhrc.sim.scenario import Scenario, load_scenario, parse_scenario
 
@@ -62,6 +62,24 @@ def _cpu_time() -> float:
 
 
 CLOCKS: dict[str, Callable[[], float]] = {"wall": time.perf_counter, "cpu": _cpu_time}
+
+
+class TimedFrames:
+    """A frame source whose grabs are timed by this benchmark's clock (wall or CPU), in total:
+    the simulated camera's rendering, taken out of the monitor's clock."""
+
+    def __init__(self, inner: FrameSource, clock: Callable[[], float] = time.perf_counter) -> None:
+        self.inner = inner
+        self.clock = clock
+        self.render_s = 0.0
+
+    def grab(self) -> Frame:
+        """The inner source's frame, timed."""
+        t0 = self.clock()
+        try:
+            return self.inner.grab()
+        finally:
+            self.render_s += self.clock() - t0
 
 
 class TimedReader:

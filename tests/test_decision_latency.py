@@ -69,3 +69,19 @@ def test_the_breakdown_splits_decisions_by_kind_and_leaves_val_as_it_was() -> No
             assert {"kb.encoding", "kb.store_plan", "planner", "val"} <= parts.keys()
     lines = spans.report(10.0)
     assert lines[0].lstrip().startswith("plan") and "without VAL" in lines[-1]
+
+
+def test_timed_frames_total_what_the_grabs_took() -> None:
+    bench = _module()
+    from planhrc.perception.sources import Frame
+
+    ticks = iter([1.0, 1.25, 2.0, 2.5])
+
+    class Source:
+        def grab(self) -> Frame:
+            return Frame(image=None)  # type: ignore[arg-type]
+
+    timed = bench.TimedFrames(Source(), clock=lambda: next(ticks))
+    timed.grab()
+    timed.grab()
+    assert timed.render_s == 0.75

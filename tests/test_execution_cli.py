@@ -131,22 +131,6 @@ def test_a_camera_episode_leaves_the_simulators_rendering_out_of_its_decisions()
     assert ep.monitor.timer() < before - 4.0
 
 
-def test_timed_frames_total_what_the_grabs_took() -> None:
-    pytest.importorskip("cv2", reason="the frame sources need OpenCV")
-    from planhrc.perception.sources import Frame, TimedFrames
-
-    ticks = iter([1.0, 1.25, 2.0, 2.5])
-
-    class Source:
-        def grab(self) -> Frame:
-            return Frame(image=None)  # type: ignore[arg-type]
-
-    timed = TimedFrames(Source(), clock=lambda: next(ticks))
-    timed.grab()
-    timed.grab()
-    assert timed.render_s == 0.75
-
-
 def test_auto_perception_says_what_it_chose() -> None:
     sc = load_scenario("paper-fig14")
     ep = build_episode(dataclasses.replace(sc, perception_mode="simulated"))

@@ -104,20 +104,23 @@ def _arc_hits(
     span = abs(delta)
     sign = 1.0 if delta >= 0 else -1.0
     m = len(edges_of)
+    edges = []  # per edge, what does not depend on the vertex (degenerate edges never meet)
+    for i in range(m):
+        sx, sy = edges_of[i]
+        ex, ey = edges_of[(i + 1) % m]
+        ax, ay = sx - px, sy - py
+        dx, dy = ex - sx, ey - sy
+        qa = dx * dx + dy * dy
+        if qa > _EPS:
+            edges.append((ax, ay, dx, dy, qa, 2.0 * (ax * dx + ay * dy), ax * ax + ay * ay))
     for x, y in verts:
         vx, vy = x - px, y - py
         r2 = vx * vx + vy * vy
         start = math.atan2(vy, vx)
-        for i in range(m):
-            sx, sy = edges_of[i]
-            ex, ey = edges_of[(i + 1) % m]
-            ax, ay = sx - px, sy - py
-            dx, dy = ex - sx, ey - sy
-            qa = dx * dx + dy * dy
-            qb = 2.0 * (ax * dx + ay * dy)
-            qc = ax * ax + ay * ay - r2
+        for ax, ay, dx, dy, qa, qb, a2 in edges:
+            qc = a2 - r2
             disc = qb * qb - 4.0 * qa * qc
-            if not (disc >= 0 and qa > _EPS):
+            if not disc >= 0:
                 continue
             root = math.sqrt(disc)
             for s in ((-qb - root) / (2 * qa), (-qb + root) / (2 * qa)):
@@ -248,10 +251,9 @@ class ScalarFeasibility:
         if not self._regions:
             return None
         rects = self.corners(angles, base, self.geometry.tolerance)
-        obstacles = [r for r, kind in self._regions if kind is ContactKind.OBSTACLE]
         table = self.geometry.table
         for k, rect in enumerate(rects):
-            for region in obstacles:
+            for region in self.geometry.obstacles:
                 if polygons_meet(rect, region.points):
                     return Contact(ContactKind.OBSTACLE, k + 1, region=region.name)
             if table is not None and not inside(rect, table.points):

@@ -44,24 +44,6 @@ class FrameSource(Protocol):
         ...
 
 
-class TimedFrames:
-    """A frame source whose grabs are timed by a clock of one's choice, in total (``render_s``);
-    the latency benchmark times the simulated camera's rendering so in wall or CPU time."""
-
-    def __init__(self, inner: FrameSource, clock: Callable[[], float] = time.perf_counter) -> None:
-        self.inner = inner
-        self.clock = clock
-        self.render_s = 0.0
-
-    def grab(self) -> Frame:
-        """The inner source's frame, timed."""
-        t0 = self.clock()
-        try:
-            return self.inner.grab()
-        finally:
-            self.render_s += self.clock() - t0
-
-
 SceneFn = Callable[[], ObjectPose | Scene]
 
 
