@@ -293,8 +293,7 @@ def test_the_loop_waits_when_a_followed_marker_is_covered() -> None:
 
 
 @pytest.mark.parametrize("links", [5, 12])
-def test_grey_made_whole_or_around_each_marker_gives_the_same_corners(links: int) -> None:
-    from planhrc.perception.corners import sample, sample_xy
+def test_a_bgr_frame_and_its_grey_copy_give_the_same_corners(links: int) -> None:
     from planhrc.perception.detect import to_grey
 
     obj = ArticulatedObject.chain(links, OrientationSet.uniform(12), length=0.06, width=0.03)
@@ -311,13 +310,35 @@ def test_grey_made_whole_or_around_each_marker_gives_the_same_corners(links: int
     bgr, grey = fit_corners(image, quads), fit_corners(to_grey(image), quads)
     assert np.array_equal(bgr[0], grey[0]) and np.array_equal(bgr[1], grey[1])
     assert bgr[1].all()
-    found = track(image, seen, "DICT_4X4_50")  # the regions around the markers, made grey
+    found = track(image, seen, "DICT_4X4_50")  # fitted on the BGR frame, code checked there
     assert [m.marker_id for m in found] == [m.marker_id for m in seen]
-    for m, k in zip(found, range(len(seen)), strict=True):  # regions stacked otherwise there
-        assert np.allclose(m.corners, grey[0][k], atol=1e-3)
-    points = quads.astype(np.float32)
-    xs, ys = np.ascontiguousarray(points[..., 0]), np.ascontiguousarray(points[..., 1])
-    assert np.array_equal(sample(image, points), sample_xy(image, xs, ys))
+    for m, k in zip(found, range(len(seen)), strict=True):
+        assert np.array_equal(m.corners, grey[0][k])
+
+
+def test_the_kernels_read_opencvs_grey_for_every_colour_and_interpolate_it() -> None:
+    from planhrc.perception.detect import to_grey
+    from planhrc.perception.kernels import sample
+
+    v = np.arange(256, dtype=np.uint8)  # every BGR colour once: 4096 × 4096 pixels
+    b, g, r = np.meshgrid(v, v, v, indexing="ij")
+    image = np.stack([b, g, r], -1).reshape(4096, 4096, 3)
+    grey = to_grey(image)
+    ys, xs = np.mgrid[0:4096, 0:4096]
+    assert np.array_equal(sample(image, xs, ys), grey.astype(np.float64))
+    # between pixels: bilinear on that grey image, edge pixels replicated outside it
+    rng = np.random.default_rng(0)
+    px, py = rng.uniform(-3, 4099, 5000), rng.uniform(-3, 4099, 5000)
+    cx, cy = np.clip(px, 0, 4095), np.clip(py, 0, 4095)
+    x0, y0 = np.floor(cx).astype(int), np.floor(cy).astype(int)
+    x1, y1 = np.minimum(x0 + 1, 4095), np.minimum(y0 + 1, 4095)
+    fx, fy = cx - x0, cy - y0
+    f = grey.astype(np.float64)
+    top = f[y0, x0] * (1 - fx) + f[y0, x1] * fx
+    bottom = f[y1, x0] * (1 - fx) + f[y1, x1] * fx
+    expected = top * (1 - fy) + bottom * fy
+    assert np.allclose(sample(image, px, py), expected, atol=1e-9)
+    assert np.allclose(sample(grey, px, py), expected, atol=1e-9)
 
 
 def test_a_burst_followed_in_one_pass_reads_as_each_frame_followed_alone() -> None:

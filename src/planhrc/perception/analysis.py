@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections import Counter
 from collections.abc import Sequence
 
 import numpy as np
@@ -12,6 +13,7 @@ import numpy.typing as npt
 from planhrc.errors import InvalidValueError
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.perception import LinkIssue, Perception, quantize, safe_tolerance
+from planhrc.perception import kernels
 from planhrc.perception.convention import (
     DEFAULT_CONVENTION,
     Homography,
@@ -24,7 +26,14 @@ from planhrc.perception.detect import (
     Reading,
     calibrate_homography,
 )
-from planhrc.perception.tracking import held, predict, track, track_frames, turn_guess, turned
+from planhrc.perception.tracking import (
+    held,
+    predict,
+    track,
+    track_frames,
+    turn_guess,
+    turned,
+)
 
 
 class SceneReader:
@@ -57,6 +66,7 @@ class SceneReader:
         self.max_spread_deg = max_spread_deg
         self.detector = detector or MarkerDetector(convention.dictionary)
         self._links = tuple(ids)
+        kernels.warm()  # compiled (or loaded from the disk cache) before any frame is read
 
     def read(
         self,
@@ -81,12 +91,13 @@ class SceneReader:
             guess = predict(
                 [m for m in near.markers if m.marker_id in wanted], near.homography, given
             )
-            stayed = held(image, guess, self.convention.dictionary)
+            dictionary = self.convention.dictionary
+            stayed = held(image, guess, dictionary)
             if not stayed.all():  # some moved: look where a turn put them before fitting
                 moved = self._turned_first(image, near, guess, stayed, given, time)
                 if moved is not None:
                     return moved
-            markers = track(image, guess, self.convention.dictionary)
+            markers = track(image, guess, dictionary)
             hom_now = given or calibrate_homography(markers, self.convention)
             if not self._complete(markers, calibrate) and hom_now is not None:
                 # the links on one side of a joint turned together: try the turns of O
@@ -150,7 +161,7 @@ class SceneReader:
         homographies: Sequence[Homography | None],
         near: Reading,
     ) -> list[Reading]:
-        """Several frames (a burst) read around one earlier reading: the readings of
+        """Several frames (a burst) read around one earlier reading in one pass: the readings of
         the leading frames in which every needed marker was found again where ``near`` saw it,
         up to the first frame in which one was not (that frame and the ones after it are left
         to ``read``, which looks further). Each is the reading ``read(image, near=near)`` gives
@@ -166,10 +177,10 @@ class SceneReader:
             mine = [m for m in near.markers if m.marker_id in wanted]
             guesses.append(predict(mine, near.homography, given))
         out = []
-        for image, guess, given in zip(images, guesses, givens, strict=True):
-            # frame by frame: one frame's samples stay in the processor's cache, and a frame
-            # that lost a marker ends the pass before the next one is fitted
-            (markers,) = track_frames([image], [guess], self.convention.dictionary)
+        # every frame in one pass (a frame after one that lost a marker is fitted for nothing,
+        # which is rare)
+        found = track_frames(images, guesses, self.convention.dictionary)
+        for markers, given in zip(found, givens, strict=True):
             if not self._complete(markers, given is None):
                 break
             hom = given or calibrate_homography(markers, self.convention)
@@ -184,8 +195,8 @@ class SceneReader:
 
     def _complete(self, markers: Sequence[MarkerObservation], calibrate: bool) -> bool:
         """True when every needed marker is among ``markers`` exactly once."""
-        seen = [m.marker_id for m in markers]
-        return all(seen.count(i) == 1 for i in self._wanted(calibrate))
+        seen = Counter(m.marker_id for m in markers)
+        return all(seen[i] == 1 for i in self._wanted(calibrate))
 
     def interpret(
         self, markers: list[MarkerObservation], hom: Homography | None, time: float

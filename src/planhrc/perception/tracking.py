@@ -20,15 +20,9 @@ import numpy as np
 import numpy.typing as npt
 
 from planhrc.model.articulated import ArticulatedObject
+from planhrc.perception import kernels
 from planhrc.perception.convention import FloatArray, Homography
-from planhrc.perception.corners import (
-    Images,
-    Patches,
-    fit_corners,
-    median_last,
-    sample_xy,
-    search_pad,
-)
+from planhrc.perception.corners import Images, by_image, fit_corners
 from planhrc.perception.detect import MarkerObservation, Reading
 
 #: Where each cell is read, in cells from its centre (a 3×3 pattern, averaged).
@@ -44,9 +38,13 @@ def predict(
 ) -> list[MarkerObservation]:
     """Where the markers of an earlier frame are in this one if nothing on the table moved: the
     same pixels, or through the table frame when the camera's homography changed."""
-    if was is None or now is None or was == now:
+    if was is None or now is None or was == now or not markers:
         return list(markers)
-    return [MarkerObservation(m.marker_id, now.to_image(was.to_table(m.corners))) for m in markers]
+    corners = now.to_image(was.to_table(np.concatenate([m.corners for m in markers])))
+    return [
+        MarkerObservation(m.marker_id, c)
+        for m, c in zip(markers, corners.reshape(-1, 4, 2), strict=True)
+    ]
 
 
 @lru_cache(maxsize=1024)
@@ -84,11 +82,9 @@ def track_frames(
     cells = int(marker_code(dictionary, every[0].marker_id).shape[0])
     quads = np.stack([m.corners for m in every]).astype(np.float64)
     per_marker = [image for image, guess in zip(images, predicted, strict=True) for _ in guess]
-    # each marker's region made grey once, read twice: to fit, then for the code
-    patches = Patches.around(per_marker, quads, search_pad(quads, cells))
-    fitted, ok = fit_corners(per_marker, quads, cells, patches)
+    fitted, ok = fit_corners(per_marker, quads, cells)
     codes = np.stack([marker_code(dictionary, m.marker_id) for m in every])
-    ok &= _code_matches(per_marker, fitted, codes, patches)
+    ok &= _code_matches(per_marker, fitted, codes)
     out: list[list[MarkerObservation]] = []
     k = 0
     for guess in predicted:
@@ -118,64 +114,33 @@ def _cell_points(cells: int, spots: tuple[float, ...] = _SPOTS, ring: int = 4) -
     return np.hstack([uv, np.ones((len(uv), 1))])
 
 
-def _unit_to_quads(quads: FloatArray) -> FloatArray:
-    """The homographies (M×3×3) taking the unit square's TL, TR, BR, BL to each quad's corners
-    (the square-to-quad closed form; NaN for a degenerate quad, which then reads as no code)."""
-    x, y = quads[..., 0], quads[..., 1]
-    dx1, dx2, dx3 = x[:, 1] - x[:, 2], x[:, 3] - x[:, 2], x[:, 0] - x[:, 1] + x[:, 2] - x[:, 3]
-    dy1, dy2, dy3 = y[:, 1] - y[:, 2], y[:, 3] - y[:, 2], y[:, 0] - y[:, 1] + y[:, 2] - y[:, 3]
-    den = dx1 * dy2 - dx2 * dy1
-    with np.errstate(divide="ignore", invalid="ignore"):
-        g = np.where(den == 0, np.nan, (dx3 * dy2 - dx2 * dy3) / den)
-        h = np.where(den == 0, np.nan, (dx1 * dy3 - dx3 * dy1) / den)
-    m = np.empty((len(quads), 3, 3))
-    m[:, 0, 0] = x[:, 1] - x[:, 0] + g * x[:, 1]
-    m[:, 0, 1] = x[:, 3] - x[:, 0] + h * x[:, 3]
-    m[:, 0, 2] = x[:, 0]
-    m[:, 1, 0] = y[:, 1] - y[:, 0] + g * y[:, 1]
-    m[:, 1, 1] = y[:, 3] - y[:, 0] + h * y[:, 3]
-    m[:, 1, 2] = y[:, 0]
-    m[:, 2, 0], m[:, 2, 1], m[:, 2, 2] = g, h, 1.0
-    return m
-
-
 def _code_matches(
     grey: Images,
     quads: FloatArray,
     codes: npt.NDArray[np.bool_],
-    patches: Patches | None = None,
     quick: bool = False,
 ) -> npt.NDArray[np.bool_]:
     """For each quad (M×4×2), whether its cells read as its code (M×C×C) with a clear contrast
-    (``grey``: one image, or one per quad; ``patches``: their regions already gathered;
-    ``quick``: each cell read at its centre only and the margin at one point per cell, a
-    first look that confirms nothing)."""
-    m, cells = len(quads), codes.shape[1]
+    (``grey``: one image, or one per quad; ``quick``: each cell read at its centre only and the
+    margin at one point per cell, a first look that confirms nothing). The cells are read at a
+    3×3 pattern each and averaged, the white margin just outside the border by its median
+    (robust to a bright spot or a dark neighbour), in one compiled pass per image
+    (``kernels.read_codes``)."""
+    quads = np.asarray(quads, dtype=np.float64).reshape(-1, 4, 2)
+    matches = np.zeros(len(quads), dtype=bool)
     spots = (0.0,) if quick else _SPOTS
-    unit = _cell_points(cells, spots, 1 if quick else 4)
-    x, y = quads[..., 0], quads[..., 1]
-    area = 0.5 * np.abs((x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y).sum(axis=1))
-    usable = np.isfinite(quads).all(axis=(1, 2)) & (area > 16.0)  # at least 4×4 px
-    square = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]])
-    quads = np.where(usable[:, None, None], quads, square)  # placeholders, reported as failed
-    p = unit[None] @ _unit_to_quads(quads).transpose(0, 2, 1)  # M×P×3
-    xs, ys = ((p[..., k] / p[..., 2]).astype(np.float32) for k in (0, 1))
-    sampled = sample_xy(grey, xs, ys) if patches is None else patches.sample(xs, ys)
-    values = sampled.astype(np.float64)  # M×P
-    k = len(spots)
-    n = (k * cells) ** 2
-    grid = values[:, :n].reshape(m, cells, k, cells, k).mean(axis=(2, 4))  # M×C×C
-    white = median_last(values[:, n:])  # robust to a bright spot or a dark neighbour
-    border = np.ones((cells, cells), dtype=bool)
-    border[1:-1, 1:-1] = False
-    black = grid[:, border].mean(axis=1)
-    bits = grid > ((white + black) / 2)[:, None, None]
-    matches = (white - black >= MIN_CONTRAST) & (bits == codes).all(axis=(1, 2))
-    return np.asarray(usable & matches)
+    unit = _cell_points(codes.shape[1], spots, 1 if quick else 4)[:, :2]
+    for image, rows in by_image(grey, len(quads)):
+        matches[rows] = kernels.codes(
+            image, quads[rows], codes[rows], unit, len(spots), MIN_CONTRAST
+        )
+    return matches
 
 
 def held(
-    image: npt.NDArray[np.uint8], predicted: Sequence[MarkerObservation], dictionary: str
+    image: npt.NDArray[np.uint8],
+    predicted: Sequence[MarkerObservation],
+    dictionary: str,
 ) -> npt.NDArray[np.bool_]:
     """For each predicted marker, whether its own code reads at the predicted corners as they
     are (no fit: a quick look telling the markers that stayed from those that moved)."""

@@ -1,0 +1,408 @@
+"""Compiled inner loops of marker reading (numba): the edge fit of ``corners.fit_corners``.
+
+Why compiled: a followed frame of a 20-link cable samples 40,000 edge-profile points, and the
+profile analysis (gradient, its peak, the centroid around it, the robust threshold, the line fits
+and their intersections) is some 60 numpy calls over short rows; as one loop per marker it costs a
+third of that (``benchmarks/decision_latency.py --breakdown``). The kernels read the frame itself:
+each sample is the bilinear interpolation ``cv2.remap`` does (edge pixels replicated), on exact
+coordinates (remap rounds them to 1/32 px), of the grey levels ``cv2.cvtColor(BGR2GRAY)`` gives,
+computed for the four pixels it needs (OpenCV's own fixed-point weights, checked against it by
+the tests over every colour) — no grey copy of the frame or of the markers' regions is made, and
+no profile array is ever materialised.
+
+The kernels are compiled once per machine and cached on disk beside this file (numba's
+``cache=True``; its user-wide cache directory when this one is read-only); ``warm()`` compiles or
+loads them before a loop starts, so that no decision pays for it.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
+
+import numba
+import numpy as np
+import numpy.typing as npt
+
+F = TypeVar("F", bound=Callable[..., Any])
+FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
+
+#: points per edge, profile samples on each edge's normal, half-width (px) of the centroid window
+SAMPLES_ALONG = 20
+SAMPLES_ACROSS = 25
+WINDOW_PX = 1.5
+
+
+def _compiled(fn: F) -> F:
+    """``numba.njit``, cached on disk, releasing the GIL (typed for mypy as the function itself)."""
+    return cast(F, numba.njit(cache=True, nogil=True)(fn))
+
+
+def _inlined(fn: F) -> F:
+    """A small compiled helper, inlined where it is called (a call per sample costs more than the
+    sample: the image and window arrays are passed by value)."""
+    return cast(F, numba.njit(cache=True, nogil=True, inline="always")(fn))
+
+
+@_compiled
+def _rint(x: float) -> float:
+    """``np.round`` of one value: half to even."""
+    f = math.floor(x)
+    d = x - f
+    if d > 0.5 or (d == 0.5 and f % 2.0 == 1.0):
+        return f + 1.0
+    return f
+
+
+#: ``cv2.cvtColor(COLOR_BGR2GRAY)``'s fixed-point weights of B, G, R (sum 2**15) and rounding
+GREY_B, GREY_G, GREY_R, GREY_SHIFT = 3735, 19235, 9798, 15
+
+
+@_inlined
+def _grey(image: Any, y: int, x: int) -> float:
+    """The grey level of one pixel of an H×W×C image (C = 3: BGR made grey as OpenCV does)."""
+    if image.shape[2] == 1:
+        return float(image[y, x, 0])
+    b, g, r = int(image[y, x, 0]), int(image[y, x, 1]), int(image[y, x, 2])
+    rounding = 1 << (GREY_SHIFT - 1)
+    return float((b * GREY_B + g * GREY_G + r * GREY_R + rounding) >> GREY_SHIFT)
+
+
+@_compiled
+def _bilinear(image: Any, x: float, y: float) -> float:
+    """The grey level at (x, y) of an H×W×C image, bilinear, edge pixels replicated (what
+    ``cv2.remap(..., INTER_LINEAR, borderMode=BORDER_REPLICATE)`` reads)."""
+    rows, cols = image.shape[0], image.shape[1]
+    x = min(max(x, 0.0), cols - 1.0)
+    y = min(max(y, 0.0), rows - 1.0)
+    ix, iy = math.floor(x), math.floor(y)
+    fx, fy = x - ix, y - iy
+    ix1, iy1 = min(ix + 1, cols - 1), min(iy + 1, rows - 1)
+    top = _grey(image, iy, ix) * (1.0 - fx) + _grey(image, iy, ix1) * fx
+    bottom = _grey(image, iy1, ix) * (1.0 - fx) + _grey(image, iy1, ix1) * fx
+    return top * (1.0 - fy) + bottom * fy
+
+
+@_compiled
+def _fill(image: Any, window: Any, lo_x: float, lo_y: float, hi_x: float, hi_y: float) -> Any:
+    """The grey levels of the image's pixels in [lo, hi] (clipped to the image) into the
+    ``window`` buffer (grown when too small): returns (buffer, x0, y0, width, height)."""
+    rows, cols = image.shape[0], image.shape[1]
+    x0 = min(max(math.floor(lo_x), 0), cols - 1)
+    y0 = min(max(math.floor(lo_y), 0), rows - 1)
+    x1 = min(max(math.floor(hi_x) + 2, x0 + 1), cols)
+    y1 = min(max(math.floor(hi_y) + 2, y0 + 1), rows)
+    w, h = x1 - x0, y1 - y0
+    if window.shape[0] < h or window.shape[1] < w:
+        window = np.empty((max(h, window.shape[0]), max(w, window.shape[1])), np.float32)
+    if image.shape[2] == 1:
+        for y in range(h):
+            for x in range(w):
+                window[y, x] = image[y0 + y, x0 + x, 0]
+    else:  # BGR, as cv2.cvtColor makes it grey
+        rounding = 1 << (GREY_SHIFT - 1)
+        for y in range(h):
+            for x in range(w):
+                b, g, r = (
+                    image[y0 + y, x0 + x, 0],
+                    image[y0 + y, x0 + x, 1],
+                    image[y0 + y, x0 + x, 2],
+                )
+                window[y, x] = (
+                    np.int32(b) * GREY_B + np.int32(g) * GREY_G + np.int32(r) * GREY_R + rounding
+                ) >> GREY_SHIFT
+    return window, x0, y0, w, h
+
+
+@_inlined
+def _read(image: Any, window: Any, x0: int, y0: int, w: int, h: int, x: float, y: float) -> float:
+    """``_bilinear`` at (x, y), from the ``window`` filled by ``_fill`` when the four pixels
+    are in it (else from the image: the same value)."""
+    rows, cols = image.shape[0], image.shape[1]
+    cx = min(max(x, 0.0), cols - 1.0)
+    cy = min(max(y, 0.0), rows - 1.0)
+    ix, iy = math.floor(cx), math.floor(cy)
+    lx, ly = ix - x0, iy - y0
+    if lx < 0 or ly < 0 or lx + 1 >= w or ly + 1 >= h:
+        return _bilinear(image, x, y)
+    fx, fy = cx - ix, cy - iy
+    top = window[ly, lx] * (1.0 - fx) + window[ly, lx + 1] * fx
+    bottom = window[ly + 1, lx] * (1.0 - fx) + window[ly + 1, lx + 1] * fx
+    return float(top * (1.0 - fy) + bottom * fy)
+
+
+@_compiled
+def _sample_points(image: Any, xs: Any, ys: Any) -> Any:
+    """``_bilinear`` at N points."""
+    out = np.empty(xs.shape[0])
+    for i in range(xs.shape[0]):
+        out[i] = _bilinear(image, xs[i], ys[i])
+    return out
+
+
+@_compiled
+def fit_edges(image: Any, quads: Any, cells: int) -> tuple[Any, Any]:
+    """``corners.fit_corners`` for M markers of one H×W×C image: the fitted TL, TR, BR, BL
+    corners (M×4×2) and whether each fit succeeded (M)."""
+    m = quads.shape[0]
+    out = np.empty((m, 4, 2))
+    ok = np.zeros(m, dtype=np.bool_)
+    n_across, n_along = SAMPLES_ACROSS, SAMPLES_ALONG
+    profile = np.empty(n_across)
+    grad = np.empty(n_across - 1)
+    ex = np.empty((4, n_along))
+    ey = np.empty((4, n_along))
+    strength = np.empty((4, n_along))
+    ordered = np.empty(n_along)
+    cx, cy, dx, dy = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
+    window = np.empty((64, 64), np.float32)
+    for k in range(m):
+        q = quads[k]
+        mx = (q[0, 0] + q[1, 0] + q[2, 0] + q[3, 0]) / 4.0
+        my = (q[0, 1] + q[1, 1] + q[2, 1] + q[3, 1]) / 4.0
+        perimeter = 0.0
+        for e in range(4):
+            j = (e + 1) % 4
+            perimeter += math.hypot(q[j, 0] - q[e, 0], q[j, 1] - q[e, 1])
+        cell = perimeter / 4.0 / cells
+        if not (math.isfinite(mx) and math.isfinite(my) and cell < 1e6):  # no region: failed
+            out[k] = q
+            continue
+        reach = max(1.0, 0.7 * cell)
+        step = 2.0 * reach / (n_across - 1)
+        half = int(max(1.0, _rint(WINDOW_PX / step)))
+        # the marker's pixels made grey once: every profile point is within reach of its quad
+        grow = reach + 1.0
+        window, wx, wy, ww, wh = _fill(
+            image,
+            window,
+            min(q[0, 0], q[1, 0], q[2, 0], q[3, 0]) - grow,
+            min(q[0, 1], q[1, 1], q[2, 1], q[3, 1]) - grow,
+            max(q[0, 0], q[1, 0], q[2, 0], q[3, 0]) + grow,
+            max(q[0, 1], q[1, 1], q[2, 1], q[3, 1]) + grow,
+        )
+        for e in range(4):
+            j = (e + 1) % 4
+            ax, ay = q[e, 0], q[e, 1]
+            vx, vy = q[j, 0] - ax, q[j, 1] - ay
+            side = max(math.hypot(vx, vy), 1e-9)
+            nx, ny = -vy / side, vx / side  # the edge's normal, pointing out of the marker
+            if nx * ((ax + q[j, 0]) / 2.0 - mx) + ny * ((ay + q[j, 1]) / 2.0 - my) < 0.0:
+                nx, ny = -nx, -ny
+            for t in range(n_along):
+                along = 0.12 + 0.76 * t / (n_along - 1)
+                bx, by = ax + along * vx, ay + along * vy
+                # the profile from -reach to +reach on the normal; its gradient's peak
+                u0, v0 = bx - reach * nx, by - reach * ny
+                du, dv = 2.0 * reach * nx / (n_across - 1), 2.0 * reach * ny / (n_across - 1)
+                u1, v1 = u0 + (n_across - 1) * du, v0 + (n_across - 1) * dv
+                inside = (
+                    min(u0, u1) >= wx
+                    and min(v0, v1) >= wy
+                    and max(u0, u1) < wx + ww - 1
+                    and max(v0, v1) < wy + wh - 1
+                )
+                if inside:  # the whole profile in the window: no clamping, no fallback
+                    for s in range(n_across):
+                        lu, lv = u0 + s * du - wx, v0 + s * dv - wy
+                        ix, iy = int(lu), int(lv)
+                        fx, fy = lu - ix, lv - iy
+                        top = window[iy, ix] * (1.0 - fx) + window[iy, ix + 1] * fx
+                        bottom = window[iy + 1, ix] * (1.0 - fx) + window[iy + 1, ix + 1] * fx
+                        profile[s] = top * (1.0 - fy) + bottom * fy
+                else:
+                    for s in range(n_across):
+                        profile[s] = _read(image, window, wx, wy, ww, wh, u0 + s * du, v0 + s * dv)
+                peak = 0
+                for s in range(n_across - 1):
+                    grad[s] = profile[s + 1] - profile[s]
+                    if grad[s] > grad[peak]:
+                        peak = s
+                # the centroid of the rising gradient within ``half`` samples of the peak
+                num = den = 0.0
+                for s in range(max(0, peak - half), min(n_across - 1, peak + half + 1)):
+                    if grad[s] > 0.0:
+                        num += grad[s] * s
+                        den += grad[s]
+                dist = -reach + (num / max(den, 1e-6) + 0.5) * step
+                ex[e, t], ey[e, t] = bx + dist * nx, by + dist * ny
+                strength[e, t] = grad[peak]
+        fitted = True
+        for e in range(4):
+            # a total-least-squares line through the edge's strong points
+            ordered[:] = strength[e]
+            ordered.sort()
+            median = (ordered[n_along // 2 - 1] + ordered[n_along // 2]) / 2.0
+            floor = 0.25 * max(median, 1.0)
+            count, sx, sy = 0, 0.0, 0.0
+            for t in range(n_along):
+                if strength[e, t] > floor:
+                    count += 1
+                    sx += ex[e, t]
+                    sy += ey[e, t]
+            if count < 4:
+                fitted = False
+            mean_x, mean_y = sx / max(count, 1), sy / max(count, 1)
+            sxx = syy = sxy = 0.0
+            for t in range(n_along):
+                if strength[e, t] > floor:
+                    rx, ry = ex[e, t] - mean_x, ey[e, t] - mean_y
+                    sxx += rx * rx
+                    syy += ry * ry
+                    sxy += rx * ry
+            theta = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
+            cx[e], cy[e], dx[e], dy[e] = mean_x, mean_y, math.cos(theta), math.sin(theta)
+        limit = max(2.0, cell)
+        for e in range(4):
+            p = (e + 3) % 4  # corner e is where edge e-1 meets edge e
+            det = dx[p] * -dy[e] + dx[e] * dy[p]
+            if abs(det) < 1e-9:
+                out[k, e, 0] = out[k, e, 1] = np.nan
+                fitted = False
+                continue
+            t_p = ((cx[e] - cx[p]) * -dy[e] + dx[e] * (cy[e] - cy[p])) / det
+            out[k, e, 0], out[k, e, 1] = cx[p] + t_p * dx[p], cy[p] + t_p * dy[p]
+            if not (abs(out[k, e, 0] - q[e, 0]) <= limit and abs(out[k, e, 1] - q[e, 1]) <= limit):
+                fitted = False
+        ok[k] = fitted
+    return out, ok
+
+
+@_compiled
+def read_codes(
+    image: Any, quads: Any, codes: Any, unit: Any, spots: int, min_contrast: float
+) -> Any:
+    """``tracking._code_matches`` for M quads of one H×W×C image: whether each
+    reads as its code (M×C×C, True = white) with a clear contrast. ``unit``: where the cells are
+    read in the unit square (``spots``×``spots`` per cell, row by row, then the ring of the white
+    margin; P×2); a quad is first mapped from the unit square by the square-to-quad closed form."""
+    m, cells = quads.shape[0], codes.shape[1]
+    grid_points = (spots * cells) ** 2
+    ring = unit.shape[0] - grid_points
+    matches = np.zeros(m, dtype=np.bool_)
+    grid = np.empty((cells, cells))
+    margin = np.empty(ring)
+    xs, ys = np.empty(unit.shape[0]), np.empty(unit.shape[0])
+    window = np.empty((64, 64), np.float32)
+    for k in range(m):
+        q = quads[k]
+        x, y = q[:, 0], q[:, 1]
+        area = 0.0
+        finite = True
+        for i in range(4):
+            j = (i + 1) % 4
+            area += x[i] * y[j] - x[j] * y[i]
+            finite = finite and math.isfinite(x[i]) and math.isfinite(y[i])
+        if not finite or 0.5 * abs(area) <= 16.0:  # at least 4×4 px
+            continue
+        dx1, dx2, dx3 = x[1] - x[2], x[3] - x[2], x[0] - x[1] + x[2] - x[3]
+        dy1, dy2, dy3 = y[1] - y[2], y[3] - y[2], y[0] - y[1] + y[2] - y[3]
+        den = dx1 * dy2 - dx2 * dy1
+        if den == 0.0:
+            continue
+        g = (dx3 * dy2 - dx2 * dy3) / den
+        hh = (dx1 * dy3 - dx3 * dy1) / den
+        a11, a12, a13 = x[1] - x[0] + g * x[1], x[3] - x[0] + hh * x[3], x[0]
+        a21, a22, a23 = y[1] - y[0] + g * y[1], y[3] - y[0] + hh * y[3], y[0]
+        grid[:, :] = 0.0
+        for p in range(unit.shape[0]):
+            uu, vv = unit[p, 0], unit[p, 1]
+            z = g * uu + hh * vv + 1.0
+            xs[p] = (a11 * uu + a12 * vv + a13) / z
+            ys[p] = (a21 * uu + a22 * vv + a23) / z
+        window, wx, wy, ww, wh = _fill(image, window, xs.min(), ys.min(), xs.max(), ys.max())
+        p = 0
+        for r in range(spots * cells):  # the cells' spots, row by row (no division per point)
+            i = r // spots
+            for j in range(cells):
+                for _ in range(spots):
+                    grid[i, j] += _read(image, window, wx, wy, ww, wh, xs[p], ys[p])
+                    p += 1
+        for t in range(ring):
+            margin[t] = _read(image, window, wx, wy, ww, wh, xs[p + t], ys[p + t])
+        margin.sort()
+        half = ring // 2
+        white = margin[half] if ring % 2 else (margin[half - 1] + margin[half]) / 2.0
+        black = 0.0
+        for i in range(cells):
+            for j in range(cells):
+                grid[i, j] /= spots * spots
+                if i == 0 or j == 0 or i == cells - 1 or j == cells - 1:
+                    black += grid[i, j]
+        black /= 4 * (cells - 1)
+        if white - black < min_contrast:
+            continue
+        threshold = (white + black) / 2.0
+        same = True
+        for i in range(cells):
+            for j in range(cells):
+                same = same and (grid[i, j] > threshold) == codes[k, i, j]
+        matches[k] = same
+    return matches
+
+
+Image = npt.NDArray[np.uint8]
+
+
+def _channels(image: Image) -> Image:
+    """An H×W grey or H×W×3 BGR image as the H×W×C array the kernels are compiled for."""
+    a = np.ascontiguousarray(image, dtype=np.uint8)
+    if a.ndim == 2:
+        return a[:, :, None]
+    if a.ndim != 3 or a.shape[2] not in (1, 3):
+        raise ValueError(f"an image must be H×W grey or H×W×3 BGR, got shape {a.shape}")
+    return a
+
+
+def fit(image: Image, quads: npt.ArrayLike, cells: int) -> tuple[FloatArray, BoolArray]:
+    """``fit_edges`` on one grey or BGR image: fitted corners (M×4×2) and success (M)."""
+    q = np.ascontiguousarray(quads, dtype=np.float64).reshape(-1, 4, 2)
+    out, ok = fit_edges(_channels(image), q, int(cells))
+    return np.asarray(out, dtype=np.float64), np.asarray(ok, dtype=np.bool_)
+
+
+def codes(
+    image: Image,
+    quads: npt.ArrayLike,
+    printed: npt.NDArray[np.bool_],
+    unit: npt.ArrayLike,
+    spots: int,
+    min_contrast: float,
+) -> BoolArray:
+    """``read_codes`` on one grey or BGR image: whether each quad reads as its printed code."""
+    matches = read_codes(
+        _channels(image),
+        np.ascontiguousarray(quads, dtype=np.float64).reshape(-1, 4, 2),
+        np.ascontiguousarray(printed, dtype=np.bool_),
+        np.ascontiguousarray(unit, dtype=np.float64),
+        int(spots),
+        float(min_contrast),
+    )
+    return np.asarray(matches, dtype=np.bool_)
+
+
+def sample(image: Image, xs: npt.ArrayLike, ys: npt.ArrayLike) -> FloatArray:
+    """The grey levels the kernels read at points (x, y) of a grey or BGR image: bilinear, edge
+    pixels replicated, BGR made grey per pixel as ``cv2.cvtColor`` does."""
+    x = np.ascontiguousarray(xs, dtype=np.float64)
+    y = np.ascontiguousarray(ys, dtype=np.float64)
+    if x.shape != y.shape:
+        raise ValueError(f"{x.shape} x coordinates but {y.shape} y coordinates")
+    values = _sample_points(_channels(image), x.ravel(), y.ravel())
+    return np.asarray(values, dtype=np.float64).reshape(x.shape)
+
+
+@functools.cache
+def warm() -> None:
+    """Compile the kernels, or load them from the disk cache, now rather than in a decision
+    (once per process)."""
+    image = np.zeros((40, 40, 3), np.uint8)
+    image[10:30, 10:30] = 255
+    square = np.array([[[12.0, 12.0], [28.0, 12.0], [28.0, 28.0], [12.0, 28.0]]])
+    fit(image, square, 6)
+    unit = np.full((40, 2), 0.5)  # 6×6 cells read once each, then a ring of 4 points
+    codes(image, square, np.zeros((1, 6, 6), bool), unit, 1, 25.0)
+    sample(image, [1.5], [2.5])
