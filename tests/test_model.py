@@ -221,3 +221,24 @@ def test_replay_lists_every_state() -> None:
 def test_link_validation() -> None:
     with pytest.raises(InvalidValueError):
         Link(length=0)
+
+
+@given(
+    st.sampled_from([3, 4, 6, 8, 12, 24, 36, 360]),
+    st.floats(min_value=-1e4, max_value=1e4, allow_nan=False),
+)
+def test_nearest_on_a_ring_looks_at_two_values_and_finds_what_a_search_of_all_finds(
+    m: int, value: float
+) -> None:
+    from planhrc.model.orientations import wrap180
+
+    o = OrientationSet.uniform(m)
+    distances = [abs(wrap180(value - float(a))) for a in o.angles]
+    best = min(range(m), key=lambda i: (distances[i], i))  # the lowest index on a tie
+    assert o.nearest(value) == (best, distances[best])
+    for grid in (0, 1, m - 1):  # on a value of O exactly, and halfway between two
+        on = float(o.angles[grid])
+        assert o.nearest(on) == (grid, 0.0)
+        half = on + 180.0 / m
+        ds = [abs(wrap180(half - float(a))) for a in o.angles]
+        assert o.nearest(half) == (min(range(m), key=lambda i: (ds[i], i)), min(ds))

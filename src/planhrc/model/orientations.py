@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -155,13 +156,25 @@ class OrientationSet:
         return min(MATCH_TOLERANCE, min(gaps) / 4)
 
     def nearest(self, value: float) -> tuple[int, float]:
-        """The index of the value of O nearest to a (continuous) angle and the distance in degrees."""
+        """The index of the value of O nearest to a (continuous) angle and the distance in degrees
+        (the lowest such index on a tie)."""
+        degrees = self._degrees
+        candidates: Iterable[int] = range(len(degrees))
+        if self._ring and math.isfinite(value):  # i·360/m: one of the two values around it
+            m = len(degrees)
+            k = math.floor((value % 360.0) * m / 360.0)
+            candidates = sorted({k % m, (k + 1) % m})
         best, best_d = 0, 360.0
-        for i, a in enumerate(self._degrees):
-            d = abs(wrap180(value - a))
+        for i in candidates:
+            d = abs(wrap180(value - degrees[i]))
             if d < best_d:
                 best, best_d = i, d
         return best, best_d
+
+    @cached_property
+    def _ring(self) -> bool:
+        """True when the values are i·360/|O| (``nearest`` looks at two of them, not all)."""
+        return _is_group(self.angles)
 
     @cached_property
     def _degrees(self) -> tuple[float, ...]:

@@ -218,7 +218,11 @@ class SceneReader:
             for link in obj.links
             if len(by_id.get(link.marker_id, [])) == 1
         ]  # every marker seen once, measured in one batch
-        axes = marker_axes(hom.to_table(np.concatenate(once)).reshape(-1, 4, 2)) if once else None
+        axes = (
+            [v.tolist() for v in marker_axes(hom.to_table(np.concatenate(once)).reshape(-1, 4, 2))]
+            if once
+            else None
+        )
         row = 0
         for k, link in enumerate(obj.links, start=1):
             seen = by_id.get(link.marker_id, [])
@@ -230,7 +234,7 @@ class SceneReader:
                 measured.append(None)
                 continue
             assert axes is not None  # this link's marker is one of ``once``
-            angle, spread, side = (float(v[row]) for v in axes)
+            angle, spread, side = axes[0][row], axes[1][row], axes[2][row]
             row += 1
             measured.append(angle)
             if spread > self.max_spread_deg:

@@ -156,7 +156,14 @@ class Homography:
 
     def to_image(self, points: npt.ArrayLike) -> FloatArray:
         """Table points (N×2) to pixels (N×2)."""
-        return _apply(self.array(), points)
+        return _apply(self._forward, points)
+
+    @cached_property
+    def _forward(self) -> FloatArray:
+        """The matrix as an array, made once."""
+        forward = self.array()
+        forward.setflags(write=False)
+        return forward
 
     def to_table(self, points: npt.ArrayLike) -> FloatArray:
         """Pixels (N×2) to table points (N×2)."""
@@ -175,8 +182,9 @@ class Homography:
 
 
 def _apply(m: FloatArray, points: npt.ArrayLike) -> FloatArray:
+    """The homography m applied to points (N×2), without building homogeneous coordinates."""
     p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    q = np.hstack([p, np.ones((len(p), 1))]) @ m.T
+    q = p @ m[:, :2].T + m[:, 2]
     return q[:, :2] / q[:, 2:3]
 
 

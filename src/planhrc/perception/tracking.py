@@ -58,6 +58,14 @@ def marker_code(dictionary: str, marker_id: int) -> npt.NDArray[np.bool_]:
     return code
 
 
+@lru_cache(maxsize=64)
+def marker_codes(dictionary: str, marker_ids: tuple[int, ...]) -> npt.NDArray[np.bool_]:
+    """``marker_code`` of several markers, stacked (N×C×C; the same lists come every frame)."""
+    codes = np.stack([marker_code(dictionary, i) for i in marker_ids])
+    codes.setflags(write=False)
+    return codes
+
+
 def track(
     image: npt.NDArray[np.uint8],
     predicted: Sequence[MarkerObservation],
@@ -83,7 +91,7 @@ def track_frames(
     quads = np.stack([m.corners for m in every]).astype(np.float64)
     per_marker = [image for image, guess in zip(images, predicted, strict=True) for _ in guess]
     fitted, ok = fit_corners(per_marker, quads, cells)
-    codes = np.stack([marker_code(dictionary, m.marker_id) for m in every])
+    codes = marker_codes(dictionary, tuple(m.marker_id for m in every))
     ok &= _code_matches(per_marker, fitted, codes)
     out: list[list[MarkerObservation]] = []
     k = 0
@@ -147,7 +155,7 @@ def held(
     if not predicted:
         return np.zeros(0, dtype=bool)
     quads = np.stack([m.corners for m in predicted]).astype(np.float64)
-    codes = np.stack([marker_code(dictionary, m.marker_id) for m in predicted])
+    codes = marker_codes(dictionary, tuple(m.marker_id for m in predicted))
     return _code_matches(image, quads, codes, quick=True)
 
 
