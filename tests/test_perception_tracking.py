@@ -383,3 +383,23 @@ def test_following_a_burst_stops_at_the_first_frame_where_a_marker_moved() -> No
     result = perceiver.perceive(1.0)
     assert result.certain and result.configuration is not None
     assert result.configuration.to(Frame.RELATIVE) == turned
+
+
+def test_reading_frames_never_compiles_a_kernel_that_warm_did_not() -> None:
+    # a new argument type would compile a kernel again (seconds) inside a decision
+    from planhrc.perception import kernels
+
+    kernels.warm()
+    compiled = {k: list(k.signatures) for k in (kernels.fit_edges, kernels.read_codes)}
+    obj = ArticulatedObject.chain(6, OrientationSet.uniform(12), length=0.06, width=0.03)
+    rng = np.random.default_rng(3)
+    pose = random_pose(obj, rng)
+    camera = Camera.framing(pose, margin=0.1)
+    reader = SceneReader(obj)
+    frames = [render(Scene(pose), camera, imaging=CAMERA_LIKE, rng=rng).image for _ in range(3)]
+    whole = reader.read(frames[0], 0, camera.homography)  # ArUco, then the fit on grey
+    near = reader.read(frames[1], 0, camera.homography, near=whole)  # followed, on BGR
+    reader.follow([frames[2], frames[2][::-1, ::-1]], 0, [camera.homography] * 2, near)
+    assert whole.perception.certain and near.tracked
+    assert {k: list(k.signatures) for k in compiled} == compiled
+    assert all(len(s) == 1 for s in compiled.values())

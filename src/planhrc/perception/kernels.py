@@ -1,18 +1,18 @@
-"""Compiled inner loops of marker reading (numba): the edge fit of ``corners.fit_corners``.
+"""Compiled inner loops of marker reading (numba): the edge fit and the code check.
 
-Why compiled: a followed frame of a 20-link cable samples 40,000 edge-profile points, and the
-profile analysis (gradient, its peak, the centroid around it, the robust threshold, the line fits
-and their intersections) is some 60 numpy calls over short rows; as one loop per marker it costs a
-third of that (``benchmarks/decision_latency.py --breakdown``). The kernels read the frame itself:
-each sample is the bilinear interpolation ``cv2.remap`` does (edge pixels replicated), on exact
-coordinates (remap rounds them to 1/32 px), of the grey levels ``cv2.cvtColor(BGR2GRAY)`` gives,
-computed for the four pixels it needs (OpenCV's own fixed-point weights, checked against it by
-the tests over every colour) — no grey copy of the frame or of the markers' regions is made, and
-no profile array is ever materialised.
+Why compiled: a followed frame of a 20-link cable samples 40,000 edge-profile points and 8,400
+cell points; in numpy the profile analysis (gradient, its peak, the centroid around it, the
+robust threshold, the line fits and their intersections) and the code check were some 80 calls
+over short rows, most of their cost per call. Here each is one loop per marker: a window of the
+marker's pixels is made grey once (``cv2.cvtColor(BGR2GRAY)``'s own fixed-point weights, checked
+against it by the tests over every colour), and every sample is the bilinear interpolation
+``cv2.remap`` reads (edge pixels replicated) on exact coordinates (remap rounds them to 1/32 px);
+no grey copy of the frame and no profile array is made.
 
 The kernels are compiled once per machine and cached on disk beside this file (numba's
-``cache=True``; its user-wide cache directory when this one is read-only); ``warm()`` compiles or
-loads them before a loop starts, so that no decision pays for it.
+``cache=True``; its user-wide cache directory when this one is read-only). The wrappers (``fit``,
+``codes``, ``sample``) pass them one set of argument types only, and ``warm()`` compiles or loads
+those before a loop starts, so that no decision pays for a compilation.
 """
 
 from __future__ import annotations
@@ -98,22 +98,9 @@ def _fill(image: Any, window: Any, lo_x: float, lo_y: float, hi_x: float, hi_y: 
     w, h = x1 - x0, y1 - y0
     if window.shape[0] < h or window.shape[1] < w:
         window = np.empty((max(h, window.shape[0]), max(w, window.shape[1])), np.float32)
-    if image.shape[2] == 1:
-        for y in range(h):
-            for x in range(w):
-                window[y, x] = image[y0 + y, x0 + x, 0]
-    else:  # BGR, as cv2.cvtColor makes it grey
-        rounding = 1 << (GREY_SHIFT - 1)
-        for y in range(h):
-            for x in range(w):
-                b, g, r = (
-                    image[y0 + y, x0 + x, 0],
-                    image[y0 + y, x0 + x, 1],
-                    image[y0 + y, x0 + x, 2],
-                )
-                window[y, x] = (
-                    np.int32(b) * GREY_B + np.int32(g) * GREY_G + np.int32(r) * GREY_R + rounding
-                ) >> GREY_SHIFT
+    for y in range(h):
+        for x in range(w):
+            window[y, x] = _grey(image, y0 + y, x0 + x)
     return window, x0, y0, w, h
 
 
@@ -399,10 +386,11 @@ def sample(image: Image, xs: npt.ArrayLike, ys: npt.ArrayLike) -> FloatArray:
 def warm() -> None:
     """Compile the kernels, or load them from the disk cache, now rather than in a decision
     (once per process)."""
-    image = np.zeros((40, 40, 3), np.uint8)
-    image[10:30, 10:30] = 255
+    bgr = np.zeros((40, 40, 3), np.uint8)
+    bgr[10:30, 10:30] = 255
     square = np.array([[[12.0, 12.0], [28.0, 12.0], [28.0, 28.0], [12.0, 28.0]]])
-    fit(image, square, 6)
     unit = np.full((40, 2), 0.5)  # 6×6 cells read once each, then a ring of 4 points
-    codes(image, square, np.zeros((1, 6, 6), bool), unit, 1, 25.0)
-    sample(image, [1.5], [2.5])
+    for image in (bgr, bgr[..., 0]):  # a BGR frame, and a grey one (the whole-frame path)
+        fit(image, square, 6)
+        codes(image, square, np.zeros((1, 6, 6), bool), unit, 1, 25.0)
+        sample(image, [1.5], [2.5])
