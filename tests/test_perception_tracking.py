@@ -403,3 +403,20 @@ def test_reading_frames_never_compiles_a_kernel_that_warm_did_not() -> None:
     assert whole.perception.certain and near.tracked
     assert {k: list(k.signatures) for k in compiled} == compiled
     assert all(len(s) == 1 for s in compiled.values())
+
+
+def test_warm_says_on_stderr_when_it_compiles_and_nothing_when_it_loads(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import time
+
+    from planhrc.perception import kernels
+
+    monkeypatch.setattr(kernels, "COMPILING_NOTICE_S", 0.05)
+    monkeypatch.setattr(kernels, "_exercise", lambda: time.sleep(0.5))  # a slow compilation
+    kernels.warm.__wrapped__()
+    assert "compiling the camera kernels" in capsys.readouterr().err
+    monkeypatch.setattr(kernels, "_exercise", lambda: None)  # loaded from the cache
+    kernels.warm.__wrapped__()
+    time.sleep(0.1)
+    assert capsys.readouterr().err == ""

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import functools
 import math
+import sys
+import threading
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
@@ -382,10 +384,32 @@ def sample(image: Image, xs: npt.ArrayLike, ys: npt.ArrayLike) -> FloatArray:
     return np.asarray(values, dtype=np.float64).reshape(x.shape)
 
 
+#: After this long, ``warm`` says on stderr that it is compiling (a cache hit takes ≈0.3 s).
+COMPILING_NOTICE_S = 1.5
+
+
 @functools.cache
 def warm() -> None:
     """Compile the kernels, or load them from the disk cache, now rather than in a decision
-    (once per process)."""
+    (once per process; the first time on a machine it compiles for 10–15 s, and says so)."""
+    notice = threading.Timer(
+        COMPILING_NOTICE_S,
+        lambda: print(
+            "planhrc: compiling the camera kernels (numba; once per machine, 10-15 s)",
+            file=sys.stderr,
+            flush=True,
+        ),
+    )
+    notice.daemon = True
+    notice.start()
+    try:
+        _exercise()
+    finally:
+        notice.cancel()
+
+
+def _exercise() -> None:
+    """Every kernel called once with the one set of argument types the wrappers give it."""
     bgr = np.zeros((40, 40, 3), np.uint8)
     bgr[10:30, 10:30] = 255
     square = np.array([[[12.0, 12.0], [28.0, 12.0], [28.0, 28.0], [12.0, 28.0]]])
