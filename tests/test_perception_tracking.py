@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 import pytest
 
 cv2 = pytest.importorskip("cv2", reason="perception needs the camera extra (opencv)")
@@ -420,3 +421,32 @@ def test_warm_says_on_stderr_when_it_compiles_and_nothing_when_it_loads(
     kernels.warm.__wrapped__()
     time.sleep(0.1)
     assert capsys.readouterr().err == ""
+
+
+def test_the_kernels_read_no_pixel_for_points_without_one() -> None:
+    from planhrc.perception import kernels
+
+    image = np.full((30, 40, 3), 200, np.uint8)
+    nan, inf = float("nan"), float("inf")
+    values = kernels.sample(image, [nan, 1.0, inf, -inf, 1e300], [1.0, nan, 2.0, -inf, -1e300])
+    assert values.tolist() == [0.0, 0.0, 200.0, 200.0, 200.0]  # NaN: 0; far away: the edge
+    quads = np.array(
+        [
+            [[nan, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]],
+            [[0.0, 0.0], [inf, 0.0], [10.0, 10.0], [0.0, 10.0]],
+            [[0.0, 0.0], [1e300, 0.0], [1e300, 1e300], [0.0, 1e300]],
+            [[0.0, 0.0], [30.0, 0.0], [0.0, 0.0], [0.0, 30.0]],  # a triangle: degenerate
+            [[-500.0, -500.0], [-470.0, -500.0], [-470.0, -470.0], [-500.0, -470.0]],
+        ]
+    )
+    fitted, ok = kernels.fit(image, quads, 6)
+    assert not ok.any() and fitted.shape == (5, 4, 2)
+    printed = np.zeros((5, 6, 6), bool)
+    unit = _cell_points_for_test()
+    assert not kernels.codes(image, quads, printed, unit, 3, 25.0).any()
+
+
+def _cell_points_for_test() -> npt.NDArray[np.float64]:
+    from planhrc.perception.tracking import _SPOTS, _cell_points
+
+    return np.ascontiguousarray(_cell_points(6, _SPOTS, 4)[:, :2])

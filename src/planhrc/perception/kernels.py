@@ -76,7 +76,10 @@ def _grey(image: Any, y: int, x: int) -> float:
 @_compiled
 def _bilinear(image: Any, x: float, y: float) -> float:
     """The grey level at (x, y) of an H×W×C image, bilinear, edge pixels replicated (what
-    ``cv2.remap(..., INTER_LINEAR, borderMode=BORDER_REPLICATE)`` reads)."""
+    ``cv2.remap(..., INTER_LINEAR, borderMode=BORDER_REPLICATE)`` reads); a NaN point reads 0
+    (it has no pixel: converting NaN to an index is undefined)."""
+    if x != x or y != y:
+        return 0.0
     rows, cols = image.shape[0], image.shape[1]
     x = min(max(x, 0.0), cols - 1.0)
     y = min(max(y, 0.0), rows - 1.0)
@@ -109,7 +112,9 @@ def _fill(image: Any, window: Any, lo_x: float, lo_y: float, hi_x: float, hi_y: 
 @_inlined
 def _read(image: Any, window: Any, x0: int, y0: int, w: int, h: int, x: float, y: float) -> float:
     """``_bilinear`` at (x, y), from the ``window`` filled by ``_fill`` when the four pixels
-    are in it (else from the image: the same value)."""
+    are in it (else from the image: the same value; NaN reads 0)."""
+    if x != x or y != y:
+        return 0.0
     rows, cols = image.shape[0], image.shape[1]
     cx = min(max(x, 0.0), cols - 1.0)
     cy = min(max(y, 0.0), rows - 1.0)
