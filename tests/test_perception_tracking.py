@@ -12,6 +12,7 @@ from planhrc.model.articulated import ArticulatedObject  # noqa: E402
 from planhrc.model.configuration import Configuration, Frame  # noqa: E402
 from planhrc.model.orientations import OrientationSet  # noqa: E402
 from planhrc.model.pose import ObjectPose  # noqa: E402
+from planhrc.perception import tracking  # noqa: E402
 from planhrc.perception.analysis import SceneReader  # noqa: E402
 from planhrc.perception.bench import random_pose  # noqa: E402
 from planhrc.perception.camera import CAMERA_LIKE, CameraPerceiver  # noqa: E402
@@ -449,4 +450,35 @@ def test_the_kernels_read_no_pixel_for_points_without_one() -> None:
 def _cell_points_for_test() -> npt.NDArray[np.float64]:
     from planhrc.perception.tracking import _SPOTS, _cell_points
 
-    return np.ascontiguousarray(_cell_points(6, _SPOTS, 4)[:, :2])
+    return np.ascontiguousarray(_cell_points(6, _SPOTS, 4))
+
+
+def test_a_read_only_frame_compiles_no_new_kernel() -> None:
+    from planhrc.perception import kernels
+
+    kernels.warm()
+    compiled = {k: list(k.signatures) for k in (kernels.fit_edges, kernels.read_codes)}
+    image = np.zeros((200, 200, 3), np.uint8)
+    image[60:140, 60:140] = 255
+    image.setflags(write=False)  # a frame cached and shared, or np.frombuffer's
+    square = np.array([[[60.0, 60], [140, 60], [140, 140], [60, 140]]])
+    fit_corners(image, square)
+    tracking._code_matches(image, square, tracking.marker_codes("DICT_4X4_50", (3,)))
+    assert {k: list(k.signatures) for k in compiled} == compiled
+
+
+def test_the_code_check_of_a_quad_through_its_horizon_reads_no_code() -> None:
+    # a non-convex quad (a failed fit can give one) whose square-to-quad map has z = 0 at a spot
+    quad = np.array([[[30.0, 34], [30, 18], [26, 10], [58, 90]]])
+    codes = tracking.marker_codes("DICT_4X4_50", (3,))
+    image = np.full((100, 100, 3), 128, np.uint8)
+    assert not tracking._code_matches(image, quad, codes)[0]  # no ZeroDivisionError
+
+
+@pytest.mark.parametrize("shape", [(0, 64, 3), (48, 0, 3), (0, 0)])
+def test_an_image_without_pixels_fits_nothing_and_reads_no_code(shape: tuple[int, ...]) -> None:
+    image = np.zeros(shape, np.uint8)
+    square = np.array([[[10.0, 10], [30, 10], [30, 30], [10, 30]]])
+    fitted, ok = fit_corners(image, square)
+    assert not ok.any() and np.array_equal(fitted, square)
+    assert not tracking._code_matches(image, square, tracking.marker_codes("DICT_4X4_50", (3,)))[0]

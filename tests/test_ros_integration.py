@@ -37,6 +37,7 @@ from rclpy.signals import SignalHandlerOptions  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
+from planhrc.perception import camera_missing  # noqa: E402
 from planhrc.ros.codec import dumps, loads  # noqa: E402
 from planhrc.ros.core import EVENTS  # noqa: E402
 
@@ -361,7 +362,7 @@ def test_ros_run_hosts_everything_in_one_process(
     assert decided[-1] == "monitor"
 
 
-@pytest.mark.skipif(importlib.util.find_spec("cv2") is None, reason="OpenCV (camera extra) missing")
+@pytest.mark.skipif(camera_missing() is not None, reason="the camera extra (OpenCV, numba) missing")
 def test_camera_images_over_ros_reach_the_goal() -> None:
     cmd = [sys.executable, "-m", "planhrc.cli.main", "ros", "run", "paper-fig14", "--speed", "5"]
     cmd += ["--camera", "image", "--camera-hz", "4", "--time-limit", "90"]

@@ -7,7 +7,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import threading
 import time
 from collections.abc import Callable
@@ -31,6 +30,7 @@ from planhrc.dashboard.camera import CameraTap
 from planhrc.dashboard.control import Refusal, parse_drag, parse_goal
 from planhrc.errors import PlanhrcError
 from planhrc.execution.trace import goal_json, motion_json, object_json, perception_json
+from planhrc.perception import camera_missing
 from planhrc.ros import graph
 from planhrc.ros.codec import dumps, goal_of, loads, outcome_of, perception_of
 from planhrc.ros.core import EVENTS, LATCHED, READINGS
@@ -90,7 +90,7 @@ class RosBackend:
         self.camera: CameraTap | None = None
         self._frame_at = -1.0
         self._scene: Any = None
-        if importlib.util.find_spec("cv2") is not None:  # the camera extra reads the image topic
+        if camera_missing() is None:  # the camera extra reads the image topic
             from planhrc.perception.analysis import SceneReader
 
             self._scene = SceneReader(self.object, tolerance_deg=scenario.noise.tolerance_deg)

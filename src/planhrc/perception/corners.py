@@ -12,7 +12,6 @@ from planhrc.perception.convention import FloatArray
 
 #: One image, or one image per marker (the frames of a burst fitted in one pass).
 Images = npt.NDArray[np.uint8] | Sequence[npt.NDArray[np.uint8]]
-FloatArray32 = npt.NDArray[np.float32]
 
 
 def refine_corners(grey: npt.NDArray[np.uint8], quads: FloatArray, cells: int = 6) -> FloatArray:

@@ -7,12 +7,14 @@ over short rows, most of their cost per call. Here each is one loop per marker: 
 marker's pixels is made grey once (``cv2.cvtColor(BGR2GRAY)``'s own fixed-point weights, checked
 against it by the tests over every colour), and every sample is the bilinear interpolation
 ``cv2.remap`` reads (edge pixels replicated) on exact coordinates (remap rounds them to 1/32 px);
-no grey copy of the frame and no profile array is made.
+no grey copy of the frame and no profile array is made (a frame that is not C-contiguous is
+copied once, as it is).
 
 The kernels are compiled once per machine and cached on disk beside this file (numba's
-``cache=True``; its user-wide cache directory when this one is read-only). The wrappers (``fit``,
-``codes``, ``sample``) pass them one set of argument types only, and ``warm()`` compiles or loads
-those before a loop starts, so that no decision pays for a compilation.
+``cache=True``; its user-wide cache directory when this one is read-only; no cache at all, and a
+compilation in every process, when neither is writable). The wrappers (``fit``, ``codes``,
+``sample``) pass them one set of argument types only (C-contiguous, read-only), and ``warm()``
+compiles or loads those before a loop starts, so that no decision pays for a compilation.
 """
 
 from __future__ import annotations
@@ -38,15 +40,36 @@ SAMPLES_ACROSS = 25
 WINDOW_PX = 1.5
 
 
+def _njit(fn: F, **options: Any) -> F:
+    """``numba.njit`` releasing the GIL, with numpy's float semantics (a division by zero gives
+    inf or NaN, never raises), cached on disk when there is a writable place for the cache
+    (else compiled in every process), typed for mypy as the function itself."""
+    try:
+        return cast(F, numba.njit(cache=True, nogil=True, error_model="numpy", **options)(fn))
+    except RuntimeError:  # "cannot cache function ...: no locator available" (read-only)
+        return cast(F, numba.njit(cache=False, nogil=True, error_model="numpy", **options)(fn))
+
+
 def _compiled(fn: F) -> F:
-    """``numba.njit``, cached on disk, releasing the GIL (typed for mypy as the function itself)."""
-    return cast(F, numba.njit(cache=True, nogil=True)(fn))
+    """A compiled function (see ``_njit``)."""
+    return _njit(fn)
 
 
 def _inlined(fn: F) -> F:
     """A small compiled helper, inlined where it is called (a call per sample costs more than the
     sample: the image and window arrays are passed by value)."""
-    return cast(F, numba.njit(cache=True, nogil=True, inline="always")(fn))
+    return _njit(fn, inline="always")
+
+
+@_inlined
+def _mix(
+    top_left: float, top_right: float, bottom_left: float, bottom_right: float, fx: float, fy: float
+) -> float:
+    """Bilinear interpolation of four neighbouring pixels at fractions (fx, fy) (every sampler
+    here uses this one formula)."""
+    top = top_left * (1.0 - fx) + top_right * fx
+    bottom = bottom_left * (1.0 - fx) + bottom_right * fx
+    return float(top * (1.0 - fy) + bottom * fy)
 
 
 @_compiled
@@ -86,9 +109,8 @@ def _bilinear(image: Any, x: float, y: float) -> float:
     ix, iy = math.floor(x), math.floor(y)
     fx, fy = x - ix, y - iy
     ix1, iy1 = min(ix + 1, cols - 1), min(iy + 1, rows - 1)
-    top = _grey(image, iy, ix) * (1.0 - fx) + _grey(image, iy, ix1) * fx
-    bottom = _grey(image, iy1, ix) * (1.0 - fx) + _grey(image, iy1, ix1) * fx
-    return top * (1.0 - fy) + bottom * fy
+    a, b = _grey(image, iy, ix), _grey(image, iy, ix1)
+    return _mix(a, b, _grey(image, iy1, ix), _grey(image, iy1, ix1), fx, fy)
 
 
 @_compiled
@@ -123,9 +145,8 @@ def _read(image: Any, window: Any, x0: int, y0: int, w: int, h: int, x: float, y
     if lx < 0 or ly < 0 or lx + 1 >= w or ly + 1 >= h:
         return _bilinear(image, x, y)
     fx, fy = cx - ix, cy - iy
-    top = window[ly, lx] * (1.0 - fx) + window[ly, lx + 1] * fx
-    bottom = window[ly + 1, lx] * (1.0 - fx) + window[ly + 1, lx + 1] * fx
-    return float(top * (1.0 - fy) + bottom * fy)
+    a, b = window[ly, lx], window[ly, lx + 1]
+    return _mix(a, b, window[ly + 1, lx], window[ly + 1, lx + 1], fx, fy)
 
 
 @_compiled
@@ -204,9 +225,9 @@ def fit_edges(image: Any, quads: Any, cells: int) -> tuple[Any, Any]:
                         lu, lv = u0 + s * du - wx, v0 + s * dv - wy
                         ix, iy = int(lu), int(lv)
                         fx, fy = lu - ix, lv - iy
-                        top = window[iy, ix] * (1.0 - fx) + window[iy, ix + 1] * fx
-                        bottom = window[iy + 1, ix] * (1.0 - fx) + window[iy + 1, ix + 1] * fx
-                        profile[s] = top * (1.0 - fy) + bottom * fy
+                        a, b = window[iy, ix], window[iy, ix + 1]
+                        c, d = window[iy + 1, ix], window[iy + 1, ix + 1]
+                        profile[s] = _mix(a, b, c, d, fx, fy)
                 else:
                     for s in range(n_across):
                         profile[s] = _read(image, window, wx, wy, ww, wh, u0 + s * du, v0 + s * dv)
@@ -302,11 +323,15 @@ def read_codes(
         a11, a12, a13 = x[1] - x[0] + g * x[1], x[3] - x[0] + hh * x[3], x[0]
         a21, a22, a23 = y[1] - y[0] + g * y[1], y[3] - y[0] + hh * y[3], y[0]
         grid[:, :] = 0.0
+        seen = True  # every point in front of the horizon (z > 0): else no view of a square
         for p in range(unit.shape[0]):
             uu, vv = unit[p, 0], unit[p, 1]
             z = g * uu + hh * vv + 1.0
+            seen = seen and z > 0.0
             xs[p] = (a11 * uu + a12 * vv + a13) / z
             ys[p] = (a21 * uu + a22 * vv + a23) / z
+        if not seen:
+            continue
         window, wx, wy, ww, wh = _fill(image, window, xs.min(), ys.min(), xs.max(), ys.max())
         p = 0
         for r in range(spots * cells):  # the cells' spots, row by row (no division per point)
@@ -341,20 +366,38 @@ def read_codes(
 Image = npt.NDArray[np.uint8]
 
 
+def _frozen(a: npt.ArrayLike, dtype: type[np.generic]) -> Any:
+    """``a`` as a C-contiguous, read-only array of ``dtype`` (copied only when it is not one):
+    numba compiles a kernel anew for every layout and writability it is given, so the wrappers
+    give it one kind only (the one ``warm`` compiles)."""
+    view = np.ascontiguousarray(a, dtype=dtype).view()
+    view.flags.writeable = False
+    return view
+
+
 def _channels(image: Image) -> Image:
-    """An H×W grey or H×W×3 BGR image as the H×W×C array the kernels are compiled for."""
-    a = np.ascontiguousarray(image, dtype=np.uint8)
+    """An H×W grey or H×W×3 BGR image as the read-only H×W×C array the kernels are compiled
+    for; ValueError for another shape (an empty image has no pixel to read: callers check)."""
+    a = np.asarray(image)
     if a.ndim == 2:
-        return a[:, :, None]
-    if a.ndim != 3 or a.shape[2] not in (1, 3):
-        raise ValueError(f"an image must be H×W grey or H×W×3 BGR, got shape {a.shape}")
-    return a
+        a = a[:, :, None]
+    if a.ndim != 3 or a.shape[2] not in (1, 3) or a.size == 0:
+        raise ValueError(f"an image must be H×W grey or H×W×3 BGR with pixels, got {a.shape}")
+    frozen: Image = _frozen(a, np.uint8)
+    return frozen
+
+
+def _empty(image: Image) -> bool:
+    """True for an image without a pixel (0 rows or columns): nothing in it can be read."""
+    return np.asarray(image).size == 0
 
 
 def fit(image: Image, quads: npt.ArrayLike, cells: int) -> tuple[FloatArray, BoolArray]:
     """``fit_edges`` on one grey or BGR image: fitted corners (M×4×2) and success (M)."""
-    q = np.ascontiguousarray(quads, dtype=np.float64).reshape(-1, 4, 2)
-    out, ok = fit_edges(_channels(image), q, int(cells))
+    q = np.asarray(quads, dtype=np.float64).reshape(-1, 4, 2)
+    if _empty(image):  # no pixel: every fit fails
+        return q.copy(), np.zeros(len(q), dtype=bool)
+    out, ok = fit_edges(_channels(image), _frozen(q, np.float64), int(cells))
     return np.asarray(out, dtype=np.float64), np.asarray(ok, dtype=np.bool_)
 
 
@@ -367,11 +410,14 @@ def codes(
     min_contrast: float,
 ) -> BoolArray:
     """``read_codes`` on one grey or BGR image: whether each quad reads as its printed code."""
+    q = np.asarray(quads, dtype=np.float64).reshape(-1, 4, 2)
+    if _empty(image):  # no pixel: no code reads
+        return np.zeros(len(q), dtype=bool)
     matches = read_codes(
         _channels(image),
-        np.ascontiguousarray(quads, dtype=np.float64).reshape(-1, 4, 2),
-        np.ascontiguousarray(printed, dtype=np.bool_),
-        np.ascontiguousarray(unit, dtype=np.float64),
+        _frozen(q, np.float64),
+        _frozen(printed, np.bool_),
+        _frozen(unit, np.float64),
         int(spots),
         float(min_contrast),
     )
@@ -381,11 +427,13 @@ def codes(
 def sample(image: Image, xs: npt.ArrayLike, ys: npt.ArrayLike) -> FloatArray:
     """The grey levels the kernels read at points (x, y) of a grey or BGR image: bilinear, edge
     pixels replicated, BGR made grey per pixel as ``cv2.cvtColor`` does."""
-    x = np.ascontiguousarray(xs, dtype=np.float64)
-    y = np.ascontiguousarray(ys, dtype=np.float64)
+    x = np.asarray(xs, dtype=np.float64)
+    y = np.asarray(ys, dtype=np.float64)
     if x.shape != y.shape:
         raise ValueError(f"{x.shape} x coordinates but {y.shape} y coordinates")
-    values = _sample_points(_channels(image), x.ravel(), y.ravel())
+    values = _sample_points(
+        _channels(image), _frozen(x.ravel(), np.float64), _frozen(y.ravel(), np.float64)
+    )
     return np.asarray(values, dtype=np.float64).reshape(x.shape)
 
 

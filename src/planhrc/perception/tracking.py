@@ -92,7 +92,8 @@ def track_frames(
     per_marker = [image for image, guess in zip(images, predicted, strict=True) for _ in guess]
     fitted, ok = fit_corners(per_marker, quads, cells)
     codes = marker_codes(dictionary, tuple(m.marker_id for m in every))
-    ok &= _code_matches(per_marker, fitted, codes)
+    fits = np.flatnonzero(ok)  # a failed fit's corners can be anywhere: its code is not read
+    ok[fits] = _code_matches([per_marker[k] for k in fits], fitted[fits], codes[fits])
     out: list[list[MarkerObservation]] = []
     k = 0
     for guess in predicted:
@@ -110,8 +111,8 @@ def track_frames(
 @lru_cache(maxsize=8)
 def _cell_points(cells: int, spots: tuple[float, ...] = _SPOTS, ring: int = 4) -> FloatArray:
     """Where a marker is read, in its unit square: ``spots``×``spots`` in each cell (row by
-    row), then a ring just outside the border, ``ring`` points per cell of each side
-    (homogeneous coordinates, P×3)."""
+    row), then a ring just outside the border, ``ring`` points per cell of each side (P×2,
+    read-only: it is shared)."""
     u = ((np.arange(cells) + 0.5)[:, None] + np.array(spots)[None, :]).ravel() / cells
     gu, gv = np.meshgrid(u, u)  # rows of spots (v) by columns (u)
     t = np.linspace(0, 1, ring * cells + 1)[:-1]
@@ -119,7 +120,8 @@ def _cell_points(cells: int, spots: tuple[float, ...] = _SPOTS, ring: int = 4) -
     ring_u = np.concatenate([t, np.full_like(t, hi), 1 - t, np.full_like(t, lo)])
     ring_v = np.concatenate([np.full_like(t, lo), t, np.full_like(t, hi), 1 - t])
     uv = np.concatenate([np.stack([gu.ravel(), gv.ravel()], 1), np.stack([ring_u, ring_v], 1)])
-    return np.hstack([uv, np.ones((len(uv), 1))])
+    uv.setflags(write=False)
+    return uv
 
 
 def _code_matches(
@@ -137,7 +139,7 @@ def _code_matches(
     quads = np.asarray(quads, dtype=np.float64).reshape(-1, 4, 2)
     matches = np.zeros(len(quads), dtype=bool)
     spots = (0.0,) if quick else _SPOTS
-    unit = _cell_points(codes.shape[1], spots, 1 if quick else 4)[:, :2]
+    unit = _cell_points(codes.shape[1], spots, 1 if quick else 4)
     for image, rows in by_image(grey, len(quads)):
         matches[rows] = kernels.codes(
             image, quads[rows], codes[rows], unit, len(spots), MIN_CONTRAST

@@ -6,11 +6,11 @@ table-to-image homography the way a calibrated fixed camera would. Needs OpenCV 
 
 from __future__ import annotations
 
-import importlib.util
 from typing import TYPE_CHECKING
 
 from planhrc.errors import ExternalToolError
 from planhrc.model.articulated import ArticulatedObject
+from planhrc.perception import camera_missing
 
 if TYPE_CHECKING:
     from planhrc.perception.render import Camera
@@ -21,9 +21,11 @@ SIZE = (1080, 1080)
 
 def require_opencv() -> None:
     """Raise unless OpenCV can be imported."""
-    if importlib.util.find_spec("cv2") is None:
+    missing = camera_missing()
+    if missing is not None:
         raise ExternalToolError(
-            "--camera image needs OpenCV: pip install 'planhrc[camera]' (or use --camera markers)"
+            f"--camera image needs OpenCV and numba ({missing} is missing): "
+            "pip install 'planhrc[camera]' (or use --camera markers)"
         )
 
 

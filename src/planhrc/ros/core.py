@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import threading
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
@@ -22,6 +21,7 @@ from planhrc.errors import PlanhrcError
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Goal
 from planhrc.model.perception import Perception, quantize, safe_tolerance
+from planhrc.perception import camera_missing
 from planhrc.perception.convention import Homography
 from planhrc.ros import graph
 from planhrc.ros.codec import Document, dumps, parse_goal, perception_doc
@@ -75,8 +75,11 @@ class PerceptionNode:
         self.pub = self.node.create_publisher(String, graph.CONFIGURATION.name, READINGS)
         self.node.create_subscription(PoseArray, graph.MARKERS.name, self.on_markers, READINGS)
         self.reader: SceneReader | None = None
-        if importlib.util.find_spec("cv2") is None:
-            self.node.get_logger().info("no OpenCV: the image topic is not read (markers only)")
+        missing = camera_missing()
+        if missing is not None:
+            self.node.get_logger().info(
+                f"no {missing} (camera extra): the image topic is not read (markers only)"
+            )
             return
         from planhrc.perception.analysis import SceneReader
 
