@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import numpy.typing as npt
 import pytest
@@ -482,3 +485,19 @@ def test_an_image_without_pixels_fits_nothing_and_reads_no_code(shape: tuple[int
     fitted, ok = fit_corners(image, square)
     assert not ok.any() and np.array_equal(fitted, square)
     assert not tracking._code_matches(image, square, tracking.marker_codes("DICT_4X4_50", (3,)))[0]
+
+
+def test_the_kernels_work_where_no_cache_can_be_written() -> None:
+    # a read-only install without a writable user cache: numba refuses cache=True at import
+    code = (
+        "import numba.core.caching as caching\n"
+        "def refuse(self):\n"
+        "    raise OSError('read-only')\n"
+        "caching._CacheLocator.ensure_cache_path = refuse\n"
+        "import numpy as np\n"
+        "from planhrc.perception import kernels\n"
+        "print(kernels.sample(np.full((4, 4), 7, np.uint8), [1.5], [2.5])[0])\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-500:]
+    assert run.stdout.strip() == "7.0"
