@@ -501,3 +501,20 @@ def test_the_kernels_work_where_no_cache_can_be_written() -> None:
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr[-500:]
     assert run.stdout.strip() == "7.0"
+
+
+def test_camera_missing_names_the_module_of_the_camera_extra_that_is_missing(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import importlib.util
+
+    from planhrc.perception import CAMERA_MODULES, camera_missing
+
+    assert camera_missing() is None and CAMERA_MODULES == ("cv2", "numba")
+    real = importlib.util.find_spec
+
+    def without(name: str) -> object:
+        return None if name == "numba" else real(name)
+
+    monkeypatch.setattr(importlib.util, "find_spec", without)
+    assert camera_missing() == "numba"  # OpenCV alone (a ROS python3-opencv) is not enough
