@@ -31,6 +31,7 @@ from planhrc.model.physical import (
     ContactKind,
     Geometry,
     Region,
+    earliest,
     fold_contact,
     require_physical,
 )
@@ -199,13 +200,7 @@ class Feasibility:
             if np.isfinite(t[i]) and (best is None or t[i] < best[0] - TIE):
                 a, b = int(mi[i]) + 1, int(hj[i]) + 1
                 best = (float(t[i]), Contact(ContactKind.LINKS, max(a, b), min(a, b)))
-        found = self._workspace_sweep(angles, base, moving, pivot, delta)
-        if found is not None and (best is None or found[0] < best[0] - TIE):
-            best = found
-        if best is None:
-            return None
-        at, c = best
-        return Contact(c.kind, c.first, c.second, c.region, math.degrees(at), c.detail)
+        return earliest(best, self._workspace_sweep(angles, base, moving, pivot, delta))
 
     def _workspace_sweep(
         self,

@@ -178,3 +178,17 @@ def fold_contact(limit: float, joint: int, folded: float, at: float | None = Non
         else f"folds to {abs(folded):.1f} deg, beyond its max_fold {limit:g} deg"
     )
     return Contact(ContactKind.FOLD, joint, at_deg=at, detail=what)
+
+
+def earliest(
+    links: tuple[float, Contact] | None, workspace: tuple[float, Contact] | None
+) -> Contact | None:
+    """The first contact of a motion from its link-link candidate and its workspace candidate
+    (each with the arc in radians at which it happens; the workspace one wins only when it is
+    earlier by more than ``TIE``), with that arc in degrees; None when there is neither."""
+    if workspace is not None and (links is None or workspace[0] < links[0] - TIE):
+        links = workspace
+    if links is None:
+        return None
+    at, c = links
+    return Contact(c.kind, c.first, c.second, c.region, math.degrees(at), c.detail)

@@ -20,7 +20,15 @@ from collections.abc import Sequence
 
 from planhrc.errors import InvalidValueError
 from planhrc.model.articulated import ArticulatedObject
-from planhrc.model.physical import TIE, Contact, ContactKind, Geometry, Region, fold_contact
+from planhrc.model.physical import (
+    TIE,
+    Contact,
+    ContactKind,
+    Geometry,
+    Region,
+    earliest,
+    fold_contact,
+)
 
 Point = tuple[float, float]
 Polygon = Sequence[Point]
@@ -307,13 +315,7 @@ class ScalarFeasibility:
                 if best is None or first < best[0] - TIE:
                     a, b = a + 1, b + 1
                     best = (first, Contact(ContactKind.LINKS, max(a, b), min(a, b)))
-        found = self._workspace_sweep(angles, base, moving, pivot, delta)
-        if found is not None and (best is None or found[0] < best[0] - TIE):
-            best = found
-        if best is None:
-            return None
-        at, c = best
-        return Contact(c.kind, c.first, c.second, c.region, math.degrees(at), c.detail)
+        return earliest(best, self._workspace_sweep(angles, base, moving, pivot, delta))
 
     def _candidates(
         self,

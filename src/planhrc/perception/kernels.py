@@ -96,6 +96,25 @@ def _grey(image: Any, y: int, x: int) -> float:
     return float((b * GREY_B + g * GREY_G + r * GREY_R + rounding) >> GREY_SHIFT)
 
 
+@_inlined
+def _locate(image: Any, x: float, y: float) -> tuple[int, int, float, float]:
+    """The pixel at or left of and above (x, y), clamped into the image (edge pixels replicated),
+    and the fractions past it: (ix, iy, fx, fy). (x, y) must not be NaN."""
+    x = min(max(x, 0.0), image.shape[1] - 1.0)
+    y = min(max(y, 0.0), image.shape[0] - 1.0)
+    ix, iy = math.floor(x), math.floor(y)
+    return ix, iy, x - ix, y - iy
+
+
+@_inlined
+def _from_image(image: Any, ix: int, iy: int, fx: float, fy: float) -> float:
+    """``_mix`` of the grey levels of pixel (ix, iy) and its right and lower neighbours (the edge
+    pixel again past the last column or row)."""
+    ix1, iy1 = min(ix + 1, image.shape[1] - 1), min(iy + 1, image.shape[0] - 1)
+    a, b = _grey(image, iy, ix), _grey(image, iy, ix1)
+    return _mix(a, b, _grey(image, iy1, ix), _grey(image, iy1, ix1), fx, fy)
+
+
 @_compiled
 def _bilinear(image: Any, x: float, y: float) -> float:
     """The grey level at (x, y) of an H×W×C image, bilinear, edge pixels replicated (what
@@ -103,14 +122,8 @@ def _bilinear(image: Any, x: float, y: float) -> float:
     (it has no pixel: converting NaN to an index is undefined)."""
     if x != x or y != y:
         return 0.0
-    rows, cols = image.shape[0], image.shape[1]
-    x = min(max(x, 0.0), cols - 1.0)
-    y = min(max(y, 0.0), rows - 1.0)
-    ix, iy = math.floor(x), math.floor(y)
-    fx, fy = x - ix, y - iy
-    ix1, iy1 = min(ix + 1, cols - 1), min(iy + 1, rows - 1)
-    a, b = _grey(image, iy, ix), _grey(image, iy, ix1)
-    return _mix(a, b, _grey(image, iy1, ix), _grey(image, iy1, ix1), fx, fy)
+    ix, iy, fx, fy = _locate(image, x, y)
+    return _from_image(image, ix, iy, fx, fy)
 
 
 @_compiled
@@ -137,14 +150,10 @@ def _read(image: Any, window: Any, x0: int, y0: int, w: int, h: int, x: float, y
     are in it (else from the image: the same value; NaN reads 0)."""
     if x != x or y != y:
         return 0.0
-    rows, cols = image.shape[0], image.shape[1]
-    cx = min(max(x, 0.0), cols - 1.0)
-    cy = min(max(y, 0.0), rows - 1.0)
-    ix, iy = math.floor(cx), math.floor(cy)
+    ix, iy, fx, fy = _locate(image, x, y)
     lx, ly = ix - x0, iy - y0
     if lx < 0 or ly < 0 or lx + 1 >= w or ly + 1 >= h:
-        return _bilinear(image, x, y)
-    fx, fy = cx - ix, cy - iy
+        return _from_image(image, ix, iy, fx, fy)
     a, b = window[ly, lx], window[ly, lx + 1]
     return _mix(a, b, window[ly + 1, lx], window[ly + 1, lx + 1], fx, fy)
 
