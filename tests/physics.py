@@ -1,7 +1,7 @@
 """An independent physical checker for the tests, written with shapely (not the planner's code).
 
-States are checked exactly (shapely polygon intersection of the links shrunk by half the
-tolerance, SPEC §8); motions are checked at densely sampled intermediate configurations, each of
+States are checked exactly (shapely polygon intersection of the links shrunk by half the tolerance,
+docs/spec.md §8.1); motions are checked at densely sampled intermediate configurations, each of
 which is a real configuration along the arc — so a motion the planner calls clear can never fail
 here, and any contact present at a sample is caught.
 """

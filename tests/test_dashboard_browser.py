@@ -396,7 +396,7 @@ def test_contacts_and_uncertain_links_are_marked(cell: Cell) -> None:
 
 
 def test_the_pages_contacts_are_the_cores(cell: Cell) -> None:
-    """The page marks a contact exactly where the core's feasibility check finds one (SPEC §8)."""
+    """The page marks a contact exactly where the core's check finds one (docs/spec.md §8)."""
     import random
 
     from planhrc.model.articulated import ArticulatedObject

@@ -52,7 +52,7 @@ class CheckedRobot:
         """Check, then delegate."""
         m = self.episode.monitor
         # within the perception tolerance of the grid: a rotation stopped part-way a few degrees
-        # short of a value of O is read, with certainty, as that value (SPEC §6)
+        # short of a value of O is read, with certainty, as that value (docs/spec.md §6.2)
         w = self.episode.world
         o = w.pose.object.orientations
         true = quantize(

@@ -1,4 +1,4 @@
-"""Physical feasibility (SPEC §8, issue 10): geometry, exact sweeps, the feasible planner.
+"""Physical feasibility (docs/spec.md §8, issue 10): geometry, exact sweeps, the feasible planner.
 
 Every verdict of the planner's own geometry is checked against the independent shapely checker in
 ``tests/physics.py``; optimality against a brute-force BFS over feasible configurations.

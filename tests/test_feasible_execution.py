@@ -1,6 +1,6 @@
-"""Physical feasibility in execution (SPEC §8, issue 10): the monitor never starts a motion that
-is not free of contacts, the simulated world stops a robot motion at its first contact, refuses a
-human turn of a link a gripper holds, and the random human never makes a contact."""
+"""Physical feasibility in execution (docs/spec.md §8, issue 10): the monitor never starts a motion
+that is not free of contacts, the simulated world stops a robot motion at its first contact, refuses
+a human turn of a link a gripper holds, and the random human never makes a contact."""
 
 from __future__ import annotations
 

@@ -49,7 +49,7 @@ def default_knowledge_base(scenario: Scenario) -> tuple[KnowledgeBase, str]:
 
 def camera_perceiver(scenario: Scenario, world: World) -> Perceiver:
     """``planhrc.perception.camera.CameraPerceiver`` on rendered images of the world's true pose,
-    with the scenario's ``occlusion`` drawn as a human hand over a link (SPEC §6)."""
+    with the scenario's ``occlusion`` drawn as a human hand over a link (docs/spec.md §6.4)."""
     from planhrc.perception.camera import CameraPerceiver  # needs OpenCV
     from planhrc.perception.render import Hand, Scene
 

@@ -1,1 +1,1 @@
-"""Benchmarks: the paper's instance grid (SPEC §7) and timing of planners over it."""
+"""Benchmarks: the paper's instance grid (docs/spec.md §7) and timing of planners over it."""

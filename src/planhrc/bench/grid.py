@@ -1,4 +1,4 @@
-"""The paper's benchmark instances x−y: x links (4..20), y orientations (3..12), seeded (SPEC §7)."""
+"""The paper's benchmark instances x−y, x links and y orientations, seeded (docs/spec.md §7)."""
 
 from __future__ import annotations
 
@@ -52,8 +52,9 @@ class Instance:
 def make_instance(links: int, orientations: int, seed: int, physical: bool = False) -> Instance:
     """Random initial and goal configurations; the free base link l1 keeps its angle.
 
-    ``physical`` draws both free of contacts (SPEC §8): each joint's angle is drawn among those
-    that keep the links so far feasible, and a chain that runs into a dead end is drawn afresh.
+    ``physical`` draws both free of contacts (docs/spec.md §7, §8.1): each joint's angle is drawn
+    among those that keep the links so far feasible, and a chain that runs into a dead end is drawn
+    afresh.
     """
     rng = random.Random(f"planhrc-{links}-{orientations}-{seed}" + ("-f" if physical else ""))
     base = rng.randrange(orientations)

@@ -1,4 +1,4 @@
-"""The benchmark protocol of SPEC §7: grid × formulations × planners × repetitions, one CSV row each.
+"""The benchmark protocol (docs/spec.md §7): grid × formulations × planners × runs, a CSV row each.
 
 The CSV is the state: a run whose key (instance, seed, formulation, planner, run) is already in it
 is skipped, so an interrupted benchmark resumes where it stopped. (A CSV without a ``seed`` column
@@ -155,8 +155,8 @@ def result_row(
 
 
 def physical_verdict(encoding: Encoding, res: PlanResult) -> PlanResult:
-    """Every plan judged physically (SPEC §8): an abstract instance is judged with the default
-    object, so the share of the paper's plans a real object could follow is measured too."""
+    """Every plan judged physically (docs/spec.md §8.6): an abstract instance is judged with the
+    default object, so the share of the paper's plans a real object could follow is measured too."""
     if not res.has_plan or res.physical is not None:
         return res
     task = encoding.task

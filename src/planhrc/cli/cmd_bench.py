@@ -1,4 +1,4 @@
-"""``planhrc bench`` and ``planhrc planners``: planners over the paper's instance grid (SPEC §7)."""
+"""``planhrc bench`` and ``planhrc planners``: planners over the instance grid (docs/spec.md §7)."""
 
 from __future__ import annotations
 
@@ -23,7 +23,9 @@ DEFAULT_SCALE = (10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000)
 
 def register(sub: Any) -> None:
     """Add the ``bench`` and ``planners`` subcommands."""
-    p = sub.add_parser("bench", help="time planners over the paper's instance grid (SPEC §7)")
+    p = sub.add_parser(
+        "bench", help="time planners over the paper's instance grid (docs/spec.md §7)"
+    )
     p.add_argument("--links", type=int_range, default=list(range(4, 21)), help="e.g. 4..20")
     p.add_argument("--orientations", type=int_range, default=list(range(3, 13)), help="e.g. 3..12")
     p.add_argument("--seed", type=int, default=0, help="seed of the random configurations")
@@ -40,7 +42,8 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--physical",
         action="store_true",
-        help="instances drawn free of contacts and planned with the physical model (SPEC §8)",
+        help="instances drawn free of contacts and planned with the physical model "
+        "(docs/spec.md §7, §8)",
     )
     p.add_argument(
         "--csv",

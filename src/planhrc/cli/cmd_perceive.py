@@ -1,4 +1,4 @@
-"""``planhrc perceive``, ``perceive-render`` and ``perceive-bench``: the camera pipeline (§6)."""
+"""The camera pipeline's commands: perceive, perceive-render, perceive-bench (docs/spec.md §6)."""
 
 from __future__ import annotations
 
@@ -75,7 +75,7 @@ def object_from_args(args: argparse.Namespace) -> ArticulatedObject:
 
 def geometry_from_object_args(args: argparse.Namespace) -> Geometry | None:
     """The physical model of ``--object`` (None with ``ignore_collisions: true``), else the
-    default one: links that must not cross or fold flat back (SPEC §8)."""
+    default one: links that must not cross or fold flat back (docs/spec.md §8.1, §8.2)."""
     if args.object is not None:
         return load_object_geometry(args.object)[1]
     return Geometry()

@@ -54,7 +54,7 @@ def int_range(text: str) -> list[int]:
 
 
 def add_geometry_options(p: ArgumentParser) -> None:
-    """The physical model's options (SPEC §8), shared by the commands that plan for an object."""
+    """The physical model's options (docs/spec.md §8) of the commands that plan for an object."""
     g = p.add_argument_group("physical feasibility (default: plans free of contacts)")
     g.add_argument(
         "--link-length", type=float, default=DEFAULT_LENGTH, help="metres (default 0.155)"

@@ -147,7 +147,8 @@ class LiveSession:
         options: LiveOptions | None = None,
     ) -> None:
         self.options = options or LiveOptions()
-        if self.options.keep_monitoring:  # the goal reached does not end monitoring (§5.6)
+        # the goal reached does not end monitoring (docs/spec.md §5.6)
+        if self.options.keep_monitoring:
             timing = dataclasses.replace(
                 scenario.timing, settle_s=math.inf, time_limit_s=math.inf, max_decisions=2**62
             )

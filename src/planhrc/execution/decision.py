@@ -1,4 +1,4 @@
-"""Decisions as values: what the monitor decided, when, from which state, and why (SPEC §5)."""
+"""Decisions as values: what the monitor decided, when, from what state, why (docs/spec.md §5.8)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from planhrc.model.rotation import Rotation
 
 
 class DecisionKind(StrEnum):
-    """What the monitor decided (Figure 5, SPEC §5)."""
+    """What the monitor decided (Figure 5, docs/spec.md §5)."""
 
     PLAN = "plan"
     EXECUTE = "execute"

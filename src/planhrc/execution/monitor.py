@@ -1,4 +1,4 @@
-"""The monitor: the planning-and-execution loop of Figure 5 (Sections 4.1–4.2, SPEC §5)."""
+"""The monitor: Figure 5's planning-and-execution loop (Sections 4.1–4.2, docs/spec.md §5)."""
 
 # Each ``step`` perceives, decides and acts once: execute a_j when the state is compatible with
 # se_j or at least with pre(a_j); resume from a_i when it matches an expected state se_i; replan
@@ -70,7 +70,7 @@ class PauseGate(Protocol):
 @dataclass(frozen=True)
 class MonitorSettings:
     """The planning problem's fixed parts and the loop's waiting times; ``geometry`` makes every
-    plan, state and motion physical (SPEC §8), None is the paper's abstract model."""
+    plan, state and motion physical (docs/spec.md §8), None is the paper's abstract model."""
 
     planner: PlannerBackend
     formulation: Formulation = Formulation.RELATIVE
@@ -191,7 +191,7 @@ class Monitor:
         return self._follow(s, config, t0)
 
     def _follow(self, s: State, config: Configuration, t0: float) -> tuple[Decision, ...]:
-        """Step 4 of SPEC §5: execute a_j, resume from a_i, or replan."""
+        """Step 4 of Figure 5 (docs/spec.md §5.4): execute a_j, resume from a_i, or replan."""
         assert self.plan is not None
         j, n = self.next, len(self.plan)
         expected = self.kb.expected()

@@ -38,7 +38,7 @@ class Arm(StrEnum):
 
 class MotionStatus(StrEnum):
     """How a motion ended: all steps done, none, some, stopped on request, at a contact, or
-    because the human took hold of a link a gripper held (SPEC §8)."""
+    because the human took hold of a link a gripper held (docs/spec.md §8.7)."""
 
     SUCCEEDED = "succeeded"
     FAILED = "failed"

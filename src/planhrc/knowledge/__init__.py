@@ -1,4 +1,4 @@
-"""Knowledge: states as sets of ground predicates, expected states, compatibility (SPEC §4)."""
+"""Knowledge: states as ground predicates, expected states, compatibility (docs/spec.md §4.1)."""
 
 from __future__ import annotations
 

@@ -1,10 +1,10 @@
 """States as sets of ground predicates (eq. 15, 24), in the names of the generated PDDL.
 
-A state s is compatible with s′ — D(s) ⊑ D(s′) — when every ground predicate s′ asserts holds
-in s (SPEC §4). Expected states se_1..se_(N+1) follow eq. 6–7; here they are computed by
-replaying the plan in the kinematic simulator, which the ontology's eq. 6–7 construction must
-match (tested in the ontology's tests). Along a plan the pieces every state shares (structure,
-names, the vocabulary) are made once.
+A state s is compatible with s′ — D(s) ⊑ D(s′) — when every ground predicate s′ asserts holds in s
+(docs/spec.md §4.1). Expected states se_1..se_(N+1) follow eq. 6–7; here they are computed by
+replaying the plan in the kinematic simulator, which the ontology's eq. 6–7 construction must match
+(tested in the ontology's tests). Along a plan the pieces every state shares (structure, names, the
+vocabulary) are made once.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The articulated-object model: orientations, links and joints, configurations, rotations (SPEC §1–2)."""
+"""The model: orientations, links and joints, configurations, rotations (docs/spec.md §1, §2)."""
 
 from planhrc.model.articulated import ArticulatedObject, Link
 from planhrc.model.configuration import Configuration, Frame, Goal

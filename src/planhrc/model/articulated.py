@@ -1,4 +1,4 @@
-"""Articulated objects α = (L, J): links, joints, anchoring and joint limits (SPEC §1)."""
+"""Articulated objects α = (L, J): links, joints, anchoring, limits (docs/spec.md §1.1, §1.4)."""
 
 from __future__ import annotations
 

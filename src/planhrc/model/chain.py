@@ -1,7 +1,7 @@
 """Configurations followed step by step in O(1) per rotation: the simulator for long plans.
 
-A rotation changes one or two relative angles (SPEC §2), so following a plan by rebuilding and
-re-validating a whole :class:`Configuration` per step costs links × steps. :class:`ChainState`
+A rotation changes one or two relative angles (docs/spec.md §2.1), so following a plan by rebuilding
+and re-validating a whole :class:`Configuration` per step costs links × steps. :class:`ChainState`
 keeps the relative indices in a list and the absolute ones (prefix sums, eq. 3) in a Fenwick tree,
 so a step costs O(log n) and a look-up of θa_k O(log n); :class:`ExpectedStates` is the sequence of
 configurations along a plan (eq. 6–7) kept as checkpoints, linear in the plan's length.

@@ -99,7 +99,7 @@ class Configuration:
         return tuple(o.angle(i) for i in self.indices)
 
     def relative_indices(self) -> tuple[int, ...]:
-        """θr as indices: θr_1 = θa_1, θr_k = θa_k − θa_(k−1) mod 360 (signed, SPEC §1)."""
+        """θr as indices: θr_1 = θa_1, θr_k = θa_k − θa_(k−1) mod 360 (docs/spec.md §1.3)."""
         if self.frame is Frame.RELATIVE:
             return self.indices
         m = self.object.orientations.size

@@ -1,4 +1,4 @@
-"""Physical feasibility (SPEC §8): links as rectangles on the table, contacts at rest and in motion.
+"""Physical feasibility (docs/spec.md §8): links as rectangles, contacts at rest and in motion.
 
 The model (docs/feasibility.md): link lk is a rectangle of its length and width spanning from jk
 to j(k+1). Adjacent links are pinned one on top of the other, so they never collide, but no joint
@@ -165,7 +165,9 @@ class Feasibility:
         caller that knows the state to be feasible."""
         self.object.check_joint(joint)
         if upstream and self.object.anchored:
-            raise InvalidValueError("an anchored object has no upstream rotations (SPEC §8)")
+            raise InvalidValueError(
+                "an anchored object has no upstream rotations (docs/spec.md §8.5)"
+            )
         n = self.object.n
         angles = np.asarray(angles_deg, dtype=float)
         rel = _wrap(np.diff(np.concatenate([[0.0], angles])))

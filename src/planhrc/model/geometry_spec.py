@@ -1,4 +1,4 @@
-"""The physical side of scenario and object files (SPEC §8): fold limits, table and obstacles.
+"""Scenario and object files' physical keys (docs/spec.md §8.2, §8.3): folds, table, obstacles.
 
 Keys (metres and degrees; all optional)::
 
@@ -48,10 +48,10 @@ OBSTACLES_SCHEMA: dict[str, Any] = {
     },
 }
 
-#: Why an anchored object has no upstream rotations (SPEC §8).
+#: Why an anchored object has no upstream rotations (docs/spec.md §8.5).
 ANCHORED_NO_UPSTREAM = (
     "an anchored object has no upstream rotations: turning the side of a joint towards "
-    "the fixture would drag the fixture (SPEC §8)"
+    "the fixture would drag the fixture (docs/spec.md §8.5)"
 )
 #: The same, for a file that asks for them.
 ANCHORED_UPSTREAM = (

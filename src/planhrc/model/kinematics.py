@@ -1,4 +1,4 @@
-"""Forward kinematics: joint and link-corner positions on the table (SPEC §1)."""
+"""Forward kinematics: joint and link-corner positions on the table (docs/spec.md §1.6)."""
 
 from __future__ import annotations
 

@@ -8,9 +8,9 @@ Keys (metres and degrees)::
     markers: [0, 1, 2, 3, 4]  # optional, with a count: marker id of l1..ln (default k−1)
     orientations: 8           # |O| (uniform, resolution 360/|O|), or a list of angles [30, 45]
     circular: true            # only with a list (default: a full ring when the list is one)
-    anchored: false           # a fixture holds l1's free end (SPEC §1)
+    anchored: false           # a fixture holds l1's free end (docs/spec.md §1.1)
     limits: {j2: "-90:90"}    # optional joint limits, LO:HI in degrees
-    max_fold: 120             # optional (SPEC §8): |θr_k| limit, or {j3: 90}
+    max_fold: 120             # optional (docs/spec.md §8.2): |θr_k| limit, or {j3: 90}
     base: [-0.39, 0.0]        # optional: where j1 lies (default: the object centred on 0, 0)
 
 Old forms still read, each with a one-line :class:`DeprecatedInputWarning` naming the new one:

@@ -1,4 +1,4 @@
-"""The allowed orientations O (SPEC §1) and per-joint ranges: circular rings or bounded chains."""
+"""The allowed orientations O and per-joint ranges, rings or chains (docs/spec.md §1.2, §1.4)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Perception values and the quantization of measured angles into O (SPEC §6). No OpenCV here."""
+"""Perception values; measured angles quantized into O (docs/spec.md §6.2). No OpenCV here."""
 
 from __future__ import annotations
 
@@ -58,7 +58,7 @@ def safe_tolerance(orientations: OrientationSet, tolerance_deg: float) -> float:
     """The tolerance, kept under half the smallest gap of O so that no reading snaps wrongly.
 
     With a tolerance of half a gap or more, a link stopped between two values of O would be
-    read as one of them, with certainty: a silently wrong configuration (SPEC §6).
+    read as one of them, with certainty: a silently wrong configuration (docs/spec.md §6.2).
     """
     angles = [float(a) for a in orientations.angles]
     gaps = [b - a for a, b in itertools.pairwise(angles)]

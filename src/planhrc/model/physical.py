@@ -1,4 +1,4 @@
-"""The physical model's values (SPEC §8): regions, the geometry of a task, contacts, fold limits.
+"""The physical model's values (docs/spec.md §8): regions, a task's geometry, contacts, fold limits.
 
 Plain values with no array library behind them, so that a command line that only builds a task
 (or prints a contact) loads no numpy; the contact tests that use them are
@@ -21,7 +21,7 @@ from planhrc.model.rotation import MotionModel
 if TYPE_CHECKING:
     from planhrc.model.sweep import Array
 
-#: Overlap below this depth (metres) is touching, not contact (SPEC §8).
+#: Overlap below this depth (metres) is touching, not contact (docs/spec.md §8.1).
 DEFAULT_TOLERANCE = 0.001
 #: Two contacts of one motion less than this far apart (radians along the arc) are simultaneous:
 #: the one found first in the tests' fixed order is reported.
@@ -110,13 +110,13 @@ class Geometry:
 
 ANCHORED_UPSTREAM = (
     "an anchored object has no upstream rotations: turning the side of a joint towards the "
-    "fixture would drag the fixture (SPEC §8); drop --upstream, or plan in the paper's abstract "
-    "model with --ignore-collisions"
+    "fixture would drag the fixture (docs/spec.md §8.5); drop --upstream, or plan in the "
+    "paper's abstract model with --ignore-collisions"
 )
 
 
 def require_physical(obj: ArticulatedObject, motion: MotionModel) -> None:
-    """Raise unless the motion model is physically possible for the object (SPEC §8)."""
+    """Raise unless the motion model is physically possible for the object (docs/spec.md §8.5)."""
     if obj.anchored and motion.has_upstream:
         raise UnsupportedError(ANCHORED_UPSTREAM)
 

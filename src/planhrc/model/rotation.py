@@ -1,4 +1,4 @@
-"""Rotations about joints and their physics on configurations: the kinematic simulator (SPEC §2)."""
+"""Rotations and their physics on configurations: the kinematic simulator (docs/spec.md §2)."""
 
 from __future__ import annotations
 

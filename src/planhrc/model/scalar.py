@@ -282,7 +282,9 @@ class ScalarFeasibility:
         None when the whole arc is clear (``check_start=False``: the state is known feasible)."""
         self.object.check_joint(joint)
         if upstream and self.object.anchored:
-            raise InvalidValueError("an anchored object has no upstream rotations (SPEC §8)")
+            raise InvalidValueError(
+                "an anchored object has no upstream rotations (docs/spec.md §8.5)"
+            )
         n = self.object.n
         angles = [float(a) for a in angles_deg]
         j = joint - 1

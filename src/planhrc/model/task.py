@@ -32,8 +32,8 @@ class Formulation(StrEnum):
 class PlanningTask:
     """Everything a planner needs; validated so that every formulation can state it.
 
-    ``geometry`` makes the task physical (SPEC §8): plans must be free of contacts. None is the
-    paper's abstract model, in which a configuration is only a vector of angles."""
+    ``geometry`` makes the task physical (docs/spec.md §8): plans must be free of contacts. None is
+    the paper's abstract model, in which a configuration is only a vector of angles."""
 
     object: ArticulatedObject
     initial: Configuration

@@ -1,4 +1,4 @@
-"""The ontology knowledge base (SPEC §4, Appendix 1): TBox, ABox, translation, reasoning.
+"""The ontology knowledge base (docs/spec.md §4, Appendix 1): TBox, ABox, translation, reasoning.
 
 Needs the ``ontology`` extra (owlready2, rdflib); the core never imports this package.
 """

@@ -1,4 +1,4 @@
-"""The ontology as the cooperation loop's knowledge base (Section 4.2, SPEC §4).
+"""The ontology as the cooperation loop's knowledge base (Section 4.2, docs/spec.md §4).
 
 The ABox is the source of truth: every call writes it and commits, and a reopened knowledge base
 rebuilds its state from it. A Python mirror of the same facts (frozensets) answers the loop's
@@ -37,7 +37,7 @@ PERCEIVED, GOAL, PROBLEM, PLAN = "state_c", "state_g", "problem_c", "plan_c"
 
 
 def _require_physical(obj: ArticulatedObject, motion: MotionModel) -> None:
-    """Refuse upstream rotations of an anchored object unless collisions are ignored (SPEC §8)."""
+    """Refuse an anchored object's upstream turns outside the abstract model (docs/spec.md §8.5)."""
     if obj.anchored and motion.has_upstream:
         raise UnsupportedError(
             f"{ANCHORED_NO_UPSTREAM}; open the knowledge base with ignore_collisions=True "
@@ -148,8 +148,9 @@ class OntologyKnowledgeBase:
         return self._goal
 
     def encoding(self, task: PlanningTask) -> Encoding:
-        """The PDDL to plan with, as SPEC §4 says: the domain by querying the TBox, the problem
-        (``problem_c``: the task's initial state to the stored goal) by querying the ABox."""
+        """The PDDL to plan with, as docs/spec.md §4.2 and §4.3 say: the domain by querying the
+        TBox, the problem (``problem_c``: the task's initial state to the stored goal) by querying
+        the ABox."""
         if task.object != self.object or task.formulation is not self.formulation:
             raise InvalidValueError(
                 "the task is for another object or formulation than the knowledge base's"
@@ -215,7 +216,7 @@ class OntologyKnowledgeBase:
         return self._expected
 
     def preconditions(self, step: int) -> State:
-        """pre(a_step): the step's preconditions on the perceived predicates (normative, §4.2)."""
+        """pre(a_step): the step's normative preconditions on perceived predicates (Section 4.2)."""
         return self._pre[step]
 
     # -- more than the protocol -------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""The action schemas of each generated domain (Figures 6–7, SPEC §3), stored as TBox individuals.
+"""Each generated domain's action schemas (Figures 6–7, docs/spec.md §3) as TBox individuals.
 
 A schema is an ``ActionSchema`` individual of its action class whose ``params`` are typed
 ``Parameter`` individuals and whose ``pre``/``eff−``/``eff+``/``condEff`` are lifted predicate

@@ -1,7 +1,7 @@
 """The TBox of Appendix 1 (eq. 8–17) in OWL-DL: types, predicates, actions, states, problems, plans.
 
 Every class and property lives under one stable namespace. Extensions of the paper's TBox, needed
-by the generated domains (SPEC §3), are marked as such in their ``comment`` annotation: the
+by the generated domains (docs/spec.md §3), are marked as such in their ``comment`` annotation: the
 predicates of the options (Moves, Upstream, InRange, …), negative literals (``preNot``,
 ``whenNot``), the upstream actions, and ordering data (``position``, ``stepIndex``).
 """
@@ -38,8 +38,9 @@ class PredicateSignature:
 
 
 #: One class per predicate of the domain description (``planhrc.pddl.formulations``): eq. 8–10
-#: and 14 as printed, the generated domains' static predicates as extensions (SPEC §3), and PDDL
-#: equality. HasOrientation keeps the paper's arg1 = Joint, arg2 = Orientation; PDDL lists ?o first.
+#: and 14 as printed, the generated domains' static predicates as extensions (docs/spec.md §3),
+#: and PDDL equality. HasOrientation keeps the paper's arg1 = Joint, arg2 = Orientation; PDDL
+#: lists ?o first.
 SIGNATURES = (
     *(PredicateSignature(p.cls, p.name, p.types, p.args, not p.paper, p.note) for p in PREDICATES),
     PredicateSignature("Equal", "=", ("Type", "Type"), (1, 2), True, "PDDL equality"),
@@ -150,7 +151,7 @@ def _actions(t: Any) -> None:
         c = _new(name, (action,))
         c.pddlName = [name]
         if name in UPSTREAM_ACTIONS:
-            c.comment = ["extension: upstream rotation (SPEC §2, the paper's case (ii))"]
+            c.comment = ["extension: upstream rotation (docs/spec.md §2.1, the paper's case (ii))"]
     _property("instantiates", ow.ObjectProperty, [action], [t.ActionSchema], functional=True)
     _property("groundAction", ow.DataProperty, [action], [str], functional=True)
 
@@ -188,7 +189,7 @@ def define_tbox(world: Any) -> Any:
             onto.metadata.versionInfo = [VERSION]
             onto.metadata.comment = [
                 "planhrc TBox: Capitanelli et al., RAS 2018, Appendix 1 (eq. 8-17), with the "
-                "extensions the generated PDDL domains need (SPEC §3)."
+                "extensions the generated PDDL domains need (docs/spec.md §3)."
             ]
         onto._add_obj_triple_spo(
             onto.storid, world._abbreviate(_OWL_VERSION_IRI), world._abbreviate(VERSION_IRI)

@@ -94,7 +94,7 @@ class Encoding:
 
     @classmethod
     def native(cls, task: PlanningTask) -> Encoding:
-        """The generated PDDL of SPEC §3 for a task (its texts rendered when first read)."""
+        """A task's generated PDDL (docs/spec.md §3), its texts rendered when first read."""
         return cls(
             task, NativeTexts(task), NativeVocabulary(task), f"native-{task.formulation.value}"
         )

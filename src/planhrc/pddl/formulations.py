@@ -1,4 +1,4 @@
-"""The one declarative description of the formulations (Figures 6–7, SPEC §3) and a task's facts.
+"""The one description of the formulations (Figures 6–7, docs/spec.md §3) and of a task's facts.
 
 Everything the generated domains say lives here as data: the predicates (``PREDICATES``), the
 action schemas of each formulation and option (``describe_domain``) and the ground facts of a
@@ -110,7 +110,7 @@ _STEP = (neg("HasOrientation", "?o1", "?j1"), _ho("?o2", "?j1"))
 
 
 def _relative(sign: int, upstream: bool, bounded: bool) -> ActionSchema:
-    """Figure 6: θr_k steps; upstream, θr_1 += step and θr_k −= step (SPEC §2)."""
+    """Figure 6: θr_k steps; upstream, θr_1 += step and θr_k −= step (docs/spec.md §2.1)."""
     name = ACTIONS[sign > 0, upstream]
     pre: tuple[Literal, ...]
     if not upstream:

@@ -1,4 +1,4 @@
-"""The paper's two formulations as PDDL text (Figures 6 and 7, SPEC §3).
+"""The paper's two formulations as PDDL text (Figures 6 and 7, docs/spec.md §3).
 
 The text is rendered from the declarative description in ``planhrc.pddl.formulations``; the
 vocabulary of their ground actions (re-exported here) lives in :mod:`planhrc.pddl.actions`.

@@ -2,8 +2,8 @@
 
 The chain comes from the connection facts (a path alternating joints and links), the orientation
 set from the order facts (a ring or a chain: the orientations' names carry no angle), and in the
-absolute case the direction of the chain from the Affected facts: turning a link about a joint
-must move that joint and every joint after it (a downstream rotation, SPEC §2); any admitted
+absolute case the direction of the chain from the Affected facts: turning a link about a joint must
+move that joint and every joint after it (a downstream rotation, docs/spec.md §2.1); any admitted
 (link, joint) pair that moves something else is refused with the reason.
 """
 

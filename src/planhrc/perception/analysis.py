@@ -1,4 +1,4 @@
-"""Scene analysis: detected markers → θa per link → the nearest values of O, or why not (§6)."""
+"""Scene analysis: markers → θa per link → values of O, or why not (docs/spec.md §6.2, §6.3)."""
 
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ from planhrc.perception.tracking import (
 
 
 class SceneReader:
-    """Reads one object's configuration from single images (SPEC §6, Section 3 assumption A4)."""
+    """Reads an object's configuration from single images (docs/spec.md §6; Section 3's A4)."""
 
     def __init__(
         self,
@@ -268,7 +268,7 @@ def _base(
     hom: Homography,
     angle: float | None,
 ) -> tuple[float, float] | None:
-    """Where j1 is: l1's marker sits at the middle of l1 (SPEC §6), so half a length behind it."""
+    """Where j1 is: half l1's length behind l1's marker, at the middle of l1 (docs/spec.md §6.1)."""
     seen = by_id.get(obj.links[0].marker_id, [])
     if angle is None or len(seen) != 1 or not hom.metric:
         return None

@@ -1,4 +1,4 @@
-"""``CameraPerceiver``: the Perceiver the cooperation loop reads the object through (§6)."""
+"""``CameraPerceiver``: the Perceiver through which the loop reads the object (docs/spec.md §6)."""
 
 from __future__ import annotations
 

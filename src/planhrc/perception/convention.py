@@ -1,4 +1,4 @@
-"""The marker convention and the table-to-image homography (SPEC §6). numpy only, no OpenCV.
+"""The marker convention and the table-to-image homography (docs/spec.md §6.1); numpy, no OpenCV.
 
 Table frame: metres, right-handed, z towards the camera; angles counterclockwise seen from
 above, θa_k being the direction from jk to j(k+1). The marker of lk (id k−1 by default, the

@@ -1,4 +1,4 @@
-"""Temporal filtering: act only on a configuration that k consecutive frames agree on (§6)."""
+"""Temporal filtering: act only on what k consecutive frames agree on (docs/spec.md §6.3)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Planning: tasks, the exact and feasible built-in planners, VAL validation and results (SPEC §3)."""
+"""Planning: tasks, the exact and feasible planners, VAL, results (docs/spec.md §3, §8.6)."""
 
 from __future__ import annotations
 

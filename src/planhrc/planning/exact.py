@@ -2,7 +2,7 @@
 
 A plan is described by net step counts: d_k downstream steps about jk and u_k upstream steps
 (signed: clockwise positive). A downstream step moves θr_k; an upstream step about jk moves θr_1
-by its sign and θr_k by the opposite (SPEC §2), so the final relative angles are
+by its sign and θr_k by the opposite (docs/spec.md §2.1), so the final relative angles are
 
     r_k' = r_k + d_k − u_k   (k ≥ 2),        r_1' = r_1 + d_1 + Σ u_k,
 

@@ -41,7 +41,7 @@ class Validation:
 
 @dataclass(frozen=True)
 class Physical:
-    """Whether a plan is physically feasible (SPEC §8); the first infeasible step when not."""
+    """Whether a plan is physically feasible (docs/spec.md §8.6); if not, the first bad step."""
 
     feasible: bool
     step: int | None = None

@@ -39,7 +39,7 @@ def plan_and_validate(
 
 def judge_physically(encoding: Encoding, result: PlanResult) -> PlanResult:
     """Attach the physical verdict to a plan of a physical task: every planner's plan is replayed
-    through the contact tests, since PDDL cannot express the geometry (SPEC §8)."""
+    through the contact tests, since PDDL cannot express the geometry (docs/spec.md §8.6)."""
     task = encoding.task
     if task is None or task.geometry is None or result.physical is not None:
         return result

@@ -87,13 +87,13 @@ class PerceptionNode:
         self.node.create_subscription(Image, graph.IMAGE.name, self.on_image, READINGS)
 
     def on_markers(self, msg: Any) -> None:
-        """Quantize one reading of the markers (SPEC §6) and publish it."""
+        """Quantize one reading of the markers (docs/spec.md §6.2) and publish it."""
         stamp = header_seconds(msg)
         p = quantize(self.object, stamp, measured_angles(self.object, msg), self.tolerance)
         self._publish(dataclasses.replace(p, base=measured_base(self.object, msg)), stamp)
 
     def on_image(self, msg: Any) -> None:
-        """Detect the markers in one frame, measure and quantize (SPEC §6), publish."""
+        """Detect the markers in one frame, measure and quantize (docs/spec.md §6.2), publish."""
         assert self.reader is not None
         stamp = header_seconds(msg)
         try:

@@ -76,7 +76,7 @@ def intervention_of(
     doc: dict[str, Any], n: int, anchored: bool = False, physical: bool = False
 ) -> Intervention:
     """An intervention from the human topic, due at once (``{"act": "rotate", "joint": 2, ...}``);
-    an upstream turn of an anchored object is refused in the physical model (SPEC §8)."""
+    an upstream turn of an anchored object is refused in the physical model (docs/spec.md §8.5)."""
     try:
         act = Act(doc.get("act", ""))
     except ValueError:

@@ -43,7 +43,7 @@ SIMULATED_LABEL = "simulated (true pose + noise through quantize)"
 
 
 def simulated_perceiver(scenario: Scenario, world: World) -> tuple[Perceiver, str]:
-    """The simulated perceiver: the world's true pose with the scenario's noise (SPEC §6)."""
+    """The simulated perceiver: the true pose with the scenario's noise (docs/spec.md §6.4)."""
     rng = random.Random(f"{scenario.seed}-perception")
     return SimulatedPerceiver(world, scenario.noise, rng), SIMULATED_LABEL
 
@@ -230,7 +230,7 @@ def percentile(values: list[float], q: float) -> float:
 
 def shortest_plan(task: PlanningTask) -> tuple[Rotation, ...] | None:
     """The optimum the episode is measured against: the shortest feasible plan of a physical
-    task (SPEC §8), the collision-ignoring optimum of the abstract model."""
+    task (docs/spec.md §8.6), the collision-ignoring optimum of the abstract model."""
     if task.geometry is None:
         return plan_exact(task).plan
     return plan_feasible(task, Feasibility(task.object, task.geometry), 10.0).plan

@@ -173,7 +173,7 @@ class RandomOperator:
 
     def help(self, world: World) -> None:
         """Untangle an object in contact; finish a partial rotation, square the links up, give l1
-        the goal's heading — each only when it is free of contact (SPEC §8)."""
+        the goal's heading — each only when it is free of contact (docs/spec.md §8)."""
         helper = "human (helping)"
         if untangle(world, helper):
             return

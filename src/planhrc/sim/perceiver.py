@@ -1,4 +1,4 @@
-"""A fast perceiver that reads the simulated world's true pose through ``quantize`` (SPEC §6)."""
+"""A fast perceiver: the simulated world's true pose through ``quantize`` (docs/spec.md §6.4)."""
 
 from __future__ import annotations
 

@@ -281,7 +281,7 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
 def _geometry(
     d: dict[str, Any], obj: ArticulatedObject, base: tuple[float, float], src: str
 ) -> Geometry | None:
-    """The physical model of the file (SPEC §8); None with ``ignore_collisions: true``."""
+    """The physical model of the file (docs/spec.md §8); None with ``ignore_collisions: true``."""
     spec: dict[str, Any] = {k: d[k] for k in ("ignore_collisions", "table", "obstacles") if k in d}
     if "max_fold" in d["object"]:
         spec["max_fold"] = d["object"]["max_fold"]

@@ -31,7 +31,7 @@ def random_scenario(
     """A random episode and whether its goal is reachable (by the robot, or with the human's help).
 
     ``physical`` (the default) draws start and goal free of contacts and plans with the geometry
-    (SPEC §8); an anchored object then never gets upstream rotations."""
+    (docs/spec.md §8.5); an anchored object then never gets upstream rotations."""
     rng = random.Random(f"soak-{seed}-{index}")
     m = rng.choice([3, 4, 6, 8, 12])
     n = rng.randint(2, 6)

@@ -17,7 +17,7 @@ from planhrc.model.pose import ObjectPose
 
 
 class EventKind(StrEnum):
-    """A change of the object, a human action refused as a conflict, or a contact (SPEC §8)."""
+    """A change of the object, a refused human action, a contact (docs/spec.md §8.7)."""
 
     CHANGE = "change"
     CONFLICT = "conflict"
@@ -169,7 +169,7 @@ class World:
         self._in_contact = c is not None
 
     def _conflict(self, actor: str, what: str, links: set[int]) -> bool:
-        """Refuse a human change that would move a link a gripper holds (SPEC §8); True if so."""
+        """Refuse a human change that would move a held link (docs/spec.md §8.7); True if so."""
         held = sorted(set(self.held) & links)
         if not held:
             return False

@@ -41,8 +41,8 @@ export function absoluteAngles(config) {
   return absoluteFromRelative(relativeAngles(config));
 }
 
-// The states a plan passes through (SPEC §2): downstream about jk shifts θr_k by one step of O;
-// upstream shifts θr_1 by the step and θr_k by its opposite. Returns absolute angles per state.
+// The states a plan passes through (docs/spec.md §2.1): downstream about jk shifts θr_k by one step
+// of O; upstream shifts θr_1 by the step and θr_k by its opposite. Returns absolute angles per state.
 export function replayPlan(meta, config, plan) {
   const o = meta.object.orientations, n = o.length;
   let idx = relativeAngles(config).map((a) => nearestIndex(o, a));
@@ -216,7 +216,7 @@ function separated(a, b) {
   return false;
 }
 
-// Joints folded flat back (|θr_k| = 180°, SPEC §8): j1 only for an anchored object. [k, ...].
+// Joints folded flat back (|θr_k| = 180°, docs/spec.md §8.2): j1 only when anchored. [k, ...].
 export function folds(object, angles) {
   const out = [];
   angles.forEach((a, i) => {
@@ -227,7 +227,8 @@ export function folds(object, angles) {
   return out;
 }
 
-// Non-adjacent links that overlap (SPEC §8; touching within 1 mm is no contact): [[i, j, x, y]].
+// Non-adjacent links that overlap (docs/spec.md §8.1; touching within 1 mm is no contact):
+// [[i, j, x, y]].
 export function contacts(object, base, angles) {
   const rects = linkCorners(object, base, angles), out = [];
   for (let i = 0; i < rects.length; i++) {

@@ -1,4 +1,4 @@
-"""The shortest physically feasible plan (SPEC §8): A* over configurations, exact lower bounds.
+"""The shortest physically feasible plan (docs/spec.md §8.6): A* over configurations, exact bounds.
 
 Search (docs/feasibility.md): the collision-ignoring optimum of :mod:`planhrc.planning.exact` and
 the fold-cut bound (each joint's distance along its ring cut at the fold, :mod:`.bound`) are lower

@@ -1,10 +1,10 @@
 """The feasible search's lower bound: per-joint step distances on each joint's fold-cut line.
 
 A joint other than a free object's j1 may never fold flat back (|θr_k| = 180°) nor past its
-``max_fold`` (SPEC §8), at rest or during a motion. Its relative angle therefore lives on the ring
-of O *cut* at the fold limit: a line (a path graph) from −max_fold to +max_fold. Every feasible
-plan moves the joint along that line, so it needs at least the line distance to the joint's target,
-which exceeds the ring distance whenever the short way round passes the fold. The search's
+``max_fold`` (docs/spec.md §8.2), at rest or during a motion. Its relative angle therefore lives on
+the ring of O *cut* at the fold limit: a line (a path graph) from −max_fold to +max_fold. Every
+feasible plan moves the joint along that line, so it needs at least the line distance to the joint's
+target, which exceeds the ring distance whenever the short way round passes the fold. The search's
 heuristic sums these distances (docs/feasibility.md proves it admissible and consistent).
 """
 
