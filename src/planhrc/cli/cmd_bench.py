@@ -34,7 +34,7 @@ def register(sub: Any) -> None:
         "--planners",
         type=csv_values,
         default=["builtin"],
-        help="comma-separated names (see `planhrc planners`); a portfolio as a+b",
+        help="comma-separated names (see: planhrc planners); a portfolio as a+b",
     )
     p.add_argument("--runs", type=int, default=10, help="repetitions per instance (default 10)")
     p.add_argument("--timeout", type=float, default=300.0, help="seconds per run (default 300)")

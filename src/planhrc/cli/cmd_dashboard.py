@@ -54,7 +54,7 @@ def register(sub: Any) -> None:
         help="folder whose traces the page may open (default: the trace's folder, or .)",
     )
     p.add_argument(
-        "--ros", action="store_true", help="attach to a running `planhrc ros run` as one more node"
+        "--ros", action="store_true", help="attach to a running 'planhrc ros run' as one more node"
     )
     p.add_argument("--namespace", default="planhrc", help="with --ros: the system's namespace")
     p.add_argument(

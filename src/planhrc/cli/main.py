@@ -16,6 +16,12 @@ from planhrc.cli.parsing import ArgumentParser, add_geometry_options, csv_values
 if TYPE_CHECKING:
     from rich.console import Console
 
+#: What ``planhrc --help`` says first: plain text for a terminal (the docstring above has markup).
+DESCRIPTION = (
+    "planhrc: plan, solve published or generated PDDL, benchmark, perceive, and run cooperation "
+    "scenarios and the demo. The specification is docs/spec.md."
+)
+
 #: The subcommands each ``planhrc.cli.cmd_*`` module registers: only the chosen command's module
 #: is imported (``plan`` must not pay for OpenCV, ROS or the ontology). A test checks this table.
 COMMAND_MODULES = {
@@ -78,7 +84,7 @@ def _add_solve(sub: argparse._SubParsersAction[ArgumentParser]) -> None:
 
 def build_parser(argv: Sequence[str] | None = None) -> ArgumentParser:
     """The top-level parser (with only the chosen subcommand's module, when argv names one)."""
-    parser = ArgumentParser(prog="planhrc", description=__doc__)
+    parser = ArgumentParser(prog="planhrc", description=DESCRIPTION)
     from planhrc import __version__
 
     parser.add_argument("--version", action="version", version=f"planhrc {__version__}")
