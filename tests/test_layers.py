@@ -67,7 +67,7 @@ def test_lint_imports_keeps_every_contract() -> None:
     assert "0 broken" in out.stdout
 
 
-@pytest.mark.parametrize("cid", ["layers", "pure-core", "acyclic"])
+@pytest.mark.parametrize("cid", ["layers", "pure-core", "physics-edge", "acyclic"])
 def test_each_contract_holds_on_the_real_graph(cid: str, graph: grimp.ImportGraph) -> None:
     assert kept(cid, graph)
 

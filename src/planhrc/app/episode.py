@@ -8,20 +8,24 @@ layering contract (``tests/test_layers.py``) sees every one of these imports.
 
 from __future__ import annotations
 
+import dataclasses
 import random
 from dataclasses import dataclass
 from typing import IO
 
 from planhrc.errors import UnsupportedError
+from planhrc.execution.robot import Robot
 from planhrc.knowledge.base import KnowledgeBase, MemoryKnowledgeBase
+from planhrc.model.geometry import Feasibility
 from planhrc.model.perception import Perceiver
 from planhrc.model.pose import ObjectPose
-from planhrc.sim.episode import Episode, simulated_perceiver
+from planhrc.sim.episode import Episode, WorldFactory, simulated_perceiver
 from planhrc.sim.episode import build_episode as assemble
 from planhrc.sim.scenario import Scenario
 from planhrc.sim.world import Human, World
 
 CAMERA_LABEL = "camera (rendered images + ArUco, OpenCV)"
+HEAD_CAMERA_LABEL = "head camera (MuJoCo renders + ArUco, OpenCV)"
 
 
 def ontology_knowledge_base(scenario: Scenario) -> KnowledgeBase:
@@ -98,6 +102,84 @@ def make_perceiver(scenario: Scenario, world: World) -> tuple[Perceiver, str]:
         return simulated, f"simulated (camera perception unavailable: {exc})"
 
 
+def placed_in_cell(scenario: Scenario) -> Scenario:
+    """The scenario with its object where the physics cell's arms reach it best, unless its
+    file places it (``object.base``): the kinematic world's default centres the straight
+    object on the table, which can leave a folded one's far end beyond Baxter's reach."""
+    if scenario.base is not None:
+        return scenario
+    from planhrc.sim.physics.cell import CELL
+
+    base = CELL.placement(ObjectPose.of(scenario.task.initial, scenario.start_base))
+    task = scenario.task
+    if task.geometry is not None:
+        task = dataclasses.replace(task, geometry=dataclasses.replace(task.geometry, base=base))
+    return dataclasses.replace(scenario, base=base, task=task)
+
+
+def physics_world(scenario: Scenario) -> WorldFactory:
+    """The MuJoCo cell of ``planhrc.sim.physics`` as the episode's world and robot (Baxter);
+    one line naming what to install when the ``physics`` extra is missing."""
+    from planhrc.sim.physics.assets import require_engine
+    from planhrc.sim.physics.cell import CELL
+
+    pose = ObjectPose.of(scenario.task.initial, scenario.start_base)
+    CELL.check_pose(pose, scenario.physics, f"scenario {scenario.name}")
+    require_engine()
+    from planhrc.sim.physics.cellbuild import PHYSICS_LABEL, make_engine, make_world
+
+    def build(
+        pose: ObjectPose, now: float, feasibility: Feasibility | None
+    ) -> tuple[World, Robot, str]:
+        engine = make_engine(pose, scenario.physics, scenario.task.geometry)
+        world, robot = make_world(
+            engine,
+            scenario.task.goal,
+            scenario.timing.tick_s,
+            now,
+            feasibility,
+            scenario.durations,
+            scenario.faults,
+        )
+        return world, robot, PHYSICS_LABEL
+
+    return build
+
+
+def head_camera_perceiver(scenario: Scenario, world: World) -> tuple[Perceiver, str]:
+    """The physics cell's head camera through the ArUco pipeline (docs/spec.md §6)."""
+    from planhrc.perception.camera import CameraPerceiver  # needs OpenCV
+    from planhrc.sim.physics.camera import PhysicsFrames, Renderer
+    from planhrc.sim.physics.world import PhysicsWorld
+
+    assert isinstance(world, PhysicsWorld)
+    renderer = Renderer(world.engine)
+    world.renderer = renderer
+    frames = PhysicsFrames(renderer, world.engine.cell.head)
+    perceiver = CameraPerceiver(
+        scenario.task.object,
+        frames,
+        homography=frames.homography,
+        tolerance_deg=scenario.noise.tolerance_deg,
+    )
+    return perceiver, HEAD_CAMERA_LABEL
+
+
+def make_world_perceiver(scenario: Scenario, world: World) -> tuple[Perceiver, str]:
+    """The perceiver for the scenario's world: in physics the head camera (or the simulated
+    perceiver on MuJoCo's true pose, with ``perception: simulated``)."""
+    if scenario.world != "physics":
+        return make_perceiver(scenario, world)
+    if scenario.perception_mode == "simulated":
+        return simulated_perceiver(scenario, world)
+    try:
+        return head_camera_perceiver(scenario, world)
+    except ImportError as exc:
+        raise UnsupportedError(
+            f"the physics world's head camera needs OpenCV (pip install 'planhrc[camera]'): {exc}"
+        ) from None
+
+
 def build_episode(
     scenario: Scenario,
     knowledge: KnowledgeBase | None = None,
@@ -107,8 +189,13 @@ def build_episode(
     knowledge_label: str | None = None,
     start: tuple[ObjectPose, float] | None = None,
 ) -> Episode:
-    """A scenario's episode with its perception mode honoured (camera when it asks or can);
-    the knowledge base is the in-memory one unless given (see ``default_knowledge_base``)."""
+    """A scenario's episode in its world (kinematic, or the physics cell) with its perception
+    mode honoured (camera when it asks or can); the knowledge base is the in-memory one unless
+    given (see ``default_knowledge_base``)."""
+    world_for = None
+    if scenario.world == "physics":
+        scenario = placed_in_cell(scenario)
+        world_for = physics_world(scenario)
     episode = assemble(
         scenario,
         knowledge,
@@ -117,9 +204,12 @@ def build_episode(
         extra_humans,
         knowledge_label,
         start,
-        perceiver_for=None if perceiver is not None else lambda w: make_perceiver(scenario, w),
+        perceiver_for=None
+        if perceiver is not None
+        else lambda w: make_world_perceiver(scenario, w),
+        world_for=world_for,
     )
-    if perceiver is None and episode.perceiver_label == CAMERA_LABEL:
+    if perceiver is None and episode.perceiver_label in (CAMERA_LABEL, HEAD_CAMERA_LABEL):
         _leave_out_rendering(episode)
     return episode
 
@@ -128,11 +218,11 @@ def _leave_out_rendering(episode: Episode) -> None:
     """The monitor's clock without the simulator's rendering of the camera images: a decision's
     time (trace, summary) is the loop's own, as it would be with a real camera's frames."""
     from planhrc.perception.camera import CameraPerceiver
-    from planhrc.perception.sources import SimulatedFrames
 
     camera = episode.monitor.perceiver
     assert isinstance(camera, CameraPerceiver)
     frames = camera.frames
-    if isinstance(frames, SimulatedFrames):
+    rendered = getattr(frames, "render_s", None)
+    if isinstance(rendered, float):
         clock = episode.monitor.timer
-        episode.monitor.timer = lambda: clock() - frames.render_s
+        episode.monitor.timer = lambda: clock() - float(getattr(frames, "render_s", 0.0))

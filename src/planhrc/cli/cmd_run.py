@@ -29,7 +29,7 @@ from planhrc.knowledge.base import KnowledgeBase, MemoryKnowledgeBase
 from planhrc.locks import exclusive
 from planhrc.planning.signals import signal_name
 from planhrc.sim.episode import Episode, EpisodeSummary
-from planhrc.sim.scenario import Scenario, shipped_scenarios
+from planhrc.sim.scenario import WORLDS, Scenario, shipped_scenarios
 
 _COLOURS = {
     DecisionKind.EXECUTE: "green",
@@ -51,6 +51,24 @@ def _episode_options(p: argparse.ArgumentParser, out: bool) -> None:
     p.add_argument("--seed", type=int, help="override the scenario's seed")
     p.add_argument("--kb", choices=["auto", "memory", "ontology"], default="auto")
     p.add_argument("--perception", choices=["auto", "simulated", "camera"])
+    p.add_argument(
+        "--world",
+        choices=list(WORLDS),
+        help="kinematic (the paper's model, default) or physics (Baxter in MuJoCo: the "
+        "physics extra)",
+    )
+    p.add_argument(
+        "--video",
+        type=Path,
+        metavar="FILE",
+        help="with --world physics: a video of the run (.mp4, .webp or .gif), simulated time",
+    )
+    p.add_argument(
+        "--camera",
+        choices=["overhead", "head"],
+        default="overhead",
+        help="the physics camera the video shows (default overhead)",
+    )
     p.add_argument("--quiet", action="store_true", help="no live progress, only the summary")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--ignore-collisions", action="store_true", help=_IGNORE)
@@ -144,14 +162,17 @@ def _run_scenario(plan: RunPlan, args: argparse.Namespace, console: Console) -> 
             episode, summary = run_live(scenario, kb, kb_label, stream, out, args, console)
             episode.trace.add({"event": "summary", **summary.as_dict()})
         else:
+            if args.video is not None and scenario.world != "physics":
+                raise InvalidValueError("--video needs --world physics (a camera in the cell)")
             episode = build_episode(
                 scenario, kb, stream=stream, knowledge_label=kb_label, start=start
             )
+            video = _attach_video(episode, args) if args.video is not None else None
             if not args.quiet and not args.json:
                 console.print(
                     f"[bold]{scenario.name}[/]: {scenario.task.initial.describe()} → "
                     f"{scenario.task.goal.describe()}; knowledge: {kb_label}; "
-                    f"perception: {episode.perceiver_label}"
+                    f"perception: {episode.perceiver_label}; world: {episode.world_label}"
                     + (f"; resumed at t={start[1]:.1f} s" if start else "")
                 )
             try:
@@ -164,6 +185,10 @@ def _run_scenario(plan: RunPlan, args: argparse.Namespace, console: Console) -> 
                 _write_summary(out, episode.summary(f"interrupted by {name}"), True, plan)
                 raise
             episode.trace.add({"event": "summary", **summary.as_dict()})
+            if video is not None:
+                written = video.close()
+                if written is not None and not args.json:
+                    console.print(f"wrote {written} ({video.count} frames, simulated time)")
     picture = _storyboard(episode, out / "storyboard.png")
     _write_summary(out, summary, False, plan)
     if args.json:
@@ -172,6 +197,24 @@ def _run_scenario(plan: RunPlan, args: argparse.Namespace, console: Console) -> 
         _print_summary(summary, console)
         console.print(f"wrote {out}/trace.jsonl, {picture} and {out}/summary.json")
     return 0 if summary.reached else 1
+
+
+def _attach_video(episode: Episode, args: argparse.Namespace) -> Any:
+    """A recorder of the physics world's camera, stepping with the world."""
+    from planhrc.sim.physics.camera import Renderer
+    from planhrc.sim.physics.video import VideoRecorder, check_video_path
+    from planhrc.sim.physics.world import PhysicsWorld
+
+    check_video_path(args.video)
+    world = episode.world
+    assert isinstance(world, PhysicsWorld)
+    if world.renderer is None:
+        world.renderer = Renderer(world.engine)
+    cell = world.engine.cell
+    mount = cell.head if args.camera == "head" else cell.overhead
+    recorder = VideoRecorder(world, world.renderer, mount, args.video, label=episode.scenario.name)
+    world.observers.append(recorder)
+    return recorder
 
 
 def _write_summary(out: Path, s: EpisodeSummary, interrupted: bool, plan: RunPlan) -> None:
@@ -237,6 +280,17 @@ def _print_summary(s: EpisodeSummary, console: Console) -> None:
         table.add_row("contacts", f"{s.contacts} (conflicts refused: {s.conflicts})")
     else:
         table.add_row("feasibility", "ignored (the paper's abstract model)")
+    if s.physics is not None:
+        c = s.physics["contacts"]
+        table.add_row(
+            "world", s.world + (f" [red]{s.physics['failure']}[/]" if s.physics["failure"] else "")
+        )
+        table.add_row(
+            "physics contacts",
+            f"link-link {c['link-link']}, arm-arm {c['arm-arm']}, arm-object {c['arm-object']}, "
+            f"arm-table {c['arm-table']}; highest lift {c['max_lift_mm']:.1f} mm",
+        )
+        table.add_row("joint error", f"{s.physics['max_joint_error_deg']:.2f} deg at most (MuJoCo)")
     table.add_row("decisions", ", ".join(f"{k} {v}" for k, v in s.decisions.items() if v))
     table.add_row(
         "time per decision",

@@ -101,6 +101,7 @@ def fresh_run(args: argparse.Namespace, out: Path | None) -> RunPlan:
     overrides = {
         "seed": args.seed,
         "perception": args.perception,
+        "world": getattr(args, "world", None),
         "ignore_collisions": bool(getattr(args, "ignore_collisions", False)),
         "kb": "ontology" if db is not None else args.kb,
         "db": str(Path(db).resolve()) if db is not None else None,
@@ -120,11 +121,14 @@ def resumed_run(directory: Path) -> RunPlan:
 
 
 def apply_overrides(scenario: Scenario, record: dict[str, Any]) -> Scenario:
-    """The scenario with the recorded ``--seed``, ``--perception``, ``--ignore-collisions``."""
+    """The scenario with the recorded ``--seed``, ``--perception``, ``--world``,
+    ``--ignore-collisions``."""
     if record.get("seed") is not None:
         scenario = replace(scenario, seed=int(record["seed"]))
     if record.get("perception") is not None:
         scenario = replace(scenario, perception_mode=str(record["perception"]))
+    if record.get("world") is not None:
+        scenario = replace(scenario, world=str(record["world"]))
     if record.get("ignore_collisions"):
         scenario = replace(scenario, task=replace(scenario.task, geometry=None))
     return scenario

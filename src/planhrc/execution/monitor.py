@@ -21,6 +21,7 @@ from planhrc.model.configuration import Configuration, Goal
 from planhrc.model.contacts import contact_tests
 from planhrc.model.perception import Perceiver
 from planhrc.model.physical import Geometry
+from planhrc.model.pose import ObjectPose
 from planhrc.model.rotation import (
     MotionModel,
     Rotation,
@@ -113,6 +114,7 @@ class Monitor:
         self.plan: tuple[Rotation, ...] | None = None  # the knowledge base's plan, when followed
         self.next = 0
         self.perceived: State | None = None  # the state of the last certain perception
+        self.seen: ObjectPose | None = None  # the pose measured by that perception
         self.stuck: State | None = None
         self.planned_once = False
         g = settings.geometry
@@ -151,6 +153,7 @@ class Monitor:
         config = p.configuration
         if p.base is not None:
             self.base = p.base
+        self.seen = _measured_pose(config, p.measured, self.base)
         if self.feasibility is not None:
             contact = self.feasibility.state_contact(config.absolute_degrees(), self.base)
             if contact is not None:
@@ -233,7 +236,8 @@ class Monitor:
         if not _applicable(config, rotation, m):
             why = f"a{j + 1} would take j{rotation.joint} past its limit from this state"
             return (self._plan(config, DecisionKind.REPLAN, why, t0),)
-        command: MotionCommand = command_for(config, rotation, m, j)  # from the perceived state
+        # from the perceived state, with the pose it was measured at
+        command: MotionCommand = command_for(config, rotation, m, j, self.seen)
         if self.feasibility is not None:
             upstream = command.moving_link < command.held_link
             contact = self.feasibility.motion_contact(
@@ -348,6 +352,18 @@ class Monitor:
         if kind is not DecisionKind.WAIT:
             self._withdraw()
         return d
+
+
+def _measured_pose(
+    config: Configuration, measured: tuple[float | None, ...], base: tuple[float, float]
+) -> ObjectPose:
+    """The pose a certain perception measured (its angles before quantization; a link it did
+    not measure at the configuration's value)."""
+    exact = config.absolute_degrees()
+    if len(measured) != len(exact):
+        return ObjectPose(config.object, base, exact)
+    angles = tuple(e if m is None else m for m, e in zip(measured, exact, strict=True))
+    return ObjectPose(config.object, base, angles)
 
 
 def _applicable(config: Configuration, rotation: Rotation, steps: int) -> bool:

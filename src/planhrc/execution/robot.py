@@ -8,6 +8,7 @@ from typing import Protocol
 
 from planhrc.errors import InvalidValueError
 from planhrc.model.configuration import Configuration
+from planhrc.model.pose import ObjectPose
 from planhrc.model.rotation import MovingSide, Rotation, apply_rotation
 
 
@@ -50,7 +51,9 @@ class MotionStatus(StrEnum):
 
 @dataclass(frozen=True)
 class MotionCommand:
-    """One robot motion: ``steps`` equal plan steps from plan index ``first_step``, merged."""
+    """One robot motion: ``steps`` equal plan steps from plan index ``first_step``, merged;
+    ``seen`` is the pose the motion was decided on, as perceived (where a robot that grasps
+    looks for the links), when the perceiver measured one."""
 
     rotation: Rotation
     steps: int
@@ -59,6 +62,7 @@ class MotionCommand:
     moving_link: int
     relative_delta: float
     target_relative: float
+    seen: ObjectPose | None = None
 
     def __post_init__(self) -> None:
         if self.steps < 1:
@@ -78,9 +82,14 @@ class MotionCommand:
 
 
 def command_for(
-    before: Configuration, rotation: Rotation, steps: int, first_step: int
+    before: Configuration,
+    rotation: Rotation,
+    steps: int,
+    first_step: int,
+    seen: ObjectPose | None = None,
 ) -> MotionCommand:
-    """The motion for ``steps`` repetitions of a rotation from a configuration (Section 3 merging)."""
+    """The motion for ``steps`` repetitions of a rotation from a configuration (Section 3
+    merging); ``seen``: the perceived pose it starts from."""
     obj = before.object
     k = rotation.joint
     o = obj.orientations
@@ -100,7 +109,7 @@ def command_for(
     else:
         held, moving = k, k - 1
     target = float(o.angle(config.relative_indices()[k - 1]))
-    return MotionCommand(rotation, steps, first_step, held, moving, delta, target)
+    return MotionCommand(rotation, steps, first_step, held, moving, delta, target, seen)
 
 
 @dataclass(frozen=True)

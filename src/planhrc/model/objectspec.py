@@ -12,6 +12,8 @@ Keys (metres and degrees)::
     limits: {j2: "-90:90"}    # optional joint limits, LO:HI in degrees
     max_fold: 120             # optional (docs/spec.md §8.2): |θr_k| limit, or {j3: 90}
     base: [-0.39, 0.0]        # optional: where j1 lies (default: the object centred on 0, 0)
+    physics: {thickness: 0.02, density: 600, joint_friction: 0.1}   # optional: the physics
+                              # world's make of the links (``planhrc.model.material``)
 
 Old forms still read, each with a one-line :class:`DeprecatedInputWarning` naming the new one:
 ``angles: [...]`` (the scenario files' list of O) is ``orientations: [...]``; a joint named
@@ -29,6 +31,7 @@ from typing import Any
 from planhrc.errors import DeprecatedInputWarning, InvalidValueError
 from planhrc.model.articulated import DEFAULT_LENGTH, DEFAULT_WIDTH, ArticulatedObject, Link
 from planhrc.model.geometry_spec import MAX_FOLD_SCHEMA
+from planhrc.model.material import PHYSICS_SCHEMA, ObjectPhysics, physics_of
 from planhrc.model.orientations import JointLimits, OrientationSet
 
 _BIG = 1e6
@@ -83,6 +86,7 @@ OBJECT_SCHEMA: dict[str, Any] = {
         },
         "max_fold": MAX_FOLD_SCHEMA,
         "base": {"type": "array", "items": _NUM, "minItems": 2, "maxItems": 2},
+        "physics": PHYSICS_SCHEMA,
     },
 }
 
@@ -125,6 +129,11 @@ def base_of(
     if not ok or not all(_is_number(v) for v in base):
         raise InvalidValueError(f"{where.at('base')}: [x, y] in metres, got {base!r}")
     return (float(base[0]), float(base[1]))
+
+
+def material_of(spec: Mapping[str, Any], src: str = "", section: str = "") -> ObjectPhysics:
+    """The description's ``physics`` section (the links' make), or the wooden default."""
+    return physics_of(spec.get("physics"), _Where(src, section).at("physics"))
 
 
 @dataclass(frozen=True)

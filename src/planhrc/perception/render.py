@@ -201,7 +201,7 @@ def render(
             _fill(img, px, SKIN)
             _fill(owner, px, 0)
     visibility = _visibility(owner, hom, pose, convention)
-    out = _degrade(img, imaging, rng or np.random.default_rng(0))
+    out = degrade(img, imaging, rng or np.random.default_rng(0))
     return RenderedFrame(out, hom, visibility)
 
 
@@ -220,8 +220,8 @@ def _visibility(
     return tuple(out)
 
 
-def _degrade(img: Image, imaging: Imaging, rng: np.random.Generator) -> Image:
-    """Blur, uneven light and sensor noise, in that order."""
+def degrade(img: Image, imaging: Imaging, rng: np.random.Generator) -> Image:
+    """An image with blur, uneven light and sensor noise, in that order (a camera's flaws)."""
     if imaging.light == 0 and imaging.blur == 0 and imaging.noise == 0:
         return img
     if imaging.blur > 0:

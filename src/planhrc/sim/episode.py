@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import IO, Any
 
 from planhrc.execution.monitor import Monitor, MonitorSettings
+from planhrc.execution.robot import Robot
 from planhrc.execution.trace import (
     Decision,
     DecisionKind,
@@ -38,6 +39,12 @@ from planhrc.sim.world import EventKind, Human, World, WorldEvent, world_json
 
 PerceiverFactory = Callable[[World], tuple[Perceiver, str]]
 """Builds an episode's perceiver, with a label for the trace, once its world exists."""
+
+WorldFactory = Callable[[ObjectPose, float, Feasibility | None], tuple[World, Robot, str]]
+"""Builds an episode's world and robot (and a label) from the true pose and time to start at:
+without one, the kinematic world and the simulated robot."""
+
+KINEMATIC_LABEL = "kinematic (the paper's model: angles written on a timer)"
 
 SIMULATED_LABEL = "simulated (true pose + noise through quantize)"
 
@@ -82,6 +89,8 @@ class EpisodeSummary:
     feasible_plans: int = 0
     decision_ms_median: float = 0.0
     decision_ms_p95: float = 0.0
+    world: str = KINEMATIC_LABEL
+    physics: dict[str, Any] | None = None
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-able."""
@@ -98,6 +107,7 @@ class Episode:
     trace: Trace
     knowledge_label: str
     perceiver_label: str
+    world_label: str = KINEMATIC_LABEL
     frames: list[StoryFrame] = field(default_factory=list)
     _causes: list[tuple[float, str, Rotation | None]] = field(default_factory=list)
     _started: float = field(default_factory=time.perf_counter)
@@ -125,6 +135,9 @@ class Episode:
                 break
             if stop is not None and stop():
                 end = "stopped"
+                break
+            if self.world.failure is not None:
+                end = f"the simulation stopped: {self.world.failure}"
                 break
             quiet = self.world.quiet()
             events_before = len(self.world.events)
@@ -216,6 +229,8 @@ class Episode:
             feasible_plans=sum(1 for v in verdicts if v),
             decision_ms_median=round(percentile(ms, 50), 3),
             decision_ms_p95=round(percentile(ms, 95), 3),
+            world=self.world_label,
+            physics=self.world.report(),
         )
 
 
@@ -245,32 +260,39 @@ def build_episode(
     knowledge_label: str | None = None,
     start: tuple[ObjectPose, float] | None = None,
     perceiver_for: PerceiverFactory | None = None,
+    world_for: WorldFactory | None = None,
 ) -> Episode:
     """Wire a scenario's components; knowledge base and perceiver are injectable.
 
     ``perceiver_for``: builds the perceiver (and its label) once the world exists, e.g. a camera
     looking at it; without it and without ``perceiver``, the simulated perceiver.
     ``start``: the true pose and simulated time to begin at (a resumed run), else the initial.
+    ``world_for``: builds the world and robot (the physics cell), else the kinematic ones.
     """
     task = scenario.task
     obj = task.object
     geometry = task.geometry
     feasibility = Feasibility(obj, geometry) if geometry is not None else None
     pose, now = start or (ObjectPose.of(task.initial, scenario.start_base), 0.0)
-    world = World(pose, task.goal, scenario.timing.tick_s, start=now, feasibility=feasibility)
+    robot: Robot
+    if world_for is not None:
+        world, robot, w_label = world_for(pose, now, feasibility)
+    else:
+        world = World(pose, task.goal, scenario.timing.tick_s, start=now, feasibility=feasibility)
+        robot = SimulatedRobot(
+            world,
+            scenario.durations,
+            scenario.faults,
+            scenario.fault_rates,
+            random.Random(f"{scenario.seed}-robot"),
+        )
+        w_label = KINEMATIC_LABEL
     world.humans.append(ScriptedHuman(scenario.script))
     if scenario.operator is not None:
         world.humans.append(
             RandomOperator(scenario.operator, random.Random(f"{scenario.seed}-human"))
         )
     world.humans.extend(extra_humans)
-    robot = SimulatedRobot(
-        world,
-        scenario.durations,
-        scenario.faults,
-        scenario.fault_rates,
-        random.Random(f"{scenario.seed}-robot"),
-    )
     if knowledge is None:
         knowledge, kb_label = MemoryKnowledgeBase(task.formulation), "memory"
     else:
@@ -307,7 +329,8 @@ def build_episode(
             "physical": geometry is not None,
             "knowledge": kb_label,
             "perceiver": p_label,
+            "world": w_label,
             "script": [iv.describe() for iv in scenario.script],
         }
     )
-    return Episode(scenario, world, monitor, trace, kb_label, p_label)
+    return Episode(scenario, world, monitor, trace, kb_label, p_label, w_label)

@@ -21,7 +21,8 @@ from planhrc.model.geometry_spec import (
     centred_base,
     geometry_of,
 )
-from planhrc.model.objectspec import OBJECT_SCHEMA, base_of, object_of
+from planhrc.model.material import WOOD, ObjectPhysics
+from planhrc.model.objectspec import OBJECT_SCHEMA, base_of, material_of, object_of
 from planhrc.model.rotation import MotionModel
 from planhrc.model.task import Formulation, PlanningTask
 from planhrc.sim.human import Act, Intervention, OperatorSettings, Trigger
@@ -32,6 +33,11 @@ from planhrc.yamlinput import YAMLInputError, check_numbers, load_yaml, schema_p
 #: The planner's default budget per decision: the feasible search returns its best plan by then.
 PLAN_BUDGET_S = 5.0
 MAX_TICKS = 1e7  # simulation ticks in one episode
+
+
+#: The worlds an episode can run in: the kinematic one (the paper's model, the default) and the
+#: MuJoCo cell with Baxter (``planhrc.sim.physics``, the ``physics`` extra).
+WORLDS = ("kinematic", "physics")
 
 
 class ScenarioError(InvalidValueError):
@@ -96,6 +102,7 @@ SCHEMA: dict[str, Any] = _obj(
         "initial": _ANGLES,
         "goal": _ANGLES,
         "planner": {"type": "string"},
+        "world": {"enum": list(WORLDS)},
         "timeout_s": _POS,
         "validate": {"type": "boolean"},
         "robot": _obj(
@@ -195,6 +202,8 @@ class Scenario:
     operator: OperatorSettings | None = None
     timing: Timing = field(default_factory=Timing)
     seed: int = 0
+    physics: ObjectPhysics = WOOD
+    world: str = "kinematic"
 
     @property
     def start_base(self) -> tuple[float, float]:
@@ -212,6 +221,7 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
     try:
         obj = object_of(o, src, "object")
         base = base_of(o, src, "object")
+        material = material_of(o, src, "object")
     except InvalidValueError as exc:  # the message names the file and the key
         raise ScenarioError(str(exc)) from None
     where = "frame"
@@ -275,6 +285,8 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
         operator=OperatorSettings(**h["random"]) if "random" in h else None,
         timing=Timing(**d.get("timing", {})),
         seed=d.get("seed", 0),
+        physics=material,
+        world=d.get("world", "kinematic"),
     )
 
 

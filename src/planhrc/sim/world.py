@@ -98,6 +98,7 @@ class World:
         self.partial: MotionCommand | None = None
         self.motions = 0
         self.help_reason: str | None = None
+        self.failure: str | None = None  # why the simulation cannot go on (physics: unsound)
         self.help_since: float | None = None
         self.goal_since: float | None = None
         self._pose = pose
@@ -122,9 +123,13 @@ class World:
             for h in self.humans:
                 h.act(self)
 
+    #: How far from a value of O a link may lie and still be on it, in ground truth (degrees).
+    truth_tolerance = 0.5
+
     def true_configuration(self) -> Configuration | None:
         """The configuration the pose is at, or None when some link is off the grid of O."""
-        p = quantize(self._pose.object, self._now, self._pose.angles, tolerance_deg=0.5)
+        pose = self.pose
+        p = quantize(pose.object, self.now(), pose.angles, tolerance_deg=self.truth_tolerance)
         return p.configuration
 
     def set_pose(self, pose: ObjectPose, actor: str, what: str) -> None:
@@ -156,14 +161,14 @@ class World:
         """A contact the world saw (a robot motion stopped at it, or a state in contact)."""
         what = f"contact: {contact.describe()}"
         self.events.append(
-            WorldEvent(self._now, actor, what, self._pose, EventKind.CONTACT, contact)
+            WorldEvent(self.now(), actor, what, self.pose, EventKind.CONTACT, contact)
         )
 
     def _note_contact(self, actor: str) -> None:
         """Record the true pose entering contact (once per contact, until it is free again)."""
         if self.feasibility is None:
             return
-        c = self.feasibility.pose_contact(self._pose)
+        c = self.feasibility.pose_contact(self.pose)
         if c is not None and not self._in_contact:
             self.record_contact(actor, c)
         self._in_contact = c is not None
@@ -175,7 +180,7 @@ class World:
             return False
         who = ", ".join(f"l{k} is held by the {self.held[k]} gripper" for k in held)
         reason = f"{actor} tried to {what}, but {who}: refused"
-        self.events.append(WorldEvent(self._now, actor, reason, self._pose, EventKind.CONFLICT))
+        self.events.append(WorldEvent(self.now(), actor, reason, self.pose, EventKind.CONFLICT))
         self.disturbed = reason
         return True
 
@@ -183,7 +188,7 @@ class World:
         c = self.true_configuration()
         holds = c is not None and self.goal.satisfied_by(c)
         if holds and self.goal_since is None:
-            self.goal_since = self._now
+            self.goal_since = self.now()
         elif not holds:
             self.goal_since = None
 
@@ -194,7 +199,7 @@ class World:
         self.partial = None
         self.disturbed = None
         self.turn_left = command.relative_delta
-        self.activity = Activity(self.motions, command, self._now, duration)
+        self.activity = Activity(self.motions, command, self.now(), duration)
         return self.motions
 
     def grip(self, link: int, gripper: str) -> None:
@@ -272,6 +277,10 @@ class World:
     def quiet(self) -> bool:
         """True when no human has anything still to come."""
         return not any(h.pending(self) for h in self.humans)
+
+    def report(self) -> dict[str, Any] | None:
+        """What a physics world measured (contacts, lifts, joint errors); None here."""
+        return None
 
 
 def partial_rest(world: World) -> tuple[int, float]:

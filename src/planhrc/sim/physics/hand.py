@@ -1,0 +1,226 @@
+"""The human's two hands in the physics world: each a body whose servos are force-limited, which
+welds itself to the link it takes and carries it along a path (a turn about a joint, a slide).
+
+One hand turns the link beyond the joint while the other holds the link before it still (unless
+the robot is moving that one); turning or sliding the whole object takes its two end links. The
+hands push with at most ``scene.HAND_FORCE`` and ``scene.HAND_TORQUE``: a link a gripper holds
+does not follow them, and the gripper feels the pull (the robot reports the disturbance).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from planhrc.model.orientations import wrap180
+from planhrc.model.pose import ObjectPose
+from planhrc.sim.physics.engine import Engine
+from planhrc.sim.physics.scene import hand_park
+
+Vector = npt.NDArray[np.float64]
+
+#: How fast the hands move (m/s) and turn a link (degrees per second).
+REACH_SPEED, TURN_SPEED = 0.5, 90.0
+#: Height of a hand's grip above the top of the link it takes (m), and of its travel.
+GRIP_HEIGHT, TRAVEL_HEIGHT = 0.004, 0.12
+
+
+PathFn = Callable[[float], tuple[float, float, float]]
+"""Where a link's frame goes as an action progresses (s in [0, 1]): table x, y, heading (deg)."""
+
+
+@dataclass(frozen=True)
+class Take:
+    """One hand's part in an action: the link it takes, and its path made from the object's
+    pose when the hands have taken hold (the robot may have moved it while they reached)."""
+
+    link: int
+    path: Callable[[ObjectPose], PathFn]
+
+
+@dataclass
+class HandAction:
+    """A human action carried out by the hands, phase by phase."""
+
+    actor: str
+    what: str
+    takes: tuple[Take, ...]
+    seconds: float  # of the action itself, between taking and letting go
+    on_done: Callable[[str], None]
+    phase: str = "reach"
+    t: float = 0.0
+    starts: list[Vector] = field(default_factory=list)
+    paths: list[PathFn] = field(default_factory=list)
+
+
+class Hands:
+    """Drives the two hand bodies through queued actions; ``control`` runs every period."""
+
+    def __init__(self, engine: Engine, park: list[tuple[float, float, float]]) -> None:
+        self.engine = engine
+        self.park = [np.array(p, dtype=np.float64) for p in park]
+        self.queue: list[HandAction] = []
+        self.active: HandAction | None = None
+        self._rel: list[Vector] = [np.zeros(3), np.zeros(3)]  # link frame -> hand (x, y, yaw)
+
+    @classmethod
+    def of(cls, engine: Engine) -> Hands:
+        """The hands of an engine's cell, waiting at their parking places."""
+        return cls(engine, [hand_park(engine.cell, i) for i in range(2)])
+
+    @property
+    def busy(self) -> bool:
+        """True while an action is under way or waiting."""
+        return self.active is not None or bool(self.queue)
+
+    def taken(self) -> set[int]:
+        """The links the hands hold now."""
+        a = self.active
+        return (
+            {t.link for t in a.takes} if a is not None and a.phase in ("act", "settle") else set()
+        )
+
+    def start(self, action: HandAction) -> None:
+        """Queue an action (the hands do one at a time)."""
+        self.queue.append(action)
+
+    def control(self, dt: float) -> None:
+        """Advance the active action by one control period."""
+        if self.active is None:
+            if not self.queue:
+                return
+            self.active = self.queue.pop(0)
+            self.active.starts = [self._pose(i) for i in range(len(self.active.takes))]
+        a = self.active
+        a.t += dt
+        if a.phase == "reach":
+            self._reach(a)
+        elif a.phase == "act":
+            s = min(1.0, a.t / max(a.seconds, dt))
+            for i, take in enumerate(a.takes):
+                self._command(i, self._grip_pose(take.link, a.paths[i](s)))
+            if s >= 1.0:
+                a.phase, a.t = "settle", 0.0
+        elif a.phase == "settle" and a.t >= 0.3:
+            for i, take in enumerate(a.takes):
+                self.engine.weld_off(self.engine.welds[i][take.link - 1])
+            a.phase, a.t = "leave", 0.0
+            a.starts = [self._pose(i) for i in range(len(a.takes))]
+        elif a.phase == "leave":
+            done = self._leave(a)
+            if done:
+                self.active = None
+                a.on_done(a.what)
+
+    # the phases
+    def _grip_pose(self, k: int, frame: tuple[float, float, float]) -> Vector:
+        """Where a hand holds lk when lk's frame is at ``frame``: over its middle."""
+        x, y, heading = frame
+        length = self.engine.object.links[k - 1].length
+        t = math.radians(heading)
+        z = self.engine.rest_z + self.engine.physics.thickness / 2 + GRIP_HEIGHT
+        return np.array([x + math.cos(t) * length / 2, y + math.sin(t) * length / 2, z, t])
+
+    def _link_frame(self, k: int) -> tuple[float, float, float]:
+        p, r = self.engine.link_frame(k)
+        return float(p[0]), float(p[1]), math.degrees(math.atan2(float(r[1, 0]), float(r[0, 0])))
+
+    def _reach(self, a: HandAction) -> None:
+        travel = self.engine.rest_z + TRAVEL_HEIGHT
+        arrived = True
+        for i, take in enumerate(a.takes):
+            goal = self._grip_pose(take.link, self._link_frame(take.link))
+            start = a.starts[i]
+            dist = float(np.linalg.norm(goal[:2] - start[:2]))
+            above = max(0.3, dist / REACH_SPEED)
+            if a.t < above:
+                s = _smooth(a.t / above)
+                p = start + (goal - start) * s
+                p[3] = start[3] + wrap180(math.degrees(goal[3] - start[3])) * math.pi / 180 * s
+                p[2] = max(travel, start[2]) if s < 1 else travel
+                self._command(i, p)
+                arrived = False
+            elif a.t < above + 0.3:
+                p = goal.copy()
+                p[2] = travel + (goal[2] - travel) * _smooth((a.t - above) / 0.3)
+                self._command(i, p)
+                arrived = False
+            else:
+                self._command(i, goal)
+        if arrived:
+            e = self.engine
+            pose = e.object_pose()
+            a.paths = [take.path(pose) for take in a.takes]
+            for i, take in enumerate(a.takes):
+                e.weld_on(e.welds[i][take.link - 1], e.hand_body[i], take.link)
+            a.phase, a.t = "act", 0.0
+
+    def _leave(self, a: HandAction) -> bool:
+        done = True
+        for i in range(len(a.takes)):
+            start = a.starts[i]
+            up = start.copy()
+            up[2] = self.engine.rest_z + TRAVEL_HEIGHT
+            park = np.array([*self.park[i], 0.0])
+            if a.t < 0.3:
+                self._command(i, start + (up - start) * _smooth(a.t / 0.3))
+                done = False
+            elif a.t < 1.1:
+                self._command(i, up + (park - up) * _smooth((a.t - 0.3) / 0.8))
+                done = False
+            else:
+                self._command(i, park)
+        return done
+
+    def _pose(self, i: int) -> Vector:
+        """Where hand i is commanded to be now (x, y, z, yaw)."""
+        e = self.engine
+        pose: Vector = e.data.ctrl[e.hand_act[i]] + np.array([*self.park[i], 0.0])
+        return pose
+
+    def _command(self, i: int, p: Vector) -> None:
+        e = self.engine
+        e.data.ctrl[e.hand_act[i]] = p - np.array([*self.park[i], 0.0])
+
+
+def _smooth(s: float) -> float:
+    s = min(1.0, max(0.0, s))
+    return s * s * (3.0 - 2.0 * s)
+
+
+def turn_path(pose: ObjectPose, k: int, joint: int, degrees: float) -> PathFn:
+    """lk's frame carried about jk's position (as it is now) by ``degrees`` times s."""
+    pivot = pose.joints()[joint - 1]
+    start = pose.joints()[k - 1]
+    heading = pose.angles[k - 1]
+
+    def path(s: float) -> tuple[float, float, float]:
+        t = math.radians(degrees * s)
+        dx, dy = start[0] - pivot[0], start[1] - pivot[1]
+        c, sn = math.cos(t), math.sin(t)
+        return (pivot[0] + dx * c - dy * sn, pivot[1] + dx * sn + dy * c, heading + degrees * s)
+
+    return path
+
+
+def slide_path(pose: ObjectPose, k: int, dx: float, dy: float) -> PathFn:
+    """lk's frame slid by (dx, dy) times s."""
+    x, y = pose.joints()[k - 1]
+    heading = pose.angles[k - 1]
+    return lambda s: (x + dx * s, y + dy * s, heading)
+
+
+def hold_path(pose: ObjectPose, k: int) -> PathFn:
+    """lk kept where it is."""
+    x, y = pose.joints()[k - 1]
+    heading = pose.angles[k - 1]
+    return lambda s: (x, y, heading)
+
+
+def turn_seconds(degrees: float) -> float:
+    """How long a human takes to turn a link by an angle."""
+    return max(0.6, abs(degrees) / TURN_SPEED)

@@ -1,0 +1,189 @@
+"""The physics world on real MuJoCo (the ``physics`` extra, which ``./dev test`` installs): the
+cell, its truth, its head camera through the ArUco pipeline, one rotation by Baxter's grippers,
+a whole run from the command line with its video, and the bad inputs of docs/physics.md."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from planhrc.errors import InvalidValueError
+from planhrc.execution.robot import MotionStatus, command_for
+from planhrc.model.material import physics_of
+from planhrc.model.pose import ObjectPose
+from planhrc.model.rotation import Direction, MovingSide, Rotation
+from planhrc.sim.physics.cell import CELL
+from planhrc.sim.scenario import parse_scenario
+
+pytest.importorskip("mujoco")
+pytest.importorskip("mink")
+
+ONE_TURN = textwrap.dedent(
+    """\
+    name: one-turn
+    seed: 1
+    object: {links: 3, orientations: 8, length: 0.155, width: 0.03}
+    frame: relative
+    initial: [0, 45, 0]
+    goal: [0, 0, 0]
+    planner: builtin
+    perception: {mode: simulated, sigma_deg: 0.5}
+    """
+)
+
+
+def _cell(text: str = ONE_TURN):  # type: ignore[no-untyped-def]
+    from planhrc.app.episode import placed_in_cell
+    from planhrc.sim.physics.cellbuild import make_engine, make_world
+
+    sc = placed_in_cell(parse_scenario(text, "test"))
+    pose = ObjectPose.of(sc.task.initial, sc.start_base)
+    engine = make_engine(pose, sc.physics, sc.task.geometry)
+    world, robot = make_world(engine, sc.task.goal, 0.1)
+    return sc, world, robot
+
+
+def test_the_cell_starts_where_the_scenario_says() -> None:
+    sc, world, _ = _cell()
+    got = world.pose.relative_angles()
+    want = ObjectPose.of(sc.task.initial, sc.start_base).relative_angles()
+    assert all(abs(((a - b + 180) % 360) - 180) < 0.5 for a, b in zip(got, want, strict=True))
+    truth = world.true_configuration()
+    assert truth is not None and truth.relative_indices() == sc.task.initial.relative_indices()
+    report = world.report()
+    assert report["contacts"]["link-link"] == 0
+    assert report["contacts"]["max_lift_mm"] < 1.0
+    assert report["max_joint_error_deg"] < 0.5
+    assert CELL.margin(world.pose) > 0  # placed within both arms' reach band
+
+
+def test_the_head_camera_reads_the_pose_through_aruco() -> None:
+    from planhrc.perception.camera import CameraPerceiver
+    from planhrc.sim.physics.camera import PhysicsFrames, Renderer
+
+    sc, world, _ = _cell()
+    renderer = Renderer(world.engine)
+    try:
+        frames = PhysicsFrames(renderer, world.engine.cell.head)
+        perceiver = CameraPerceiver(sc.task.object, frames, homography=frames.homography)
+        p = perceiver.perceive(0.0)
+    finally:
+        renderer.close()
+    assert p.certain and p.configuration is not None
+    assert p.configuration.relative_indices() == sc.task.initial.relative_indices()
+    assert p.measured is not None
+    truth = world.pose.angles
+    assert (
+        max(abs(((a - b + 180) % 360) - 180) for a, b in zip(p.measured, truth, strict=True)) < 1.0
+    )
+
+
+def test_baxter_turns_a_link_with_its_grippers() -> None:
+    sc, world, robot = _cell()
+    seen = world.pose
+    rotation = Rotation(2, Direction.ANTICLOCKWISE, MovingSide.DOWNSTREAM)
+    cmd = command_for(sc.task.initial, rotation, 1, 0, seen)
+    assert cmd.relative_delta == -45.0
+    out = robot.execute(cmd)
+    assert out.status is MotionStatus.SUCCEEDED, out.reason
+    assert abs(out.degrees_done + 45.0) < 2.0
+    reached = world.true_configuration()
+    assert reached is not None and sc.task.goal.satisfied_by(reached)
+    report = world.report()
+    assert report["max_joint_error_deg"] <= 3.0
+    c = report["contacts"]
+    assert c["link-link"] == 0 and c["arm-arm"] == 0 and c["max_lift_mm"] <= 5.0
+    behaviours = [b.behaviour.value for b in out.behaviours]
+    assert behaviours[:2] == ["grasp_and_hold", "grasp_and_move"] and "rotate" in behaviours
+    assert out.end - out.start > 3.0  # simulated seconds: the arms took their time
+
+
+def test_a_pose_out_of_reach_or_off_the_table_is_refused() -> None:
+    sc = parse_scenario(ONE_TURN, "test")
+    far = ObjectPose.of(sc.task.initial, (0.0, 0.35))
+    with pytest.raises(
+        InvalidValueError, match=r"l1 lies out of both arms' reach: its middle is 0.86 m from"
+    ):
+        CELL.check_pose(far, sc.physics, "scenario one-turn")
+    off = ObjectPose.of(sc.task.initial, (0.75, -0.2))
+    with pytest.raises(InvalidValueError, match=r"l\d lies .* cm beyond the edge"):
+        CELL.check_pose(off, sc.physics, "scenario one-turn")
+
+
+@pytest.mark.parametrize(
+    ("spec", "field"),
+    [({"joint_friction": -0.1}, "joint_friction"), ({"thickness": -0.02}, "thickness")],
+)
+def test_negative_physics_fields_are_named(spec: dict[str, float], field: str) -> None:
+    with pytest.raises(InvalidValueError, match=field):
+        physics_of(spec, "object.physics")
+
+
+def _planhrc(
+    args: list[str], cwd: Path, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "planhrc.cli.main", *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=cwd,
+        env=env,
+    )
+
+
+def test_run_in_physics_reaches_the_goal_and_writes_its_video(tmp_path: Path) -> None:
+    (tmp_path / "s.yaml").write_text(ONE_TURN)
+    res = _planhrc(
+        ["run", "s.yaml", "--world", "physics", "--video", "run.gif", "--out", "o", "--json"],
+        tmp_path,
+    )
+    assert res.returncode == 0, res.stderr
+    summary = json.loads(res.stdout)
+    assert summary["reached"] and summary["world"].startswith("physics (MuJoCo")
+    assert summary["physics"]["contacts"]["link-link"] == 0
+    from PIL import Image
+
+    with Image.open(tmp_path / "run.gif") as gif:
+        assert gif.n_frames >= 20  # 5 frames per simulated second
+    header = json.loads((tmp_path / "o" / "trace.jsonl").read_text().splitlines()[0])
+    assert header["world"].startswith("physics")
+
+
+def test_world_physics_without_mujoco_is_one_line(tmp_path: Path) -> None:
+    """A Python where ``mujoco`` cannot be imported (a path hook refuses it, as a venv without
+    the extra would): one line naming what to install, exit 2."""
+    hide = tmp_path / "hide"
+    hide.mkdir()
+    (hide / "sitecustomize.py").write_text(
+        "import sys\n"
+        "class _No:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name.split('.')[0] in ('mujoco', 'mink'):\n"
+        "            raise ModuleNotFoundError(name)\n"
+        "        return None\n"
+        "sys.meta_path.insert(0, _No())\n"
+    )
+    (tmp_path / "s.yaml").write_text(ONE_TURN)
+    import os
+
+    env = {**os.environ, "PYTHONPATH": f"{hide}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
+    res = _planhrc(["run", "s.yaml", "--world", "physics", "--out", "o", "--quiet"], tmp_path, env)
+    assert res.returncode == 2
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "planhrc[physics]" in lines[0], res.stderr
+    assert "Traceback" not in res.stderr
+
+
+def test_a_scenario_can_ask_for_the_physics_world() -> None:
+    sc = parse_scenario(ONE_TURN + "world: physics\n", "test")
+    assert sc.world == "physics"
+    with pytest.raises(InvalidValueError, match="world"):
+        parse_scenario(ONE_TURN + "world: mujoco\n", "test")
+    assert dataclasses.replace(sc, world="kinematic").world == "kinematic"
