@@ -16,6 +16,7 @@ from typing import IO
 from planhrc.errors import UnsupportedError
 from planhrc.execution.robot import Robot
 from planhrc.knowledge.base import KnowledgeBase, MemoryKnowledgeBase
+from planhrc.model.configuration import Configuration
 from planhrc.model.geometry import Feasibility
 from planhrc.model.perception import Perceiver
 from planhrc.model.pose import ObjectPose
@@ -110,7 +111,13 @@ def placed_in_cell(scenario: Scenario) -> Scenario:
         return scenario
     from planhrc.sim.physics.cell import CELL
 
-    base = CELL.placement(ObjectPose.of(scenario.task.initial, scenario.start_base))
+    start = ObjectPose.of(scenario.task.initial, scenario.start_base)
+    goal = scenario.task.goal
+    also: tuple[ObjectPose, ...] = ()
+    if goal.is_full:
+        final = Configuration(goal.object, goal.frame, goal.full_indices())
+        also = (ObjectPose.of(final, scenario.start_base),)
+    base = CELL.placement(start, also)
     task = scenario.task
     if task.geometry is not None:
         task = dataclasses.replace(task, geometry=dataclasses.replace(task.geometry, base=base))

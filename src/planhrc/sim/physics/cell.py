@@ -102,9 +102,10 @@ class Cell:
             worst = min(worst, best)
         return worst
 
-    def placement(self, pose: ObjectPose) -> tuple[float, float]:
-        """Where to put j1 so that the pose lies on the table in the arms' best reach: the pose
-        shifted on a 1 cm grid around the table's front half, the largest reach margin."""
+    def placement(self, pose: ObjectPose, also: tuple[ObjectPose, ...] = ()) -> tuple[float, float]:
+        """Where to put j1 so that the pose (and ``also``: the goal's, with j1 where the pose
+        has it) lies on the table in the arms' best reach: shifted on a 1 cm grid, the largest
+        reach margin of the worst link of any of them."""
         xs = [p[0] for p in pose.joints()]
         ys = [p[1] for p in pose.joints()]
         cx, cy = (min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2
@@ -113,10 +114,10 @@ class Cell:
             for j in range(-30, 21):
                 tx, ty = i * 0.01, self.table.centre[1] + j * 0.01
                 base = (pose.base[0] + tx - cx, pose.base[1] + ty - cy)
-                moved = ObjectPose(pose.object, base, pose.angles)
-                if not self._on_table(moved):
+                moved = [ObjectPose(p.object, base, p.angles) for p in (pose, *also)]
+                if not all(self._on_table(p) for p in moved):
                     continue
-                m = self.margin(moved)
+                m = min(self.margin(p) for p in moved)
                 if best is None or m > best[0] + 1e-9:
                     best = (m, base)
         return best[1] if best is not None else pose.base

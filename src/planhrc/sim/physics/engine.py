@@ -250,10 +250,11 @@ class Engine:
         return float(self.data.time)
 
     def step(self, n: int = 1) -> None:
-        """``n`` physics steps, the contacts of each counted."""
-        for _ in range(n):
-            mujoco.mj_step(self.model, self.data)
-            self._count_contacts()
+        """``n`` physics steps (MuJoCo's own loop), then the contacts counted: the census
+        samples the contact list once per call, a control period (20 ms) in the world; a touch
+        shorter than that between two samples can go uncounted (docs/physics.md)."""
+        mujoco.mj_step(self.model, self.data, n)
+        self._count_contacts()
 
     # the object
     def object_pose(self) -> ObjectPose:
@@ -495,11 +496,13 @@ class Engine:
         if len(new):
             names = ", ".join(mujoco.mjtWarning(int(i)).name for i in new)
             return f"MuJoCo warned: {names}"
-        speed = np.linalg.norm(d.cvel[self.links][:, 3:], axis=1)
-        fast = np.nonzero(speed > THROWN_SPEED)[0]
-        if len(fast):
-            k = int(fast[0]) + 1
-            return f"l{k} was thrown at {float(speed[fast[0]]):.1f} m/s"
+        # each link's own speed at its centre of mass (cvel is taken at the tree's centre)
+        vel = np.zeros(6)
+        for k, b in enumerate(self.links, start=1):
+            mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_BODY, b, vel, 0)
+            speed = float(np.linalg.norm(vel[3:]))
+            if speed > THROWN_SPEED:
+                return f"l{k} was thrown at {speed:.1f} m/s"
         lifts = self.lift()
         high = max(lifts)
         if high > 0.15:

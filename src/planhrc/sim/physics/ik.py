@@ -73,6 +73,10 @@ class ArmIK:
         )
         self.posture = mink.PostureTask(self.model, cost=5e-3)
         self.posture.set_target(q0)
+        # near the body the posture's pull leaves the grip a few mm short: a second try whose
+        # posture only regularises
+        self.loose = mink.PostureTask(self.model, cost=1e-5)
+        self.loose.set_target(q0)
         self.limits = [mink.ConfigurationLimit(self.model)]
         self._q = q0
         self.calls = 0
@@ -95,16 +99,20 @@ class ArmIK:
         dt = 0.05
         pos_err = ang_err = math.inf
         iterations = 0
-        for iterations in range(1, max_iterations + 1):  # noqa: B007 (reported below)
+        for posture, budget in ((self.posture, max_iterations), (self.loose, 2 * max_iterations)):
+            for _ in range(budget):
+                err = self.task.compute_error(cfg)
+                pos_err, ang_err = float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))
+                if pos_err <= POSITION_TOL * 0.3 and ang_err <= ANGLE_TOL * 0.3:
+                    break
+                tasks = [self.task, posture]
+                v = mink.solve_ik(cfg, tasks, dt, "daqp", 1e-3, limits=self.limits)
+                cfg.integrate_inplace(v, dt)
+                iterations += 1
             err = self.task.compute_error(cfg)
             pos_err, ang_err = float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))
-            if pos_err <= POSITION_TOL * 0.3 and ang_err <= ANGLE_TOL * 0.3:
+            if pos_err <= POSITION_TOL and ang_err <= ANGLE_TOL:
                 break
-            v = mink.solve_ik(cfg, [self.task, self.posture], dt, "daqp", 1e-3, limits=self.limits)
-            cfg.integrate_inplace(v, dt)
-        else:
-            err = self.task.compute_error(cfg)
-            pos_err, ang_err = float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))
         seconds = time.perf_counter() - t0
         self.calls += 1
         self.seconds.append(seconds)

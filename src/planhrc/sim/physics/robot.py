@@ -54,10 +54,13 @@ Vector = npt.NDArray[np.float64]
 
 #: The grip site's height above the table when the fingers close (the fingertips clear it by
 #: 3 mm), above the link top before descending, and on the way between grasps (m).
-GRIP_HEIGHT, APPROACH, TRAVEL = 0.0169, 0.08, 0.17
+GRIP_HEIGHT, APPROACH, TRAVEL = 0.021, 0.08, 0.17
 #: A pull on a grasped link beyond these is not the motion's own load: someone else (N, N·m);
 #: the twist allowed grows by OWN_LOAD times the torque the motion itself needs (``own_torque``).
-PULL, TWIST, OWN_LOAD = 12.0, 0.6, 2.0
+PULL, TWIST, OWN_LOAD = 16.0, 0.6, 2.0
+#: The radius of a finger pad's contact patch (m): each pad also resists a twist over its patch,
+#: 2/3 of μ F r for a uniformly pressed disc, besides the pads' forces a width apart.
+PAD_RADIUS = 0.01
 #: A gripper stopped this far above where it descends to has landed on something (m); more
 #: than EASE above it, it presses on the table or the link and rises by as much first.
 LANDED, EASE = 0.006, 0.0015
@@ -111,6 +114,7 @@ class _Hold:
     force_limit: float
     torque_limit: float
     twist: float
+    offset: float  # the gripper's yaw less the link's (degrees: ±90, the pads square it up)
     base: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
@@ -512,14 +516,20 @@ class PhysicsRobot:
             # link's edge): the servo would press the link into the table with the difference
             # from now on; it holds where the arm is instead
             e.set_arm_target(arm, e.arm_q(arm).copy())
+            # the pads square the link up between them: its yaw is the fingers' closing yaw less
+            # 90 degrees, or plus 90 (the one nearer where the link was expected)
+            grip = math.degrees(self.arms.measured_yaw(arm))
+            expected = site.closing - 90.0
+            offset = min((90.0, -90.0), key=lambda o: abs(wrap180(grip - o - expected)))
             self._holds.append(
                 _Hold(
                     arm,
                     link,
                     weld,
                     2 * PAD_FRICTION * squeeze,
-                    PAD_FRICTION * squeeze * width,
+                    PAD_FRICTION * squeeze * (width + 4 / 3 * PAD_RADIUS),
                     TWIST + OWN_LOAD * load,
+                    offset,
                 )
             )
             w.grip(link, arm.value)
@@ -570,6 +580,8 @@ class PhysicsRobot:
                 turned += self._turn(command, plan, arc, min(1.0, cut), last, total - turned)
             except Unreachable as exc:
                 raise _Stop(MotionStatus.FAILED, f"unreachable: {exc}", turned) from None
+            except _Stop as stop:  # the legs before this one count too
+                raise _Stop(stop.status, stop.reason, turned + stop.done) from None
             w.turn_left = total - turned
             if cut < 1.0:
                 raise _Stop(
@@ -616,12 +628,12 @@ class PhysicsRobot:
             w.wait(0.2)
             self._watch()
             for _ in range(3 if close and fraction >= 1.0 else 0):  # close on the joint angles
-                missing = left - done_now()
+                missing = wrap180(command.target_relative - self._felt_angle(command))
                 if abs(missing) <= TURN_TOL:
                     break
                 extra = -missing if upstream else missing
                 try:
-                    self._carry(move, plan.pivot, extra, max(0.3, abs(extra) / 20), 1.0)
+                    self._carry(move, plan.pivot, extra, max(0.8, abs(extra) / 8), 1.0)
                 except Unreachable:
                     break
                 w.wait(0.15)
@@ -632,6 +644,18 @@ class PhysicsRobot:
         done = done_now()
         record(True, "")
         return done
+
+    def _link_yaw(self, link: int) -> float:
+        """A grasped link's yaw (degrees) from its gripper's joint angles (proprioception)."""
+        h = next(h for h in self._holds if h.link == link)
+        return math.degrees(self.arms.measured_yaw(h.arm)) - h.offset
+
+    def _felt_angle(self, command: MotionCommand) -> float:
+        """θr_k as the grippers feel it now: the yaw of the link after jk less the one before
+        (l0, the fixture, at 0 degrees)."""
+        k = command.rotation.joint
+        before = self._link_yaw(k - 1) if k > 1 else 0.0
+        return self._link_yaw(k) - before
 
     def _carry(
         self, arm: Arm, pivot: Vector, degrees: float, seconds: float, fraction: float
