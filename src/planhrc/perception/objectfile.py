@@ -20,7 +20,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from planhrc.errors import InvalidValueError, shorten
+from planhrc.errors import InvalidValueError, deprecations_held, shorten
 from planhrc.files import read_input_text
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.geometry import Geometry
@@ -44,7 +44,13 @@ def load_object(path: Path) -> ArticulatedObject:
 
 
 def load_object_geometry(path: Path) -> tuple[ArticulatedObject, Geometry | None]:
-    """An object file's object and its physical model (None with ``ignore_collisions: true``)."""
+    """An object file's object and its physical model (None with ``ignore_collisions: true``);
+    deprecation warnings only for a file that is otherwise valid."""
+    with deprecations_held():
+        return _load(path)
+
+
+def _load(path: Path) -> tuple[ArticulatedObject, Geometry | None]:
     text = read_input_text(path, "object", limit=1 << 20)
     try:
         # YAML bounded (aliases, nesting); numbers finite and bounded in both

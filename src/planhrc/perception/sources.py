@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
@@ -26,6 +27,19 @@ from planhrc.perception.render import (
 )
 
 IMAGE_LIMIT = 64 * 1024 * 1024  # bytes of one image file
+
+
+@contextlib.contextmanager
+def opencv_silent() -> Iterator[None]:
+    """OpenCV's own log lines (``[ WARN:0@…] …``) held back while a call runs whose failure
+    planhrc reports itself, in one line (a truncated PNG, a camera that cannot be opened)."""
+    logging = cv2.utils.logging
+    previous = logging.getLogLevel()
+    logging.setLogLevel(logging.LOG_LEVEL_SILENT)
+    try:
+        yield
+    finally:
+        logging.setLogLevel(previous)
 
 
 @dataclass(frozen=True)
@@ -101,7 +115,8 @@ class ImageFiles:
         self._next += 1
         data = np.frombuffer(read_input_bytes(path, "image", limit=IMAGE_LIMIT), dtype=np.uint8)
         try:
-            image = cv2.imdecode(data, cv2.IMREAD_COLOR)
+            with opencv_silent():  # the error below says it in one line
+                image = cv2.imdecode(data, cv2.IMREAD_COLOR)
         except cv2.error:  # e.g. a header claiming more pixels than OpenCV allows
             image = None
         if image is None:
@@ -115,13 +130,8 @@ class VideoDevice:
     def __init__(self, index: int, homography: Homography | None = None) -> None:
         self.index = index
         self.homography = homography
-        logging = cv2.utils.logging
-        previous = logging.getLogLevel()
-        logging.setLogLevel(logging.LOG_LEVEL_SILENT)  # the error below says it in one line
-        try:
+        with opencv_silent():  # the error below says it in one line
             self._capture = cv2.VideoCapture(index)
-        finally:
-            logging.setLogLevel(previous)
         if not self._capture.isOpened():
             raise ExternalToolError(f"cannot open video device {index}")
 

@@ -9,7 +9,7 @@ from typing import Any
 
 import yaml
 
-from planhrc.errors import InvalidValueError, PlanhrcError
+from planhrc.errors import InvalidValueError, PlanhrcError, deprecations_held
 from planhrc.files import read_input_text
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
@@ -321,7 +321,13 @@ def _intervention(iv: dict[str, Any], i: int, n: int) -> Intervention:
 
 
 def parse_scenario(text: str, src: str = "scenario") -> Scenario:
-    """A scenario from YAML text; every error is one line naming the key."""
+    """A scenario from YAML text; every error is one line naming the key (and shown alone: the
+    file's deprecation warnings are said only when it is otherwise valid)."""
+    with deprecations_held():
+        return _parse(text, src)
+
+
+def _parse(text: str, src: str) -> Scenario:
     try:
         data = load_yaml(text, src)
         check_numbers(data, src)
