@@ -151,15 +151,32 @@ def test_command_template_must_name_the_files() -> None:
         get_planner("command:probe -d {domain} -i {problem}")
 
 
-def test_command_template_with_unknown_placeholder_is_an_error() -> None:
-    res = get_planner(f"command:{sys.executable} {{domain}} {{problem}} {{plan}} {{bogus}}").solve(
-        ENC, 10
-    )
-    assert res.status is Status.ERROR and "bogus" in res.reason
+@pytest.mark.parametrize(
+    ("extra", "why"),
+    [
+        ("{bogus}", r"unknown placeholder \{bogus\}"),
+        ("{}", r"unknown placeholder \{\}"),
+        ("{plan[0]}", r"unknown placeholder \{plan\[0\]\}"),
+        ("x}", r"a stray '\}' in 'x\}'"),
+        ("{plan", r"a stray '\{' in '\{plan'"),
+    ],
+)
+def test_command_template_that_cannot_be_filled_is_refused(extra: str, why: str) -> None:
+    """A template str.format cannot fill is bad input, named when the planner is made."""
+    with pytest.raises(PlannerError, match=why):
+        get_planner(f"command:{sys.executable} {{domain}} {{problem}} {{plan}} {extra}")
+
+
+def test_command_template_may_double_a_brace() -> None:
+    planner = get_planner(f"command:{sys.executable} {{domain}} {{problem}} {{plan}} {{{{x}}}}")
+    assert isinstance(planner, CommandPlanner) and planner.template[-1] == "{{x}}"
 
 
 def test_command_given_by_path_that_does_not_exist() -> None:
-    res = get_planner("command:/nonexistent/probe -d {domain} -i {problem} -o {plan}").solve(ENC, 5)
+    with pytest.raises(PlannerError, match=r"the program '/nonexistent/probe' is not installed"):
+        get_planner("command:/nonexistent/probe -d {domain} -i {problem} -o {plan}")
+    missing = CommandPlanner.from_template("/nonexistent/probe -d {domain} -i {problem} -o {plan}")
+    res = missing.solve(ENC, 5)  # built directly: an outcome, as for a preset not installed
     assert res.status is Status.ERROR
     assert res.reason == "not installed (binary not found at the given path: /nonexistent/probe)"
 

@@ -22,6 +22,7 @@ import os
 import re
 import shlex
 import shutil
+import string
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -42,6 +43,23 @@ from planhrc.planning.process import ProcessResult
 from planhrc.planning.result import PlanResult
 
 PLACEHOLDERS = ("{domain}", "{problem}", "{plan}")
+#: Every name a template may fill (``RunFiles.fill``).
+FIELDS = ("domain", "problem", "plan", "workdir")
+
+
+def template_problem(part: str) -> str | None:
+    """What is wrong with one word of an argv template (a stray brace, an unknown or indexed
+    placeholder), or None when ``str.format`` fills it with the known files."""
+    try:
+        fields = [f for _, f, _, _ in string.Formatter().parse(part) if f is not None]
+    except ValueError as exc:  # "Single '}' encountered", "expected '}' before end of string"
+        brace = "'}'" if str(exc).startswith("Single '}'") else "'{'"
+        return f"a stray {brace} in {part!r} (write {{{{ or }}}} for a literal brace)"
+    for f in fields:
+        if f not in FIELDS:
+            shown = "{" + f + "}" if f else "{}"
+            return f"unknown placeholder {shown} in {part!r}"
+    return None
 
 
 class PlanRule(StrEnum):
@@ -81,6 +99,13 @@ class CommandPlanner:
         if not self.template:
             raise PlannerError(f"{self.name}: empty command template")
         joined = " ".join(self.template)
+        for part in self.template:
+            problem = template_problem(part)
+            if problem is not None:
+                raise PlannerError(
+                    f"{self.name}: command template {joined!r}: {problem}; "
+                    "use only {domain}, {problem}, {plan} and {workdir}"
+                )
         missing = [p for p in PLACEHOLDERS if p not in joined]
         if missing:
             raise PlannerError(

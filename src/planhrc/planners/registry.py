@@ -200,7 +200,13 @@ def get_planner(name: str) -> PlannerBackend:
 
         head, _, template = spec.partition(":")
         rule = PlanRule.NUMBERED if head == "command+numbered" else PlanRule.FILE
-        return CommandPlanner.from_template(template, rule)
+        command = CommandPlanner.from_template(template, rule)
+        missing = command.missing()
+        if missing is not None:  # a command that can never run here is bad input, not an outcome
+            raise PlannerError(
+                f"--planner {spec!r}: the program {command.template[0]!r} is {missing}"
+            )
+        return command
     if spec.startswith("shortest:"):
         return _portfolio(spec, "shortest", spec.removeprefix("shortest:").split(","))
     if "," in spec:
