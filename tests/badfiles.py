@@ -12,6 +12,7 @@ import struct
 import zlib
 from pathlib import Path
 
+PACO = Path(__file__).parent / "fixtures" / "paco"
 GOOD_RECORD = (
     '{"version": 1, "source": "s.yaml", "kb": "memory", "scenario": '
     '"object: {links: 3, orientations: 4}\\ninitial: [0, 90, 90]\\ngoal: [0, 0, 0]\\n"}'
@@ -97,7 +98,21 @@ SCENARIOS: dict[str, str] = {
     "mode": "{base} perception: {{mode: psychic}}\n",
     "long-error": "{base} planner: " + "x" * 100_000 + "\n",
     "not-utf8-name": "{base} name: 'ok'\ndescription: 1\n",
+    "old-form-and-wrong": "object: {{links: 3, angles: [0, 90, 180, 270]}}\n"
+    "initial: [0, 90, 90]\ngoal: [0, 0, 45]\n",
+    "tolerance-tiny": "{base} perception: {{mode: simulated, tolerance_deg: 1.0e-300}}\n",
+    "tolerance-camera": "{base} perception: {{mode: camera, tolerance_deg: 0.01}}\n",
+    "tolerance-noise": "{base} perception: {{mode: simulated, sigma_deg: 2, tolerance_deg: 0.1}}\n",
 }
+#: Malformed problems of the published relative domain: the fixture's text, one edit each.
+PROBLEM_EDITS: dict[str, tuple[str, str]] = {
+    "two-orientations": ("(HasAngle angle180 joint2)", "(HasAngle angle180 joint2) (HasAngle angle0 joint2)"),
+    "no-orientation": ("(HasAngle angle180 joint2)", ""),
+    "undeclared-object": ("(Connected joint2 link3)", "(Connected joint2 link9)"),
+    "wrong-type": ("(HasAngle angle180 joint2)", "(HasAngle joint1 joint2)"),
+    "wrong-arity": ("(HasAngle angle180 joint2)", "(HasAngle angle180 joint2 joint1)"),
+    "undeclared-type": ("joint1 joint2 - joint", "joint1 joint2 - hinge"),
+}  # fmt: skip
 SCENARIO_BASE = "object: {links: 3, orientations: 4}\ninitial: [0, 90, 90]\ngoal: [0, 0, 0]\n"
 
 
@@ -163,6 +178,11 @@ def make_inputs(d: Path) -> None:
         (d / "runs" / name).mkdir(parents=True)
         for filename, text in files.items():
             (d / "runs" / name / filename).write_text(text)
+    (d / "truncated.png").write_bytes((d / "good.png").read_bytes()[:2000])
+    problem = (PACO / "problems/simple/relative/3_4_d1/problem_relative_3_4_d1_n1.pddl").read_text()
+    for name, (old, new) in PROBLEM_EDITS.items():
+        assert old in problem, name
+        (d / f"problem-{name}.pddl").write_text(problem.replace(old, new, 1))
     scen = d / "scenarios"
     scen.mkdir()
     for name in SCENARIOS:

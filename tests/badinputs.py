@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tests.badfiles import RUN_DIRS, SCENARIOS
+from tests.badfiles import PROBLEM_EDITS, RUN_DIRS, SCENARIOS
 
 PACO = Path(__file__).parent / "fixtures" / "paco"
 DOMAIN = str(PACO / "domains/relative/domain.pddl")
@@ -208,6 +208,10 @@ def _input_cases() -> list[tuple[str, list[str]]]:
                                       "--orientations", "4"]))  # fmt: skip
     cases.append(("perceive-fakepng", ["perceive", "{in}/plain.png", "--links", "3",
                                        "--orientations", "4"]))  # fmt: skip
+    cases.append(("perceive-truncatedpng", ["perceive", "{in}/truncated.png", "--links", "3",
+                                            "--orientations", "4"]))  # fmt: skip
+    for name in PROBLEM_EDITS:
+        cases.append((f"solve-problem:{name}", ["solve", DOMAIN, "{in}/problem-" + name + ".pddl"]))
     return cases
 
 
@@ -224,6 +228,20 @@ def _usage_cases() -> list[tuple[str, list[str]]]:
         ("plan-planner-lapkt", [*PLAN, "--planner", "lapkt:nosuch"]),
         ("plan-planner-cmd", [*PLAN, "--planner", "command:"]),
         ("plan-planner-cmd2", [*PLAN, "--planner", "command:x {nosuch}"]),
+        (
+            "plan-planner-cmd-missing",
+            [*PLAN, "--planner", "command:no-such-planner {domain} {problem} {plan}"],
+        ),
+        (
+            "plan-planner-cmd-path",
+            [*PLAN, "--planner", "command:/no/such/planner {domain} {problem} {plan}"],
+        ),
+        ("plan-planner-cmd-brace", [*PLAN, "--planner", "command:sh {domain}} {problem} {plan}"]),
+        ("plan-planner-cmd-open", [*PLAN, "--planner", "command:sh {domain} {problem} {plan"]),
+        (
+            "solve-planner-cmd-missing",
+            [*SOLVE, "--planner", "command:no-such-planner {domain} {problem} {plan}"],
+        ),
         ("solve-missing", ["solve", DOMAIN]),
         ("run-nothing", ["run"]),
         ("run-both", ["run", "paper-fig16", "--resume", "{in}/a-dir"]),

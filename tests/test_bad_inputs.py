@@ -109,6 +109,15 @@ SAMPLE = [
     "ontology-show:foreign.sqlite3",
     "run--out#2:{in}/a-file",
     "render--angles=nan,90,90",
+    "perceive-truncatedpng",  # OpenCV's own warning would be a second line (on fd 2)
+    "scenario:old-form-and-wrong",  # the deprecation warning would be a second line
+    "scenario:tolerance-tiny",
+    "solve-problem:two-orientations",
+    "solve-problem:no-orientation",
+    "solve-problem:undeclared-object",
+    "solve-problem:wrong-type",
+    "plan-planner-cmd-missing",
+    "plan-planner-cmd-brace",
 ]
 
 

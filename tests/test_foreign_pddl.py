@@ -153,6 +153,21 @@ HALL = (FOREIGN / "lights-problem.pddl").read_text()
          "domain.pddl:3: unknown requirement ':negative-precondition'"),
         (LIGHTS, HALL.replace("(wired x y)", "(wire x y)"),
          "problem.pddl:3: predicate 'wire' is not declared by the domain"),
+        (LIGHTS, HALL.replace("(wired x y)", "(wired x)"),
+         "problem.pddl:3: predicate 'wired' takes 2 argument(s), (wired ?a - lamp ?b - lamp), "
+         "but this atom gives 1"),
+        (LIGHTS.replace("(:types lamp)", "(:types lamp wire)"),
+         HALL.replace("x y z - lamp", "x y z - lamp w - wire").replace("(on x)", "(on w)"),
+         "problem.pddl:4: argument 1 of 'on' (?l) must be a lamp, but 'w' is a wire"),
+        (LIGHTS, HALL.replace("x y z - lamp", "x y z - bulb"),
+         "problem.pddl:2: object 'x' is of type 'bulb', which the domain does not declare"),
+        # a recognised articulated-object domain: one orientation per joint, or refused
+        ((FOREIGN / "cable-domain.pddl").read_text(),
+         (FOREIGN / "cable-problem.pddl").read_text().replace("(Heading p3 d90))", "(Heading p3 d90)\n(Heading p3 d0))"),
+         "problem.pddl:9: p3 has two orientations in :init (d90 and d0); give it exactly one"),
+        ((FOREIGN / "cable-domain.pddl").read_text(),
+         (FOREIGN / "cable-problem.pddl").read_text().replace("(Heading p3 d90))", ")"),
+         "problem.pddl:4: :init gives p3 no orientation; give each exactly one, e.g. (heading p3 ORIENTATION)"),
     ],
 )  # fmt: skip
 def test_front_end_refuses_with_file_and_line(
@@ -167,6 +182,21 @@ def test_front_end_refuses_with_file_and_line(
         capture_output=True, text=True, timeout=60, check=False,
     )  # fmt: skip
     assert res.returncode == 2 and message in res.stderr and res.stderr.count("\n") == 1
+
+
+def test_types_are_checked_through_the_hierarchy_and_either(tmp_path: Path) -> None:
+    domain = LIGHTS.replace("(:types lamp)", "(:types lamp - device led - lamp fan - device)")
+    domain = domain.replace("(on ?l - lamp)", "(on ?l - (either lamp fan))")
+    problem = HALL.replace("x y z - lamp", "x y - lamp z - led f - fan").replace(
+        "(on z) (on x)", "(on z) (on f)"
+    )
+    d, p = _write(tmp_path, domain, problem)
+    assert load_any(d, p).kind == "pddl"  # led is a lamp, a fan is one of (either lamp fan)
+    d, p = _write(tmp_path, domain, problem.replace("(wired y z)", "(wired y f)"))
+    with pytest.raises(
+        PDDLError, match=r"argument 2 of 'wired' \(\?b\) must be a lamp, but 'f' is a fan"
+    ):
+        load_any(d, p)
 
 
 def _snake_variant(

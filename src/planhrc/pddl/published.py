@@ -34,6 +34,8 @@ from planhrc.model.rotation import Direction, MotionModel, MovingSide, Rotation
 from planhrc.model.task import Formulation, PlanningTask
 from planhrc.pddl.actions import GroundAction, NativeVocabulary, StateView
 from planhrc.pddl.encoding import Encoding
+from planhrc.pddl.frontend import InitIndex, one_orientation_each
+from planhrc.pddl.sexpr import parse_sexpr
 
 Fact = tuple[str, ...]
 
@@ -79,6 +81,7 @@ class _Problem:
     objects: dict[str, str]
     init: list[Fact]
     goal: list[Fact]
+    index: InitIndex
     pred: dict[str, list[Fact]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -121,15 +124,11 @@ def _numbered(objects: dict[str, str], kind: str, prefix: str) -> list[str]:
 def _angles_of(
     p: _Problem, pred: str, holders: list[str], idx: dict[str, int], where: str
 ) -> list[int]:
-    val: dict[str, int] = {}
-    for a, h in p.of(pred):
-        if h in val:
-            raise PDDLError(f"{where}: {h} has two orientations in the initial state")
-        val[h] = idx[a]
-    missing = [h for h in holders if h not in val]
-    if missing:
-        raise PDDLError(f"{where}: no initial orientation for {', '.join(missing)}")
-    return [val[h] for h in holders]
+    """The orientation index :init gives each holder (exactly one each, else a PDDLError with
+    the line)."""
+    facts = [((pred, a, h), a, h) for a, h in p.of(pred)]
+    given = one_orientation_each(p.index, facts, holders, pred)
+    return [idx[given[h]] for h in holders]
 
 
 def _goal_angles(
@@ -186,7 +185,8 @@ def load_encoding(domain_path: Path, problem_path: Path) -> Encoding:
         str(o.name).lower(): sorted(o.type_tags)[0].lower() if o.type_tags else "object"
         for o in prob.objects
     }
-    p = _Problem(objects, [f for i in prob.init for f in _facts(i)], _facts(prob.goal))
+    index = InitIndex.of(parse_sexpr(ptext, str(problem_path), "problem"), str(problem_path))
+    p = _Problem(objects, [f for i in prob.init for f in _facts(i)], _facts(prob.goal), index)
     preds = {str(x.name).lower() for x in dom.predicates}
     name = str(dom.name).lower()
     where = str(problem_path)

@@ -18,7 +18,7 @@ from planhrc.model.orientations import FULL_TURN, OrientationSet
 from planhrc.model.rotation import Direction, MotionModel, MovingSide, Rotation
 from planhrc.model.task import Formulation, PlanningTask
 from planhrc.pddl.actions import GroundAction, StateView
-from planhrc.pddl.frontend import CheckedPDDL
+from planhrc.pddl.frontend import CheckedPDDL, one_orientation_each
 from planhrc.pddl.recognise import DomainStructure, RotationSchema
 from planhrc.pddl.sexpr import Atom, SList
 
@@ -173,15 +173,15 @@ def _read(
     )
     obj = ArticulatedObject.chain(n, o, anchored=fixture)
     h = st.orientation
-    value: dict[str, int] = {}
-    for f in of.get(h.pred, []):
-        orient, joint = f[h.orientation_at], f[1 - h.orientation_at]
-        if joint in value:
-            raise _Refuse(f"{joint} has two orientations in the initial state")
-        value[joint] = idx[orient]
-    missing = [j for j in joints if j not in value]
-    if missing:
-        raise _Refuse(f"no initial orientation for {', '.join(missing)}")
+    # the problem is one of this domain's objects: a joint with two orientations or none is a
+    # malformed problem (refused with the line), not another kind of problem
+    facts = [
+        ((h.pred, *f), f[h.orientation_at], f[1 - h.orientation_at]) for f in of.get(h.pred, [])
+    ]
+    given = one_orientation_each(pddl.init_index(), facts, joints, h.pred, h.orientation_at)
+    if any(o not in idx for o in given.values()):
+        raise _Refuse("an initial orientation is not one of the ordered orientations")
+    value = {j: idx[o] for j, o in given.items()}
     targets: list[int | None] = [None] * n
     for f in goal:
         if f[0] != h.pred or len(f) != 3 or f[2 - h.orientation_at] not in joints:
