@@ -47,7 +47,12 @@ NUMBERS: list[tuple[str, list[str], str, list[str]]] = [
     ("bench", BENCH, "--runs", COUNT_BAD),
     ("bench", BENCH, "--timeout", POSITIVE_BAD),
     ("bench", BENCH, "--seed", SEED_BAD),
-    ("perceive", PERCEIVE, "--tolerance", ["0", "-1", "nan", "inf", "181", "abc"]),
+    (
+        "perceive",
+        PERCEIVE,
+        "--tolerance",
+        ["0", "-1", "nan", "inf", "181", "abc", "1e-300", "0.05"],
+    ),
     ("perceive", PERCEIVE, "--frames", COUNT_BAD),
     (
         "perceive",

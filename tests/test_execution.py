@@ -4,9 +4,14 @@ the normative check before every motion, determinism."""
 from __future__ import annotations
 
 import dataclasses
+import json
 import random
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
+import yaml
 
 from planhrc.app.episode import build_episode
 from planhrc.execution.robot import Arm, MotionCommand, MotionOutcome, MotionStatus, command_for
@@ -26,6 +31,7 @@ from planhrc.sim.scenario import Scenario, parse_scenario
 from planhrc.sim.soak import random_scenario, run_soak
 from planhrc.sim.world import World
 
+FAKES = Path(__file__).parent / "fakes"
 THREE = """
 name: t
 object: {links: 3, orientations: 4}
@@ -229,6 +235,78 @@ def test_no_plan_and_no_help_waits_without_acting() -> None:
     assert not summary.reached and summary.end_reason == "time limit"
     assert set(kinds(ep)) == {K.WAIT} and not ep.trace.motions
     assert ep.world.help_reason is not None and "no plan" in ep.world.help_reason
+
+
+def test_no_plan_and_nobody_left_to_help_ends_after_the_help_wait() -> None:
+    """Waiting longer than help_wait_s for a human who has nothing left to do changes nothing."""
+    sc = scenario(
+        "timing: {help_wait_s: 5}\n", THREE.replace("goal: [0, 270, 0]", "goal: [90, 0, 0]")
+    )
+    summary = build_episode(sc).run()
+    assert not summary.reached and summary.sim_time_s < 10
+    assert summary.end_reason.startswith("no help came within 5 s of asking: no plan exists")
+
+
+def test_a_pending_answer_to_the_request_keeps_the_episode_open() -> None:
+    extra = "timing: {help_wait_s: 2}\nhuman: {script: [{on_request: 4, turn: {degrees: 90}}]}\n"
+    ep = drive(scenario(extra, THREE.replace("goal: [0, 270, 0]", "goal: [90, 0, 0]")))
+    assert kinds(ep)[-1] is K.GOAL_REACHED  # the human answered after 4 s, past help_wait_s
+
+
+def _planner(tmp_path: Path, script: str, *extra: str) -> str:
+    argv = [sys.executable, str(FAKES / script), "{domain}", "{problem}", "{plan}", *extra]
+    return "command:" + " ".join(argv)
+
+
+def test_failed_plans_are_retried_then_the_robot_asks_with_the_reason(tmp_path: Path) -> None:
+    """A planner error is no proof that no plan exists: the robot plans again from the same
+    state, and asks the human after plan_attempts failures in a row, saying why."""
+    counter = tmp_path / "calls"
+    text = yaml.safe_dump({"planner": _planner(tmp_path, "fails_first.py", str(counter), "99"),
+                           "timing": {"help_wait_s": 5}})  # fmt: skip
+    ep = build_episode(scenario(text))
+    summary = ep.run()
+    reasons = [d.reason for d in ep.trace.decisions]
+    assert "attempt 1 of 3; planning again" in reasons[0]
+    assert "attempt 2 of 3; planning again" in reasons[1]
+    assert "the planner failed 3 times in a row (the last: error:" in reasons[2]
+    assert reasons[2].endswith("asking the human to intervene")
+    assert int(counter.read_text()) == 3  # no plan is tried again from the same state
+    assert summary.end_reason.startswith("no help came within 5 s of asking: the planner failed 3")
+
+
+def test_a_plan_found_on_a_retry_is_followed(tmp_path: Path) -> None:
+    counter = tmp_path / "calls"
+    text = yaml.safe_dump({"planner": _planner(tmp_path, "fails_first.py", str(counter), "2")})
+    ep = drive(scenario(text))
+    assert kinds(ep)[:3] == [K.WAIT, K.WAIT, K.REPLAN] and kinds(ep)[-1] is K.GOAL_REACHED
+    assert ep.world.help_since is None and int(counter.read_text()) == 3
+
+
+def test_a_planner_that_always_times_out_ends_the_run_in_a_few_decisions(tmp_path: Path) -> None:
+    """The real command: ``planhrc run`` of a scenario whose planner times out on every call."""
+    text = yaml.safe_dump(
+        {
+            "object": {"links": 3, "orientations": 4},
+            "initial": [0, 90, 90],
+            "goal": [0, 0, 0],
+            "planner": _planner(tmp_path, "hang.py"),
+            "timeout_s": 0.2,
+            "perception": {"mode": "simulated"},
+        }
+    )
+    (tmp_path / "s.yaml").write_text(text)
+    res = subprocess.run(
+        [sys.executable, "-m", "planhrc.cli.main", "run", str(tmp_path / "s.yaml"), "--quiet",
+         "--kb", "memory", "--out", str(tmp_path / "out"), "--json"],
+        capture_output=True, text=True, timeout=120, check=False,
+    )  # fmt: skip
+    assert res.returncode == 1, res.stderr
+    summary = json.loads(res.stdout)
+    assert summary["end_reason"].startswith(
+        "no help came within 30 s of asking: the planner failed"
+    )
+    assert "timeout" in summary["end_reason"] and sum(summary["decisions"].values()) <= 40
 
 
 def test_a_failed_plan_does_not_record_a_stale_perception() -> None:

@@ -7,6 +7,7 @@ import math
 from dataclasses import dataclass
 
 from planhrc.errors import InvalidValueError
+from planhrc.perception import CAMERA_MIN_TOLERANCE_DEG
 
 
 @dataclass(frozen=True)
@@ -65,7 +66,7 @@ RANGES: dict[str, Range] = {
     "frames": _int(1, 10_000),
     "steps": _int(1, 10_000),
     "iterations": _int(1, 10_000_000),
-    "tolerance": Range(0, 180, low_open=True),
+    "tolerance": Range(CAMERA_MIN_TOLERANCE_DEG, 180),  # finer: the camera is never certain
     "noise": Range(0, 255),
     "blur": Range(0, 50),
     "light": Range(0, 1),

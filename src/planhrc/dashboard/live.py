@@ -131,8 +131,9 @@ class OperatorHand:
         return self._arms[ordinal]
 
     def pending(self, world: World) -> bool:
-        """The page's hand never keeps an episode open."""
-        return False
+        """The page's hand keeps an episode open while the robot asks for help (a person at the
+        page may give it), never otherwise."""
+        return world.help_since is not None
 
 
 class LiveSession:

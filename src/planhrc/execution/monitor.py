@@ -28,7 +28,7 @@ from planhrc.model.rotation import (
 )
 from planhrc.model.task import Formulation, PlanningTask
 from planhrc.planning.backend import BuiltinPlanner, PlannerBackend
-from planhrc.planning.result import PlanResult
+from planhrc.planning.result import PlanResult, Status
 from planhrc.planning.service import plan_and_validate
 
 #: The reason of the decisions taken while the operator holds the robot.
@@ -80,6 +80,9 @@ class MonitorSettings:
     wait_s: float = 1.0
     idle_s: float = 1.0
     geometry: Geometry | None = None
+    #: plans that fail without proving that none exists (a timeout, a planner error, a plan VAL
+    #: rejects), in a row from one state, before the robot asks the human instead of retrying
+    plan_attempts: int = 3
 
 
 class Monitor:
@@ -114,6 +117,9 @@ class Monitor:
         self.next = 0
         self.perceived: State | None = None  # the state of the last certain perception
         self.stuck: State | None = None
+        self.stuck_why = ""  # why the robot waits for the human from ``stuck``
+        self.failures = 0  # failed plans in a row from ``failed_from``
+        self.failed_from: State | None = None
         self.planned_once = False
         g = settings.geometry
         # one state and one motion tested per decision: the cheaper of the two implementations
@@ -177,7 +183,9 @@ class Monitor:
         if self.plan is None:
             if self.stuck is not None and s == self.stuck:
                 return (
-                    self._wait("no plan exists from this state; waiting for the human", config, t0),
+                    self._wait(
+                        f"waiting for the human: from this state {self.stuck_why}", config, t0
+                    ),
                 )
             kind = DecisionKind.REPLAN if self.planned_once else DecisionKind.PLAN
             return (
@@ -266,18 +274,8 @@ class Monitor:
         self.planned_once = True
         result, note, source = self._solve(config)
         if not result.has_plan or result.valid is False or result.feasible is False:
-            # the state planned from, as perceived: not written to the knowledge base again
-            self.plan, self.stuck = None, self.perceived
-            if result.feasible is False and result.physical is not None:
-                verdict = f"the plan is not feasible: {result.physical.describe()}"
-            elif result.has_plan:
-                verdict = "VAL rejected the plan"
-            else:
-                verdict = f"{result.status.value}: {result.reason or 'no plan'}"
-            return self._wait(
-                f"{why}; no plan exists ({verdict}); asking the human to intervene", config, t0
-            )
-        self.stuck = None
+            return self._failed(result, why, config, t0)
+        self.stuck, self.failures = None, 0
         self.kb.store_plan(config, result.plan, result.actions)
         self.plan = self.kb.plan()
         self.next = 0
@@ -290,6 +288,43 @@ class Monitor:
         reason = f"{why}; {len(result.plan)} steps by {result.planner} ({val}{note}; {source} PDDL)"
         final = self.kb.expected_configurations()[-1]
         return self._decide(kind, reason, config, t0, plan=self.plan, expected=final, source=source)
+
+    def _failed(self, result: PlanResult, why: str, config: Configuration, t0: float) -> Decision:
+        """A plan that failed: proof that none exists (or a task the planner cannot take) makes
+        the robot ask the human at once; another failure is retried from the same state, and
+        asks the human after ``plan_attempts`` in a row (SPEC §5, step 2)."""
+        if result.feasible is False and result.physical is not None:
+            verdict = f"the plan is not feasible: {result.physical.describe()}"
+        elif result.has_plan:
+            verdict = "VAL rejected the plan"
+        else:
+            verdict = f"{result.status.value}: {result.reason or 'no plan'}"
+        if self.failed_from != self.perceived:
+            self.failures, self.failed_from = 0, self.perceived
+        self.failures += 1
+        self.plan = None
+        final = result.status in (Status.UNSOLVABLE, Status.UNSUPPORTED) and not result.has_plan
+        attempts = self.settings.plan_attempts
+        if not final and self.failures < attempts:
+            self.stuck = None  # the next pass plans again from what it perceives
+            d = self._decide(
+                DecisionKind.WAIT,
+                f"{why}; planning failed ({verdict}), attempt {self.failures} of {attempts}; "
+                "planning again",
+                config,
+                t0,
+            )
+            self.clock.wait(self.settings.wait_s)
+            return d
+        # the state planned from, as perceived: not written to the knowledge base again
+        self.stuck = self.perceived
+        if final:
+            self.stuck_why = f"no plan exists ({verdict})"
+        else:
+            self.stuck_why = (
+                f"the planner failed {self.failures} times in a row (the last: {verdict})"
+            )
+        return self._wait(f"{why}; {self.stuck_why}; asking the human to intervene", config, t0)
 
     def _solve(self, config: Configuration) -> tuple[PlanResult, str, str]:
         """Plan on the physical task (when there is a geometry): a planner whose plan is not

@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import importlib.util
 
-__all__ = ["CAMERA_MODULES", "camera_missing"]
+__all__ = ["CAMERA_MIN_TOLERANCE_DEG", "CAMERA_MODULES", "camera_missing"]
+
+#: The finest tolerance a camera reading can meet: its angle error on rendered frames is
+#: 0.05–0.12° (docs/perception.md); with a finer one no reading would ever be certain.
+CAMERA_MIN_TOLERANCE_DEG = 0.1
 
 #: What the ``camera`` extra brings that reading images needs: OpenCV and numba (the kernels).
 CAMERA_MODULES = ("cv2", "numba")

@@ -143,6 +143,10 @@ class Episode:
                     on_step(d)
             self._story(seen)
             last = decisions[-1]
+            unanswered = self._unanswered(quiet)
+            if unanswered is not None:
+                end = unanswered
+                break
             if last.kind in (DecisionKind.GOAL_REACHED, DecisionKind.MONITOR):
                 held_since = last.time if held_since is None else held_since
                 if quiet and self.world.now() - held_since >= timing.settle_s:
@@ -151,6 +155,16 @@ class Episode:
             else:
                 held_since = None
         return self._summary(end, time.perf_counter() - t0)
+
+    def _unanswered(self, quiet: bool) -> str | None:
+        """Why the episode ends when the robot asked for help ``help_wait_s`` ago and no human
+        has anything left that could answer (else None): waiting longer changes nothing."""
+        since, wait = self.world.help_since, self.scenario.timing.help_wait_s
+        if since is None or not quiet or self.world.now() - since < wait:
+            return None
+        stuck = self.monitor.stuck is not None
+        why = self.monitor.stuck_why if stuck else self.world.help_reason
+        return f"no help came within {wait:g} s of asking: {why}"
 
     def summary(self, end: str) -> EpisodeSummary:
         """How the episode went so far (``end``: why it stopped, e.g. it was interrupted)."""

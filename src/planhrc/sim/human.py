@@ -127,9 +127,15 @@ class ScriptedHuman:
                 self._answered = world.help_since
 
     def pending(self, world: World) -> bool:
-        """True while a timed or after-goal intervention is still to come."""
+        """True while a timed or after-goal intervention is still to come, or one that answers
+        the robot's open request for help."""
+        asked = world.help_since is not None
         return any(
-            i not in self._done and iv.trigger in (Trigger.AT, Trigger.AFTER_GOAL)
+            i not in self._done
+            and (
+                iv.trigger in (Trigger.AT, Trigger.AFTER_GOAL)
+                or (asked and iv.trigger is Trigger.ON_REQUEST)
+            )
             for i, iv in enumerate(self.script)
         )
 

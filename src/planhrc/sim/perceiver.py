@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import random
+import statistics
 from dataclasses import dataclass, field
 
 from planhrc.errors import InvalidValueError
@@ -25,6 +27,40 @@ class PerceptionNoise:
             raise InvalidValueError(
                 "perception noise needs sigma_deg >= 0, occlusion in [0, 1], tolerance_deg > 0"
             )
+
+
+#: The finest tolerance any reading can meet: the trace records measured angles to 1e-3°, and the
+#: simulated world's angles carry float rounding.
+MIN_TOLERANCE_DEG = 1e-3
+#: A tolerance is refused when fewer readings than this share are certain (every link within it).
+MIN_CERTAIN_SHARE = 0.01
+
+
+def tolerance_problem(
+    noise: PerceptionNoise, orientations: OrientationSet, links: int
+) -> str | None:
+    """Why the simulated perceiver could (almost) never be certain with this tolerance, or None:
+    it is finer than any reading is recorded, or, with Gaussian noise σ, fewer than 1 reading in
+    100 would have every link within it (a reading is certain when all n links are)."""
+    tol = safe_tolerance(orientations, noise.tolerance_deg)
+    kept = "" if tol == noise.tolerance_deg else f" (kept under half the gap of O: {tol:.3g})"
+    if tol < MIN_TOLERANCE_DEG:
+        return (
+            f"tolerance_deg {noise.tolerance_deg:g}{kept} is finer than any reading "
+            f"({MIN_TOLERANCE_DEG:g} deg): no reading would ever be certain"
+        )
+    if noise.sigma_deg == 0:
+        return None
+    one = math.erf(tol / (noise.sigma_deg * math.sqrt(2)))  # P(|N(0, σ)| < tol)
+    if one**links >= MIN_CERTAIN_SHARE:
+        return None
+    per_link = MIN_CERTAIN_SHARE ** (1 / links)
+    least = noise.sigma_deg * statistics.NormalDist().inv_cdf((1 + per_link) / 2)
+    return (
+        f"tolerance_deg {noise.tolerance_deg:g}{kept} with sigma_deg {noise.sigma_deg:g} over "
+        f"{links} links: fewer than 1 reading in {round(1 / MIN_CERTAIN_SHARE)} would be certain; "
+        f"give at least {math.ceil(least * 100) / 100:g} (or less noise)"
+    )
 
 
 @dataclass

@@ -22,10 +22,12 @@ from planhrc.model.geometry_spec import (
     geometry_of,
 )
 from planhrc.model.objectspec import OBJECT_SCHEMA, base_of, object_of
+from planhrc.model.perception import safe_tolerance
 from planhrc.model.rotation import MotionModel
 from planhrc.model.task import Formulation, PlanningTask
+from planhrc.perception import CAMERA_MIN_TOLERANCE_DEG
 from planhrc.sim.human import Act, Intervention, OperatorSettings, Trigger
-from planhrc.sim.perceiver import PerceptionNoise
+from planhrc.sim.perceiver import PerceptionNoise, tolerance_problem
 from planhrc.sim.robot import Durations, Fault, FaultKind, FaultRates
 from planhrc.yamlinput import YAMLInputError, check_numbers, load_yaml, schema_problem
 
@@ -155,6 +157,7 @@ SCHEMA: dict[str, Any] = _obj(
                 "time_limit_s": _POS,
                 "max_decisions": {"type": "integer", "minimum": 1, "maximum": 1_000_000},
                 "wall_limit_s": _POS,
+                "help_wait_s": _POS,
             }
         ),
     },
@@ -173,6 +176,8 @@ class Timing:
     time_limit_s: float = 600.0
     max_decisions: int = 2000
     wall_limit_s: float = 900.0  # real seconds, whatever the simulated clock says
+    #: how long the robot waits for help once it asked and no human has anything left to do
+    help_wait_s: float = 30.0
 
 
 @dataclass(frozen=True)
@@ -251,6 +256,9 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
         noise = PerceptionNoise(
             p.get("sigma_deg", 0.0), p.get("occlusion", 0.0), p.get("tolerance_deg", 10.0)
         )
+        impossible = _tolerance_problem(noise, p.get("mode", "auto"), obj)
+        if impossible is not None:
+            raise ScenarioError(impossible)
     except ScenarioError as exc:
         if str(exc).startswith(f"{src}: "):
             raise
@@ -276,6 +284,23 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
         timing=Timing(**d.get("timing", {})),
         seed=d.get("seed", 0),
     )
+
+
+def _tolerance_problem(noise: PerceptionNoise, mode: str, obj: ArticulatedObject) -> str | None:
+    """Why the scenario's perception could never be certain: a tolerance finer than the camera
+    reads (``camera``, or ``auto``, which may pick it), or than the simulated perceiver's noise
+    allows (``simulated``, or ``auto``)."""
+    if mode != "simulated":
+        tol = safe_tolerance(obj.orientations, noise.tolerance_deg)
+        if tol < CAMERA_MIN_TOLERANCE_DEG:
+            return (
+                f"tolerance_deg {noise.tolerance_deg:g} is finer than the camera reads (its angle "
+                f"error is 0.05-0.12 deg): give at least {CAMERA_MIN_TOLERANCE_DEG:g}"
+                + (", or mode: simulated" if mode == "auto" else "")
+            )
+    if mode == "camera":
+        return None
+    return tolerance_problem(noise, obj.orientations, obj.n)
 
 
 def _geometry(
