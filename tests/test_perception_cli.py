@@ -125,3 +125,38 @@ def test_perceive_says_whether_the_reading_is_free_of_contacts(
     obj.write_text("links: 3\norientations: 8\nignore_collisions: true\n")
     assert main(["perceive", str(img), "--object", str(obj), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["physical"] is None
+
+
+def test_one_image_is_read_without_loading_numba_or_rich(tmp_path: Path) -> None:
+    """``perceive FRAME --json`` as a process: the marker kernels run as Python (loading numba's
+    compiled ones costs more than one image saves), rich is not needed for JSON; the reading is
+    the one the compiled kernels give (tests/test_perception_tracking.py checks them equal)."""
+    import subprocess
+    import sys
+
+    frame = tmp_path / "frame.png"
+    render = ["perceive-render", "--links", "5", "--orientations", "8"]
+    assert main([*render, "--angles", "0,45,90,45,0", "--out", str(frame)]) == 0
+    code = (
+        "import sys, json, io, contextlib\n"
+        "from planhrc.cli.main import main\n"
+        "out = io.StringIO()\n"
+        "with contextlib.redirect_stdout(out):\n"
+        f"    code = main(['perceive', {str(frame)!r}, '--links', '5', '--orientations', '8',"
+        " '--json'])\n"
+        "print(out.getvalue().strip())\n"
+        "print(json.dumps([code, sorted({m.split('.')[0] for m in sys.modules}"
+        " & {'numba', 'llvmlite', 'rich', 'yaml', 'scipy'})]))\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr[-1000:]
+    reading, status = (json.loads(line) for line in run.stdout.strip().splitlines())
+    assert status == [0, []]
+    assert reading["certain"] and reading["absolute"] == [0.0, 45.0, 90.0, 45.0, 0.0]
+
+
+def test_a_process_loads_the_compiled_kernels_when_they_pay() -> None:
+    from planhrc.perception import kernels
+
+    assert not kernels.pay(5) and not kernels.pay(3 * 20)  # one frame; three of 20 links
+    assert kernels.pay(10 * 20)  # a burst of ten frames of 20 links

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
@@ -496,11 +498,77 @@ def test_the_kernels_work_where_no_cache_can_be_written() -> None:
         "caching._CacheLocator.ensure_cache_path = refuse\n"
         "import numpy as np\n"
         "from planhrc.perception import kernels\n"
+        "kernels.warm()\n"
+        "assert kernels.loaded()\n"
         "print(kernels.sample(np.full((4, 4), 7, np.uint8), [1.5], [2.5])[0])\n"
     )
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr[-500:]
     assert run.stdout.strip() == "7.0"
+
+
+#: Inputs of every kernel whose answers must not depend on whether it runs compiled or as Python:
+#: points and quads without a pixel (NaN, infinite, huge, degenerate, off the image), a quad
+#: through its horizon, and the markers of a rendered frame (BGR and grey).
+KERNEL_CASES = """
+import json, sys
+import numpy as np
+from planhrc.model.articulated import ArticulatedObject
+from planhrc.model.orientations import OrientationSet
+from planhrc.perception import kernels, tracking
+from planhrc.perception.detect import MarkerDetector
+from planhrc.perception.bench import random_pose
+from planhrc.perception.camera import CAMERA_LIKE
+from planhrc.perception.render import Camera, Scene, render
+if sys.argv[1] == "compiled":
+    kernels.warm()
+assert kernels.loaded() == (sys.argv[1] == "compiled")
+nan, inf = float("nan"), float("inf")
+out = []
+flat = np.full((30, 40, 3), 200, np.uint8)
+out.append(kernels.sample(flat, [nan, 1.0, inf, -inf, 1e300, 3.3], [1.0, nan, 2.0, -inf, -1e300, 7.7]).tolist())
+odd = np.array([
+    [[nan, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]],
+    [[0.0, 0.0], [inf, 0.0], [10.0, 10.0], [0.0, 10.0]],
+    [[0.0, 0.0], [1e300, 0.0], [1e300, 1e300], [0.0, 1e300]],
+    [[0.0, 0.0], [30.0, 0.0], [0.0, 0.0], [0.0, 30.0]],
+    [[-500.0, -500.0], [-470.0, -500.0], [-470.0, -470.0], [-500.0, -470.0]],
+    [[30.0, 34], [30, 18], [26, 10], [58, 90]],
+])
+unit = np.ascontiguousarray(tracking._cell_points(6, tracking._SPOTS, 4))
+for image in (flat, np.full((100, 100, 3), 128, np.uint8)):
+    fitted, ok = kernels.fit(image, odd, 6)
+    out.append([np.nan_to_num(fitted, nan=-1.0).tolist(), ok.tolist()])  # NaN != NaN
+    out.append(kernels.codes(image, odd, np.zeros((6, 6, 6), bool), unit, 3, 25.0).tolist())
+obj = ArticulatedObject.chain(6, OrientationSet.uniform(12), length=0.06, width=0.03)
+rng = np.random.default_rng(5)
+pose = random_pose(obj, rng)
+frame = render(Scene(pose), Camera.framing(pose, margin=0.1), imaging=CAMERA_LIKE, rng=rng).image
+seen = MarkerDetector("DICT_4X4_50").detect(frame)
+quads = np.stack([m.corners for m in seen]).astype(np.float64)
+printed = tracking.marker_codes("DICT_4X4_50", tuple(m.marker_id for m in seen))
+for image in (frame, np.ascontiguousarray(frame[..., 1])):
+    fitted, ok = kernels.fit(image, quads, 6)
+    out.append([fitted.tolist(), ok.tolist()])
+    out.append(kernels.codes(image, quads, printed, unit, 3, 25.0).tolist())
+print(json.dumps(out))
+"""
+
+
+def test_the_kernels_answer_the_same_run_as_python_or_compiled() -> None:
+    """One source, two ways to run it: as Python (one image from the command line) and compiled
+    (every loop): the same numbers, bit for bit, also where there is no pixel to read."""
+    root = Path(__file__).parent.parent
+    runs = {}
+    for mode in ("python", "compiled"):
+        argv = [sys.executable, "-c", KERNEL_CASES, mode]
+        runs[mode] = subprocess.run(argv, capture_output=True, text=True, timeout=300, cwd=root)
+    for mode, run in runs.items():
+        said = [x for x in run.stderr.splitlines() if not x.startswith("planhrc: compiling")]
+        assert run.returncode == 0 and not said, (mode, run.stderr[-800:])  # no warning either
+    python, compiled = (json.loads(runs[m].stdout) for m in ("python", "compiled"))
+    assert python == compiled
+    assert any(ok for _, ok in python[-4::2])  # the rendered markers did fit
 
 
 def test_camera_missing_names_the_module_of_the_camera_extra_that_is_missing(

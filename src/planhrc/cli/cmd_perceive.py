@@ -7,10 +7,7 @@ import csv
 import json
 import math
 from pathlib import Path
-from typing import Any
-
-from rich.console import Console
-from rich.table import Table
+from typing import TYPE_CHECKING, Any
 
 from planhrc.cli.parsing import csv_values
 from planhrc.errors import InvalidValueError
@@ -19,7 +16,12 @@ from planhrc.model.configuration import Frame
 from planhrc.model.geometry import Feasibility, Geometry
 from planhrc.model.orientations import OrientationSet
 from planhrc.model.perception import Perception
-from planhrc.perception.objectfile import load_object, load_object_geometry
+
+if TYPE_CHECKING:
+    from rich.console import Console
+
+# rich and the object file's YAML are imported where they are used: ``perceive FRAME --json``
+# starts without them
 
 
 def register(sub: Any) -> None:
@@ -67,6 +69,8 @@ def object_from_args(args: argparse.Namespace) -> ArticulatedObject:
     if args.object is not None:
         if args.links is not None or args.orientations is not None:
             raise InvalidValueError("give --object FILE or --links/--orientations, not both")
+        from planhrc.perception.objectfile import load_object
+
         return load_object(args.object)
     if args.links is None or args.orientations is None:
         raise InvalidValueError("describe the object: --object FILE, or --links N --orientations Y")
@@ -77,6 +81,8 @@ def geometry_from_object_args(args: argparse.Namespace) -> Geometry | None:
     """The physical model of ``--object`` (None with ``ignore_collisions: true``), else the
     default one: links that must not cross or fold flat back (SPEC §8)."""
     if args.object is not None:
+        from planhrc.perception.objectfile import load_object_geometry
+
         return load_object_geometry(args.object)[1]
     return Geometry()
 
@@ -95,9 +101,10 @@ def contact_json(p: Perception, obj: ArticulatedObject, geometry: Geometry | Non
 
 def cmd_perceive(args: argparse.Namespace, console: Console) -> int:
     """Read one configuration; exit 0 when certain, 1 when uncertain."""
+    from planhrc.perception import kernels
     from planhrc.perception.camera import CameraPerceiver
     from planhrc.perception.convention import Homography, MarkerConvention
-    from planhrc.perception.sources import FrameSource, ImageFiles, VideoDevice
+    from planhrc.perception.sources import FrameSource, ImageFiles, StillImage, VideoDevice
 
     if (args.image is None) == (args.camera is None):
         raise InvalidValueError("give an IMAGE file or --camera N (one of them)")
@@ -109,8 +116,9 @@ def cmd_perceive(args: argparse.Namespace, console: Console) -> int:
         hom = _read_homography(args.homography, Homography)
     source: FrameSource
     if args.image is not None:
-        source, frames = ImageFiles([args.image]), 1
-        first = source.grab()  # refuses a missing, non-regular, oversized or undecodable file
+        # refuses a missing, non-regular, oversized or undecodable file; then read from memory
+        first = ImageFiles([args.image]).grab()
+        source, frames = StillImage(first), 1
         if args.image_frame:
             hom = Homography.image_frame(first.image.shape[0])
     else:
@@ -124,6 +132,7 @@ def cmd_perceive(args: argparse.Namespace, console: Console) -> int:
         homography=hom,
         tolerance_deg=args.tolerance,
         agreement=frames,
+        compiled=kernels.pay(frames * obj.n),
     )
     try:
         result = perceiver.perceive(0.0)
@@ -181,6 +190,8 @@ def _angles(config: Any, frame: Frame) -> list[float] | None:
 
 
 def _print_human(p: Perception, data: dict[str, Any], console: Console) -> None:
+    from rich.table import Table
+
     table = Table("link", "marker θa (deg)", "θr (deg)")
     for k, (a, r) in enumerate(
         zip(data["measured_absolute"], data["measured_relative"], strict=True), start=1
@@ -266,6 +277,8 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
         ("followed_max_err_deg", "{:.2f}"),
         ("followed_median_cpu_ms", "{:.1f}"),
     ]
+    from rich.table import Table
+
     table = Table(*(c for c, _ in cols))
     for r in rows:
         table.add_row(*(fmt.format(r[c]) for c, fmt in cols))

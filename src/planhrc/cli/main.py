@@ -127,8 +127,12 @@ class _LazyConsole:
         return getattr(self._console, name)
 
 
+#: The commands whose machine-readable runs (``--json``) never import rich.
+LIGHT_COMMANDS = ("plan", "solve", "perceive")
+
+
 def _console(command: str) -> Console:
-    if command in ("plan", "solve"):
+    if command in LIGHT_COMMANDS:
         return cast("Console", _LazyConsole())
     from rich.console import Console
 
@@ -176,9 +180,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             from planhrc.planning.spare import prestart
 
             prestart(keep=False)  # one run: no spare after it
-        from planhrc.cli import commands
+        run = getattr(args, "run", None)
+        if run is None:  # plan and solve (the other commands' modules set their own)
+            from planhrc.cli import commands
 
-        run = getattr(args, "run", None) or getattr(commands, f"cmd_{args.command}")
+            run = getattr(commands, f"cmd_{args.command}")
         try:
             code: int = run(args, console)
             sys.stdout.flush()  # a closed pipe shows here, not at exit

@@ -37,7 +37,12 @@ from planhrc.perception.tracking import (
 
 
 class SceneReader:
-    """Reads one object's configuration from single images (SPEC §6, Section 3 assumption A4)."""
+    """Reads one object's configuration from single images (SPEC §6, Section 3 assumption A4).
+
+    ``compiled=False`` leaves the marker kernels as they are (Python until something warms them,
+    ``kernels.warm``): for a process that reads a frame or two, which would spend more on
+    loading them than they save.
+    """
 
     def __init__(
         self,
@@ -48,6 +53,7 @@ class SceneReader:
         tolerance_deg: float = 10.0,
         max_spread_deg: float = 6.0,
         detector: MarkerDetector | None = None,
+        compiled: bool = True,
     ) -> None:
         ids = [link.marker_id for link in obj.links]
         if len(set(ids)) != len(ids):
@@ -66,7 +72,8 @@ class SceneReader:
         self.max_spread_deg = max_spread_deg
         self.detector = detector or MarkerDetector(convention.dictionary)
         self._links = tuple(ids)
-        kernels.warm()  # compiled (or loaded from the disk cache) before any frame is read
+        if compiled:  # compiled (or loaded from the disk cache) before any frame is read
+            kernels.warm()
 
     def read(
         self,

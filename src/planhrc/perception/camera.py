@@ -39,9 +39,10 @@ class CameraPerceiver:
         burst: int | None = None,
         track: bool = True,
         full_every: int = 30,
+        compiled: bool = True,
     ) -> None:
         self.reader = SceneReader(
-            obj, convention, homography=homography, tolerance_deg=tolerance_deg
+            obj, convention, homography=homography, tolerance_deg=tolerance_deg, compiled=compiled
         )
         self.frames = frames
         self.filter = TemporalFilter(agreement)

@@ -10,11 +10,15 @@ against it by the tests over every colour), and every sample is the bilinear int
 no grey copy of the frame and no profile array is made (a frame that is not C-contiguous is
 copied once, as it is).
 
-The kernels are compiled once per machine and cached on disk beside this file (numba's
-``cache=True``; its user-wide cache directory when this one is read-only; no cache at all, and a
-compilation in every process, when neither is writable). The wrappers (``fit``, ``codes``,
-``sample``) pass them one set of argument types only (C-contiguous, read-only), and ``warm()``
-compiles or loads those before a loop starts, so that no decision pays for a compilation.
+The kernels are plain Python that numba compiles: until ``warm()`` is called they run as
+Python (the same code, slower per marker but without numba's import and cache load, about 1.3 s
+of a process: one image from the command line is read this way); ``warm()`` compiles them once
+per machine and caches them on disk beside this file (numba's ``cache=True``; its user-wide cache
+directory when this one is read-only; no cache at all, and a compilation in every process, when
+neither is writable), or loads them from that cache. The wrappers (``fit``, ``codes``,
+``sample``) pass them one set of argument types only (C-contiguous, read-only), the one
+``warm()`` compiles, so that no decision of a loop that warmed them pays for a compilation; they
+give numpy's float semantics either way (a division by zero gives inf or NaN, never raises).
 """
 
 from __future__ import annotations
@@ -26,7 +30,6 @@ import threading
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
-import numba
 import numpy as np
 import numpy.typing as npt
 
@@ -39,8 +42,25 @@ SAMPLES_ALONG = 20
 SAMPLES_ACROSS = 25
 WINDOW_PX = 1.5
 
+#: The kernels by name, with their numba options, in the order they are defined (callees first).
+_KERNELS: list[tuple[str, dict[str, Any]]] = []
+_LOADING = threading.Lock()
 
-def _njit(fn: F, **options: Any) -> F:
+
+def _compiled(fn: F) -> F:
+    """A kernel: Python until ``warm()`` compiles it (see ``_load``)."""
+    _KERNELS.append((fn.__name__, {}))
+    return fn
+
+
+def _inlined(fn: F) -> F:
+    """A small kernel, inlined where it is called once compiled (a call per sample costs more
+    than the sample: the image and window arrays are passed by value)."""
+    _KERNELS.append((fn.__name__, {"inline": "always"}))
+    return fn
+
+
+def _njit(numba: Any, fn: F, **options: Any) -> F:
     """``numba.njit`` releasing the GIL, with numpy's float semantics (a division by zero gives
     inf or NaN, never raises), cached on disk when there is a writable place for the cache
     (else compiled in every process), typed for mypy as the function itself."""
@@ -50,15 +70,23 @@ def _njit(fn: F, **options: Any) -> F:
         return cast(F, numba.njit(cache=False, nogil=True, error_model="numpy", **options)(fn))
 
 
-def _compiled(fn: F) -> F:
-    """A compiled function (see ``_njit``)."""
-    return _njit(fn)
+def _load() -> None:
+    """Replace every kernel of this module by its compiled version (numba is imported here
+    only): a compiled kernel calls the compiled kernels it names, and the wrappers call the
+    compiled ones from now on (the first call of each compiles it or loads it from the cache)."""
+    with _LOADING:
+        if loaded():
+            return
+        import numba
+
+        space = globals()
+        for name, options in _KERNELS:
+            space[name] = _njit(numba, space[name], **options)
 
 
-def _inlined(fn: F) -> F:
-    """A small compiled helper, inlined where it is called (a call per sample costs more than the
-    sample: the image and window arrays are passed by value)."""
-    return _njit(fn, inline="always")
+def loaded() -> bool:
+    """True once the compiled kernels replaced the Python ones (``warm``)."""
+    return hasattr(globals()[_KERNELS[-1][0]], "py_func")
 
 
 @_inlined
@@ -406,7 +434,8 @@ def fit(image: Image, quads: npt.ArrayLike, cells: int) -> tuple[FloatArray, Boo
     q = np.asarray(quads, dtype=np.float64).reshape(-1, 4, 2)
     if _empty(image):  # no pixel: every fit fails
         return q.copy(), np.zeros(len(q), dtype=bool)
-    out, ok = fit_edges(_channels(image), _frozen(q, np.float64), int(cells))
+    with np.errstate(all="ignore"):  # the compiled kernels' float semantics, also as Python
+        out, ok = fit_edges(_channels(image), _frozen(q, np.float64), int(cells))
     return np.asarray(out, dtype=np.float64), np.asarray(ok, dtype=np.bool_)
 
 
@@ -422,14 +451,15 @@ def codes(
     q = np.asarray(quads, dtype=np.float64).reshape(-1, 4, 2)
     if _empty(image):  # no pixel: no code reads
         return np.zeros(len(q), dtype=bool)
-    matches = read_codes(
-        _channels(image),
-        _frozen(q, np.float64),
-        _frozen(printed, np.bool_),
-        _frozen(unit, np.float64),
-        int(spots),
-        float(min_contrast),
-    )
+    with np.errstate(all="ignore"):
+        matches = read_codes(
+            _channels(image),
+            _frozen(q, np.float64),
+            _frozen(printed, np.bool_),
+            _frozen(unit, np.float64),
+            int(spots),
+            float(min_contrast),
+        )
     return np.asarray(matches, dtype=np.bool_)
 
 
@@ -440,9 +470,10 @@ def sample(image: Image, xs: npt.ArrayLike, ys: npt.ArrayLike) -> FloatArray:
     y = np.asarray(ys, dtype=np.float64)
     if x.shape != y.shape:
         raise ValueError(f"{x.shape} x coordinates but {y.shape} y coordinates")
-    values = _sample_points(
-        _channels(image), _frozen(x.ravel(), np.float64), _frozen(y.ravel(), np.float64)
-    )
+    with np.errstate(all="ignore"):
+        values = _sample_points(
+            _channels(image), _frozen(x.ravel(), np.float64), _frozen(y.ravel(), np.float64)
+        )
     return np.asarray(values, dtype=np.float64).reshape(x.shape)
 
 
@@ -453,7 +484,8 @@ COMPILING_NOTICE_S = 1.5
 @functools.cache
 def warm() -> None:
     """Compile the kernels, or load them from the disk cache, now rather than in a decision
-    (once per process; the first time on a machine it compiles for 10–15 s, and says so)."""
+    (once per process: about 1.3 s for numba's import and the cache; the first time on a
+    machine it compiles for 10–15 s, and says so). Until then the kernels run as Python."""
     notice = threading.Timer(
         COMPILING_NOTICE_S,
         lambda: print(
@@ -465,6 +497,7 @@ def warm() -> None:
     notice.daemon = True
     notice.start()
     try:
+        _load()
         _exercise()
     finally:
         notice.cancel()
@@ -480,3 +513,16 @@ def _exercise() -> None:
         fit(image, square, 6)
         codes(image, square, np.zeros((1, 6, 6), bool), unit, 1, 25.0)
         sample(image, [1.5], [2.5])
+
+
+#: Marker readings (links × frames) a process must expect before loading the compiled kernels
+#: pays: loading them costs 1.3-1.6 s, reading a frame as Python 10-12 ms more per marker than
+#: compiled (5 links and the 4 table markers: +110 ms; 20 links: +230 ms; benchmarks/cli_process.py
+#: times a whole ``perceive`` process both ways).
+PAYING_READINGS = 100
+
+
+def pay(readings: int) -> bool:
+    """Whether a process that will read about ``readings`` markers (over all its frames) should
+    load the compiled kernels (``warm``) rather than run them as Python."""
+    return readings >= PAYING_READINGS

@@ -124,6 +124,17 @@ class ImageFiles:
         return Frame(np.asarray(image, dtype=np.uint8), self.homography)
 
 
+class StillImage:
+    """One frame already read, returned by every grab (a still camera)."""
+
+    def __init__(self, frame: Frame) -> None:
+        self.frame = frame
+
+    def grab(self) -> Frame:
+        """The frame."""
+        return self.frame
+
+
 class VideoDevice:
     """A camera through OpenCV's VideoCapture (``/dev/videoN`` or any index OpenCV accepts)."""
 
