@@ -31,6 +31,14 @@ RUN_DIRS: dict[str, dict[str, str]] = {
     },
     "trace-not-events": {"run.json": GOOD_RECORD, "trace.jsonl": "[1, 2]\n"},
     "trace-garbage": {"run.json": GOOD_RECORD, "trace.jsonl": "{not json\n" + EPISODE},
+    "trace-newer-version": {
+        "run.json": GOOD_RECORD,
+        "trace.jsonl": '{"event": "episode", "schema_version": 99, "name": "s"}\n',
+    },
+    "trace-version-text": {
+        "run.json": GOOD_RECORD,
+        "trace.jsonl": '{"event": "episode", "schema_version": "2", "name": "s"}\n',
+    },
     "trace-wrong-links": {
         "run.json": GOOD_RECORD,
         "trace.jsonl": EPISODE + '{"event": "world", "t": 1, "angles": [0], "base": [0, 0]}\n',

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 from planhrc.cli.parsing import csv_values
 from planhrc.errors import InvalidValueError
+from planhrc.formats import VERSIONS
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Frame
 from planhrc.model.geometry import Feasibility, Geometry
@@ -172,6 +173,7 @@ def perception_json(p: Perception) -> dict[str, Any]:
         prev = a
     config = p.configuration if p.certain else None
     return {
+        "schema_version": VERSIONS["perception"],  # planhrc/data/schemas/perception.schema.json
         "certain": p.certain,
         "absolute": _angles(config, Frame.ABSOLUTE),
         "relative": _angles(config, Frame.RELATIVE),

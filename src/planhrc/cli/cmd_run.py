@@ -25,6 +25,7 @@ from planhrc.cli.cmd_dashboard import add_live_options, run_live
 from planhrc.cli.rundir import RunPlan, apply_overrides, fresh_run, open_trace, resumed_run
 from planhrc.errors import InvalidValueError, UnsupportedError
 from planhrc.execution.trace import Decision, DecisionKind
+from planhrc.formats import VERSIONS, stamped
 from planhrc.knowledge.base import KnowledgeBase, MemoryKnowledgeBase
 from planhrc.locks import exclusive
 from planhrc.planning.signals import signal_name
@@ -136,7 +137,12 @@ def _run_scenario(plan: RunPlan, args: argparse.Namespace, console: Console) -> 
         if plan.resume is not None:
             point = plan.resume
             start = (point.pose, point.time)
-            resumed = {"event": "resume", "t": round(point.time, 6), "after_events": point.events}
+            resumed = {
+                "event": "resume",
+                "schema_version": VERSIONS["trace"],  # of the lines after it
+                "t": round(point.time, 6),
+                "after_events": point.events,
+            }
             stream.write(json.dumps(resumed) + "\n")
         if getattr(args, "dashboard", False):  # the page shows the run; Ctrl-C ends it
             if start is not None:
@@ -167,7 +173,7 @@ def _run_scenario(plan: RunPlan, args: argparse.Namespace, console: Console) -> 
     picture = _storyboard(episode, out / "storyboard.png")
     _write_summary(out, summary, False, plan)
     if args.json:
-        print(json.dumps({**summary.as_dict(), "out": str(out)}))
+        print(json.dumps(stamped("summary", {**summary.as_dict(), "out": str(out)})))
     else:
         _print_summary(summary, console)
         console.print(f"wrote {out}/trace.jsonl, {picture} and {out}/summary.json")
@@ -175,7 +181,7 @@ def _run_scenario(plan: RunPlan, args: argparse.Namespace, console: Console) -> 
 
 
 def _write_summary(out: Path, s: EpisodeSummary, interrupted: bool, plan: RunPlan) -> None:
-    data = {**s.as_dict(), "interrupted": interrupted}
+    data = stamped("summary", {**s.as_dict(), "interrupted": interrupted})
     data["resumed_at_s"] = None if plan.resume is None else round(plan.resume.time, 6)
     tmp = out / "summary.json.tmp"
     tmp.write_text(json.dumps(data, indent=2) + "\n")
@@ -288,7 +294,7 @@ def cmd_soak(args: argparse.Namespace, console: Console) -> int:
         "crashes": report.crashes[:20],
     }
     if args.json:
-        print(json.dumps(data))
+        print(json.dumps(stamped("soak", data)))
     else:
         table = Table("measure", "value")
         for k, v in data.items():

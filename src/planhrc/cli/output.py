@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from planhrc.formats import VERSIONS
 from planhrc.pddl.encoding import Encoding
 from planhrc.pddl.plans import format_plan
 from planhrc.planning.quality import plan_quality
@@ -31,6 +32,7 @@ def result_json(result: PlanResult, encoding: Encoding) -> dict[str, Any]:
             for r, a in zip(result.plan, result.actions, strict=True)
         ]
     return {
+        "schema_version": VERSIONS["plan-result"],  # planhrc/data/schemas/plan-result.schema.json
         "status": result.status.value,
         "planner": result.planner,
         "length": result.length,

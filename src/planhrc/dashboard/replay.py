@@ -8,6 +8,8 @@ from pathlib import Path
 from typing import Any
 
 from planhrc.dashboard.security import inside
+from planhrc.errors import InvalidValueError
+from planhrc.execution.trace import check_versions
 
 #: Largest trace the server reads (bytes).
 MAX_TRACE_BYTES = 200 * 1024 * 1024
@@ -66,4 +68,8 @@ def parse_trace(name: str, text: str) -> TraceFile | TraceProblem:
         events.append({**event, "seq": len(events) + 1})
     if not events:
         return TraceProblem(f"{name}: the trace is empty")
+    try:
+        check_versions(events, name)  # a trace of a newer planhrc is refused, not misdrawn
+    except InvalidValueError as exc:
+        return TraceProblem(str(exc))
     return TraceFile(name, tuple(events))

@@ -30,6 +30,7 @@ from planhrc.dashboard.camera import CameraTap
 from planhrc.dashboard.control import Refusal, parse_drag, parse_goal
 from planhrc.errors import PlanhrcError
 from planhrc.execution.trace import goal_json, motion_json, object_json, perception_json
+from planhrc.formats import VERSIONS
 from planhrc.perception import camera_missing
 from planhrc.ros import graph
 from planhrc.ros.codec import dumps, goal_of, loads, outcome_of, perception_of
@@ -63,6 +64,7 @@ class RosBackend:
         self.bus.publish(
             {
                 "event": "episode",
+                "schema_version": VERSIONS["trace"],
                 "name": f"{scenario.name} (ROS 2, /{self.namespace})",
                 "object": object_json(self.object, base),
                 "goal_targets": goal_json(scenario.task.goal),

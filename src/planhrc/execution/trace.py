@@ -19,6 +19,7 @@ from planhrc.execution.codec import (
 )
 from planhrc.execution.decision import Decision, DecisionKind
 from planhrc.execution.robot import MotionOutcome
+from planhrc.formats import check_version
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Goal
 from planhrc.model.perception import Perception
@@ -30,6 +31,7 @@ __all__ = [
     "EventSink",
     "Observer",
     "Trace",
+    "check_versions",
     "decision_json",
     "decode_trace",
     "goal_json",
@@ -168,12 +170,26 @@ class Trace:
         self.add(motion_json(outcome))
 
 
+#: The events whose ``schema_version`` holds for the lines after them (a trace's headers).
+HEADERS = frozenset({"episode", "resume"})
+
+
+def check_versions(events: list[dict[str, Any]], where: str) -> None:
+    """Every header's ``schema_version`` is one this planhrc reads (1 or 2; a header without
+    one was written before versions: 1 or 2, told apart by each event's fields, codec.py)."""
+    for number, event in enumerate(events, start=1):
+        if event.get("event") in HEADERS and "schema_version" in event:
+            check_version("trace", event["schema_version"], f"{where}: line {number}")
+
+
 def read_trace(path: Path) -> list[dict[str, Any]]:
-    """The events of a JSONL trace, for replay and inspection."""
+    """The events of a JSONL trace, for replay and inspection (any version this planhrc reads)."""
     from planhrc.files import read_input_text
 
     text = read_input_text(path, "trace", limit=1 << 30)
-    return [json.loads(line) for line in text.splitlines() if line.strip()]
+    events = [json.loads(line) for line in text.splitlines() if line.strip()]
+    check_versions(events, str(path))
+    return events
 
 
 def decode_trace(

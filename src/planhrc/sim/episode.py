@@ -20,6 +20,7 @@ from planhrc.execution.trace import (
     goal_json,
     object_json,
 )
+from planhrc.formats import VERSIONS
 from planhrc.knowledge.base import KnowledgeBase, MemoryKnowledgeBase
 from planhrc.model.configuration import Configuration
 from planhrc.model.geometry import Feasibility
@@ -310,6 +311,7 @@ def build_episode(
     trace.add(
         {
             "event": "episode",
+            "schema_version": VERSIONS["trace"],  # of the lines after this header
             "name": scenario.name,
             "seed": scenario.seed,
             "initial": task.initial.describe(),

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from planhrc.errors import InvalidValueError
+from planhrc.execution.trace import check_versions
 from planhrc.files import read_input_bytes
 from planhrc.model.pose import ObjectPose
 from planhrc.sim.human import Intervention, Trigger
@@ -47,6 +48,7 @@ def read_events(path: Path, repair: bool = False) -> list[dict[str, Any]]:
         if not isinstance(event, dict) or not isinstance(event.get("event"), str):
             raise InvalidValueError(f"{path}: line {number} is not a planhrc trace event")
         events.append(event)
+    check_versions(events, str(path))  # before anything is cut off it
     if repair and end < len(data):
         with path.open("r+b") as fh:
             fh.truncate(end)
