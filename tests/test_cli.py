@@ -190,6 +190,35 @@ def test_bad_input_one_line_exit_2(
     assert message in err and err.count("\n") == 1 and "Traceback" not in err
 
 
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ("(HasAngle ?a2 ?joint)", "(HasAngel ?a2 ?joint)", "predicate 'hasangel' is not declared"),
+        ("(HasAngle ?a2 ?joint)", "(HasAngle ?a9 ?joint)", "variable ?a9 is not bound"),
+        (":effect", ":efect", "action increase_angle: expected one of :parameters"),
+    ],
+)
+def test_a_malformed_action_is_refused_with_its_line(
+    tmp_path: Path, old: str, new: str, message: str
+) -> None:
+    """solve reads published domains through the front end (not the pddl library): an action
+    naming an undeclared predicate, an unbound variable or an unknown keyword is refused."""
+    text = (PACO / "domains/relative/domain.pddl").read_text()
+    bad = tmp_path / "domain.pddl"
+    bad.write_text(text.replace(old, new, 1))
+    line = text[: text.index(old)].count("\n") + 1
+    prob = PACO / "problems/simple/relative/3_4_d1/problem_relative_3_4_d1_n1.pddl"
+    res = subprocess.run(
+        [sys.executable, "-m", "planhrc", "solve", str(bad), str(prob), "--no-validate"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert res.returncode == 2 and res.stdout == ""
+    assert res.stderr.startswith(f"planhrc solve: error: {bad}:{line}: {message}")
+    assert res.stderr.count("\n") == 1
+
+
 def test_malformed_pddl_subprocess(tmp_path: Path) -> None:
     bad = tmp_path / "domain.pddl"
     bad.write_text("(define (domain x) (:predicates (p ?x)")

@@ -13,7 +13,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from planhrc.errors import PDDLError
-from planhrc.pddl.sexpr import Atom, SList, parse_sexpr
+from planhrc.pddl.sexpr import Atom, SList, parse_sexpr, render
 from planhrc.pddl.signatures import DomainTypes, Types, check_atom, check_objects, typed_list
 
 #: Every requirement flag of PDDL 1.2 to 3.1 (and the IPC's :action-costs).
@@ -59,6 +59,8 @@ KNOWN_REQUIREMENTS = frozenset(
 )
 _LOGIC = frozenset({"and", "or", "not", "imply", "when", "forall", "exists", "preference"})
 _COMPARE = frozenset({"=", "<", ">", "<=", ">=", "+", "-", "*", "/"})
+_NUMERIC = frozenset({"increase", "decrease", "assign", "scale-up", "scale-down"})
+_ACTION_KEYS = (":parameters", ":precondition", ":effect", ":vars", ":observe")
 
 
 @dataclass(frozen=True)
@@ -178,11 +180,16 @@ def check_pddl(
     )
     objects = _section(prob, ":objects")
     check_objects(objects, types, problem_path, typed)
-    declared = {a.text: t for a, t in _section(dom, ":constants") + objects}
+    constants = {a.text: t for a, t in _section(dom, ":constants")}
+    declared = {**constants, **{a.text: t for a, t in objects}}
     preds = dom.child(":predicates")
     known_preds = {p.head for p in preds.lists()} if preds is not None else None
     funcs = dom.child(":functions")
     known_preds = None if known_preds is None else known_preds | _function_names(funcs)
+    in_domain = _Scope(constants, known_preds, types, domain_path)
+    for action in dom.lists():
+        if action.head == ":action":
+            _check_action(action, in_domain)
     scope = _Scope(declared, known_preds, types, problem_path)
     for head in (":init", ":goal"):
         sec = prob.child(head)
@@ -191,6 +198,32 @@ def check_pddl(
         for item in sec.items[1:]:
             _check_formula(item, scope, set())
     return CheckedPDDL(dom, prob, name.text, problem_path)
+
+
+def _check_action(action: SList, scope: _Scope) -> None:
+    """An action's shape (a name, then keyword and value pairs) and its formulas: predicates
+    declared, with their arity, variables bound by its parameters or a quantifier."""
+    items = action.items
+    if len(items) < 2 or not isinstance(items[1], Atom) or len(items) % 2:
+        raise PDDLError(f"{scope.path}:{action.line}: expected (:action NAME :KEYWORD VALUE ...)")
+    name = items[1].text
+    params: set[str] = set()
+    for key, value in zip(items[2::2], items[3::2], strict=True):
+        if not isinstance(key, Atom) or key.text not in _ACTION_KEYS:
+            raise PDDLError(
+                f"{scope.path}:{_line(key)}: action {name}: expected one of "
+                f"{', '.join(_ACTION_KEYS)}, got {render(key)}"
+            )
+        if key.text == ":parameters":
+            if not isinstance(value, SList):
+                raise PDDLError(f"{scope.path}:{key.line}: action {name}: :parameters (?x - t ...)")
+            params = {a.text for a, _ in typed_list(value.items)}
+        elif isinstance(value, SList) and value.items:  # () is an empty precondition or effect
+            _check_formula(value, scope, params)
+
+
+def _line(node: Atom | SList) -> int:
+    return node.line
 
 
 def _section(root: SList, head: str) -> list[tuple[Atom, Types]]:
@@ -214,7 +247,7 @@ def _check_formula(node: Atom | SList, scope: _Scope, variables: set[str]) -> No
         for sub in node.items[2:]:
             _check_formula(sub, scope, variables | bound)
         return
-    if head in _LOGIC or head in _COMPARE or (head == "at" and _timed(node)):
+    if head in _LOGIC or head in _COMPARE or head in _NUMERIC or (head == "at" and _timed(node)):
         for sub in node.items[1:]:
             if head in ("at", "preference") and isinstance(sub, Atom):
                 continue  # (at 10 (fact)): a time; (preference p (fact)): a name

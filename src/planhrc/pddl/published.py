@@ -23,7 +23,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
-from typing import Any
 
 from planhrc.errors import PDDLError, PlanhrcError
 from planhrc.files import read_input_text
@@ -34,8 +33,9 @@ from planhrc.model.rotation import Direction, MotionModel, MovingSide, Rotation
 from planhrc.model.task import Formulation, PlanningTask
 from planhrc.pddl.actions import GroundAction, NativeVocabulary, StateView
 from planhrc.pddl.encoding import Encoding
-from planhrc.pddl.frontend import InitIndex, one_orientation_each
-from planhrc.pddl.sexpr import parse_sexpr
+from planhrc.pddl.frontend import CheckedPDDL, InitIndex, check_pddl, one_orientation_each
+from planhrc.pddl.sexpr import Atom, SList, render
+from planhrc.pddl.signatures import typed_list
 
 Fact = tuple[str, ...]
 
@@ -47,26 +47,32 @@ def _read(path: Path, what: str) -> str:
         raise PDDLError(str(exc)) from None
 
 
-def _parse(text: str, path: Path, parser: Callable[[str], Any], what: str) -> Any:
-    try:
-        return parser(text)
-    except Exception as exc:  # lark raises many kinds; all mean malformed PDDL
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise PDDLError(f"{path}: malformed PDDL {what}: {first}") from None
+def _typed(section: SList | None) -> list[tuple[Atom, tuple[str, ...]]]:
+    return typed_list(section.items[1:]) if section is not None else []
 
 
-def _facts(formula: Any) -> list[Fact]:
-    ops = getattr(formula, "operands", None)
-    if ops is not None:
-        out: list[Fact] = []
-        for op in ops:
-            out += _facts(op)
-        return out
-    name = getattr(formula, "name", None)
-    terms = getattr(formula, "terms", None)
-    if name is None or terms is None:
-        raise PDDLError(f"only conjunctions of facts are supported in goals, got {formula}")
-    return [(str(name).lower(), *(str(t.name).lower() for t in terms))]
+def _fact(node: Atom | SList) -> Fact:
+    """A ground atom of ``:init`` (names lowercased)."""
+    if isinstance(node, Atom) or node.lists() or node.head in ("not", "=", ""):
+        raise PDDLError(f"only ground atoms are supported in :init, got {render(node)}")
+    return tuple(a.text for a in node.atoms())
+
+
+def _goal_facts(goal: SList | None) -> list[Fact]:
+    """The atoms of a goal that is a conjunction of them."""
+    items: list[Atom | SList] = list(goal.items[1:]) if goal is not None else []
+    out: list[Fact] = []
+    while items:
+        node = items.pop(0)
+        if isinstance(node, SList) and node.head == "and":
+            items = list(node.items[1:]) + items
+            continue
+        if isinstance(node, Atom) or node.lists() or node.head in ("not", "=", ""):
+            raise PDDLError(
+                f"only conjunctions of facts are supported in goals, got {render(node)}"
+            )
+        out.append(tuple(a.text for a in node.atoms()))
+    return out
 
 
 def _angle_of(name: str) -> Fraction:
@@ -172,23 +178,28 @@ def _step(rng_obj: ArticulatedObject, k: int, idx: int, sign: int) -> int:
     return nxt
 
 
-def load_encoding(domain_path: Path, problem_path: Path) -> Encoding:
-    """Read a domain and problem (published or planhrc-generated) into an encoding."""
-    from pddl.parser.domain import DomainParser
-    from pddl.parser.problem import ProblemParser
-
-    dtext = _read(domain_path, "domain")
-    ptext = _read(problem_path, "problem")
-    dom = _parse(dtext, domain_path, DomainParser(), "domain")
-    prob = _parse(ptext, problem_path, ProblemParser(), "problem")
-    objects = {
-        str(o.name).lower(): sorted(o.type_tags)[0].lower() if o.type_tags else "object"
-        for o in prob.objects
-    }
-    index = InitIndex.of(parse_sexpr(ptext, str(problem_path), "problem"), str(problem_path))
-    p = _Problem(objects, [f for i in prob.init for f in _facts(i)], _facts(prob.goal), index)
-    preds = {str(x.name).lower() for x in dom.predicates}
-    name = str(dom.name).lower()
+def load_encoding(
+    domain_path: Path,
+    problem_path: Path,
+    texts: tuple[str, str, CheckedPDDL] | None = None,
+) -> Encoding:
+    """Read a domain and problem (published or planhrc-generated) into an encoding: checked by
+    the front end (``frontend.check_pddl``; ``texts``: already read and checked), then read from
+    their s-expressions."""
+    if texts is None:
+        dtext, ptext = _read(domain_path, "domain"), _read(problem_path, "problem")
+        checked = check_pddl(dtext, str(domain_path), ptext, str(problem_path))
+    else:
+        dtext, ptext, checked = texts
+    dom, prob = checked.domain, checked.problem
+    objects = {a.text: types[0] for a, types in _typed(prob.child(":objects"))}
+    init = prob.child(":init")
+    facts = [_fact(item) for item in (init.items[1:] if init is not None else [])]
+    index = InitIndex.of(prob, str(problem_path))
+    p = _Problem(objects, facts, _goal_facts(prob.child(":goal")), index)
+    predicates = dom.child(":predicates")
+    preds = {x.head for x in predicates.lists()} if predicates is not None else set()
+    name = checked.domain_name
     where = str(problem_path)
     if name.startswith("articulated-object-"):
         task = _read_native(p, name, where)
@@ -197,7 +208,7 @@ def load_encoding(domain_path: Path, problem_path: Path) -> Encoding:
         )
     if "hasangle" not in preds:
         raise PDDLError(
-            f"{domain_path}: unknown domain {dom.name!r}; planhrc reads its own domains "
+            f"{domain_path}: unknown domain {name!r}; planhrc reads its own domains "
             "(articulated-object-*) and the published joint_bar vocabularies"
         )
     if "isroot" in preds:

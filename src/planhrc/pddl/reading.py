@@ -35,7 +35,7 @@ def load_any(domain_path: Path, problem_path: Path) -> Encoding:
     if checked.domain_name.startswith("articulated-object-") or "hasangle" in names:
         from planhrc.pddl.published import load_encoding
 
-        return load_encoding(domain_path, problem_path)
+        return load_encoding(domain_path, problem_path, (dtext, ptext, checked))
     structure = recognise_domain(checked.domain)
     if isinstance(structure, str):
         return _general(checked, dtext, ptext, f"not an articulated-object domain: {structure}")
