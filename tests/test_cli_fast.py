@@ -149,7 +149,7 @@ def test_a_closed_pipe_ends_quietly() -> None:
     proc.stdout.close()  # what `| head -c 100` does
     err = proc.stderr.read().decode()
     proc.wait(timeout=60)
-    assert head.startswith(b'{"status": "solved_optimally"')
+    assert head.startswith(b'{"schema_version": 1, "status": "solved_optimally"')
     assert "Traceback" not in err and err == ""
     assert proc.returncode == 141
 

@@ -8,7 +8,6 @@ new version, and readers keep reading the old ones (a trace: versions 1 and 2).
 
 from __future__ import annotations
 
-import importlib.resources
 import json
 from typing import Any
 
@@ -33,6 +32,8 @@ def schema(name: str) -> dict[str, Any]:
     """The JSON Schema of a format (a test validates real outputs against it)."""
     if name not in VERSIONS:
         raise InvalidValueError(f"no schema {name!r}; planhrc's formats: {', '.join(VERSIONS)}")
+    import importlib.resources  # here: it imports tempfile, which plan --json otherwise does not
+
     path = importlib.resources.files("planhrc") / "data" / "schemas" / f"{name}.schema.json"
     loaded: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
     return loaded
