@@ -55,9 +55,11 @@ def kept(cid: str, g: grimp.ImportGraph) -> bool:
 
 
 def test_lint_imports_keeps_every_contract() -> None:
-    exe = Path(sys.executable).with_name("lint-imports")
+    # lint-imports' console script, run by this interpreter (it may be .venv-ros's, whose bin
+    # holds planhrc's script only: the dev tools live in .venv, which it extends)
+    main = "import sys; from importlinter.cli import lint_imports_command; lint_imports_command()"
     out = subprocess.run(
-        [str(exe), "--no-cache", "--no-logo"],
+        [sys.executable, "-c", main, "--no-cache", "--no-logo"],
         cwd=ROOT,
         capture_output=True,
         text=True,

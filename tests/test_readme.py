@@ -40,7 +40,7 @@ def test_readme_has_commands() -> None:
     assert (ROOT / "README.md").read_text().splitlines()[2:6] == [  # exactly two commands
         "```bash",
         "./dev demo    # sets up .venv on first use, then runs the simulated cooperation demo",
-        "./dev test    # sets up .venv on first use, then lint, type check and every test (what CI runs)",
+        "./dev test    # sets up .venv and .venv-ros (ROS 2) on first use, then lint, type check and every test (what CI runs)",
         "```",
     ]
 

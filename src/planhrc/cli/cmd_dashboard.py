@@ -155,7 +155,8 @@ def _attach_ros(args: argparse.Namespace) -> Any:
         from planhrc.dashboard.ros import attach
     except ImportError as exc:
         raise UnsupportedError(
-            f"--ros needs the ros extra (pip install 'planhrc[ros]'): {exc}"
+            f"--ros needs the ros extra (pip install 'planhrc[ros]', best in an environment of "
+            f"its own: ./dev test makes .venv-ros, docs/ros.md): {exc}"
         ) from None
     return attach(scenario, args.namespace, domain)
 

@@ -27,6 +27,14 @@ _GROUPS: dict[str, tuple[str, ...]] = {
 }
 
 
+#: What to do when rclpy is not in this environment (one line).
+ROS_MISSING = (
+    "ROS 2 is not installed in this environment: pip install 'planhrc[ros]' (rclpy and Fast DDS "
+    "wheels); an environment of its own is best (./dev test makes .venv-ros): its wheels' "
+    "start-up hook re-executes every Python process there"
+)
+
+
 def nodes_arg(text: str) -> frozenset[str]:
     """``all``, ``core``, ``sim`` or a comma list of node names."""
     names: set[str] = set()
@@ -145,9 +153,7 @@ def _faults(specs: list[str]) -> tuple[Any, ...]:
 def cmd_ros_run(args: argparse.Namespace, console: Console) -> int:
     """``planhrc ros run [SCENARIO]``."""
     if importlib.util.find_spec("rclpy") is None:
-        raise ExternalToolError(
-            "ROS 2 is not installed: pip install 'planhrc[ros]' (rclpy and Fast DDS wheels)"
-        )
+        raise ExternalToolError(ROS_MISSING)
     from planhrc.app.episode import default_knowledge_base
     from planhrc.ros.network import DiscoveryRange, NetworkSettings, configure
     from planhrc.sim.scenario import load_scenario

@@ -1,0 +1,5 @@
+"""``python -m planhrc``: the command line (as the ``planhrc`` script)."""
+
+from planhrc.cli.main import main
+
+raise SystemExit(main())
