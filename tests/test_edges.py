@@ -113,7 +113,8 @@ def test_a_plan_file_that_is_not_a_plan_is_refused_quickly(template: str, why: s
 
 
 def test_a_scenario_has_a_wall_clock_bound(tmp_path: Path) -> None:
-    """An always-failing, slow planner: the episode stops at its wall-clock limit."""
+    """An always-failing, slow planner: the episode stops at its wall-clock limit (whether the
+    limit comes during the plans or while it waits for help after them, as on a loaded host)."""
     slow = f"command:{sys.executable} -c 'import time; time.sleep(0.2)' {{domain}} {{problem}} {{plan}}"
     text = yaml.safe_dump(
         {
@@ -125,6 +126,7 @@ def test_a_scenario_has_a_wall_clock_bound(tmp_path: Path) -> None:
             "timing": {
                 "wall_limit_s": 1.0,
                 "wait_s": 0.5,
+                "help_wait_s": 400000,  # after 3 failed plans it asks, and waits until the limit
                 "time_limit_s": 500000,
                 "max_decisions": 1000000,
             },
