@@ -9,7 +9,7 @@ from typing import Any
 
 import yaml
 
-from planhrc.errors import InvalidValueError, PlanhrcError
+from planhrc.errors import InvalidValueError, PlanhrcError, deprecations_held
 from planhrc.files import read_input_text
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
@@ -23,10 +23,12 @@ from planhrc.model.geometry_spec import (
 )
 from planhrc.model.material import WOOD, ObjectPhysics
 from planhrc.model.objectspec import OBJECT_SCHEMA, base_of, material_of, object_of
+from planhrc.model.perception import safe_tolerance
 from planhrc.model.rotation import MotionModel
 from planhrc.model.task import Formulation, PlanningTask
+from planhrc.perception import CAMERA_MIN_TOLERANCE_DEG
 from planhrc.sim.human import Act, Intervention, OperatorSettings, Trigger
-from planhrc.sim.perceiver import PerceptionNoise
+from planhrc.sim.perceiver import PerceptionNoise, tolerance_problem
 from planhrc.sim.robot import Durations, Fault, FaultKind, FaultRates
 from planhrc.yamlinput import YAMLInputError, check_numbers, load_yaml, schema_problem
 
@@ -162,6 +164,7 @@ SCHEMA: dict[str, Any] = _obj(
                 "time_limit_s": _POS,
                 "max_decisions": {"type": "integer", "minimum": 1, "maximum": 1_000_000},
                 "wall_limit_s": _POS,
+                "help_wait_s": _POS,
             }
         ),
     },
@@ -180,6 +183,8 @@ class Timing:
     time_limit_s: float = 600.0
     max_decisions: int = 2000
     wall_limit_s: float = 900.0  # real seconds, whatever the simulated clock says
+    #: how long the robot waits for help once it asked and no human has anything left to do
+    help_wait_s: float = 30.0
 
 
 @dataclass(frozen=True)
@@ -261,6 +266,9 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
         noise = PerceptionNoise(
             p.get("sigma_deg", 0.0), p.get("occlusion", 0.0), p.get("tolerance_deg", 10.0)
         )
+        impossible = _tolerance_problem(noise, p.get("mode", "auto"), obj)
+        if impossible is not None:
+            raise ScenarioError(impossible)
     except ScenarioError as exc:
         if str(exc).startswith(f"{src}: "):
             raise
@@ -288,6 +296,23 @@ def _build(d: dict[str, Any], src: str) -> Scenario:
         physics=material,
         world=d.get("world", "kinematic"),
     )
+
+
+def _tolerance_problem(noise: PerceptionNoise, mode: str, obj: ArticulatedObject) -> str | None:
+    """Why the scenario's perception could never be certain: a tolerance finer than the camera
+    reads (``camera``, or ``auto``, which may pick it), or than the simulated perceiver's noise
+    allows (``simulated``, or ``auto``)."""
+    if mode != "simulated":
+        tol = safe_tolerance(obj.orientations, noise.tolerance_deg)
+        if tol < CAMERA_MIN_TOLERANCE_DEG:
+            return (
+                f"tolerance_deg {noise.tolerance_deg:g} is finer than the camera reads (its angle "
+                f"error is 0.05-0.12 deg): give at least {CAMERA_MIN_TOLERANCE_DEG:g}"
+                + (", or mode: simulated" if mode == "auto" else "")
+            )
+    if mode == "camera":
+        return None
+    return tolerance_problem(noise, obj.orientations, obj.n)
 
 
 def _geometry(
@@ -333,7 +358,13 @@ def _intervention(iv: dict[str, Any], i: int, n: int) -> Intervention:
 
 
 def parse_scenario(text: str, src: str = "scenario") -> Scenario:
-    """A scenario from YAML text; every error is one line naming the key."""
+    """A scenario from YAML text; every error is one line naming the key (and shown alone: the
+    file's deprecation warnings are said only when it is otherwise valid)."""
+    with deprecations_held():
+        return _parse(text, src)
+
+
+def _parse(text: str, src: str) -> Scenario:
     try:
         data = load_yaml(text, src)
         check_numbers(data, src)
