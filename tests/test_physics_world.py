@@ -154,6 +154,14 @@ def test_run_in_physics_reaches_the_goal_and_writes_its_video(tmp_path: Path) ->
         assert gif.n_frames >= 20  # 5 frames per simulated second
     header = json.loads((tmp_path / "o" / "trace.jsonl").read_text().splitlines()[0])
     assert header["world"].startswith("physics")
+    import jsonschema
+
+    from planhrc.formats import schema
+
+    written = json.loads((tmp_path / "o" / "summary.json").read_text())
+    jsonschema.validate(written, schema("summary"))
+    for line in (tmp_path / "o" / "trace.jsonl").read_text().splitlines():
+        jsonschema.validate(json.loads(line), schema("trace"))
 
 
 def test_world_physics_without_mujoco_is_one_line(tmp_path: Path) -> None:

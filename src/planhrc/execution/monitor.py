@@ -122,6 +122,8 @@ class Monitor:
         self.stuck_why = ""  # why the robot waits for the human from ``stuck``
         self.failures = 0  # failed plans in a row from ``failed_from``
         self.failed_from: State | None = None
+        self.refused = 0  # motions the robot refused in a row (nothing moved) from refused_from
+        self.refused_from: State | None = None
         self.planned_once = False
         g = settings.geometry
         # one state and one motion tested per decision: the cheaper of the two implementations
@@ -271,7 +273,28 @@ class Monitor:
         outcome = self.robot.execute(command)
         self.observer.on_motion(outcome)
         self.next = j + m if outcome.status is MotionStatus.SUCCEEDED else j
+        if outcome.status is MotionStatus.FAILED and not outcome.behaviours:
+            self._refused(outcome.reason)  # nothing moved: the robot found no way to do it
+        else:
+            self.refused = 0
         return (d,)
+
+    def _refused(self, reason: str) -> None:
+        """A motion the robot refused before moving (unreachable, no clear path): tried again
+        after a wait, and after ``plan_attempts`` refusals in a row from the same perceived
+        state the robot asks the human, saying why (docs/spec.md §5)."""
+        if self.refused_from != self.perceived:
+            self.refused, self.refused_from = 0, self.perceived
+        self.refused += 1
+        if self.refused >= self.settings.plan_attempts:
+            self.plan = None
+            self.stuck = self.perceived
+            self.stuck_why = (
+                f"the robot refused the motion {self.refused} times in a row (the last: {reason})"
+            )
+            self.refused = 0
+        else:
+            self.clock.wait(self.settings.wait_s)
 
     def _plan(self, config: Configuration, kind: DecisionKind, why: str, t0: float) -> Decision:
         """Plan from the perceived state to the same goal and store plan and expected states."""
@@ -296,7 +319,7 @@ class Monitor:
     def _failed(self, result: PlanResult, why: str, config: Configuration, t0: float) -> Decision:
         """A plan that failed: proof that none exists (or a task the planner cannot take) makes
         the robot ask the human at once; another failure is retried from the same state, and
-        asks the human after ``plan_attempts`` in a row (SPEC §5, step 2)."""
+        asks the human after ``plan_attempts`` in a row (docs/spec.md §5)."""
         if result.feasible is False and result.physical is not None:
             verdict = f"the plan is not feasible: {result.physical.describe()}"
         elif result.has_plan:
