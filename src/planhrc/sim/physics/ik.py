@@ -99,7 +99,7 @@ class ArmIK:
         dt = 0.05
         pos_err = ang_err = math.inf
         iterations = 0
-        for posture, budget in ((self.posture, max_iterations), (self.loose, 2 * max_iterations)):
+        for posture, budget in ((self.posture, max_iterations), (self.loose, 4 * max_iterations)):
             for _ in range(budget):
                 err = self.task.compute_error(cfg)
                 pos_err, ang_err = float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))

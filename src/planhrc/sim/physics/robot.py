@@ -570,7 +570,8 @@ class PhysicsRobot:
             if i > 0:
                 self._let_go(move, command.moving_link)
             try:
-                load = own_torque(command, seen_now(self.world, command), self.engine.physics)
+                assert command.seen is not None  # execute refuses a motion without one
+                load = own_torque(command, command.seen, self.engine.physics)
                 self._grasp(Behaviour.GRASP_MOVE, move, site, travel, descent, fault, 1, load)
             except _Stop as stop:
                 raise _Stop(stop.status, stop.reason, turned) from None
@@ -763,11 +764,6 @@ def own_torque(command: MotionCommand, pose: ObjectPose, physics: ObjectPhysics)
         mass = physics.link_mass(link.length, link.width)
         drag += physics.table_friction * mass * 9.81 * math.dist(pose.link_centres()[i - 1], pivot)
     return physics.joint_friction + drag
-
-
-def seen_now(world: PhysicsWorld, command: MotionCommand) -> ObjectPose:
-    """The pose the motion was planned from (the perceived one)."""
-    return command.seen if command.seen is not None else world.pose
 
 
 def _moving(command: MotionCommand, total: float) -> float:
