@@ -103,6 +103,12 @@ def register(sub: Any) -> None:
     s.add_argument("--json", action="store_true", help="print the report as one JSON object")
     s.add_argument("--out", type=Path, help="write one JSON line per episode here")
     s.add_argument("--ignore-collisions", action="store_true", help=_IGNORE)
+    s.add_argument(
+        "--world",
+        choices=list(WORLDS),
+        default="kinematic",
+        help="the world of every episode: kinematic (default) or physics (Baxter in MuJoCo)",
+    )
     s.set_defaults(run=cmd_soak)
 
 
@@ -326,7 +332,13 @@ def cmd_soak(args: argparse.Namespace, console: Console) -> int:
                 progress.advance(bar)
 
             report = run_soak(
-                args.episodes, args.seed, not args.no_validate, tick, not args.ignore_collisions
+                args.episodes,
+                args.seed,
+                not args.no_validate,
+                tick,
+                not args.ignore_collisions,
+                args.world,
+                build_episode if args.world == "physics" else None,
             )
     finally:
         if stream is not None:
@@ -340,6 +352,8 @@ def cmd_soak(args: argparse.Namespace, console: Console) -> int:
         "unreachable_reached": report.unreachable_reached,
         "crashed": report.crashed,
         "physical": not args.ignore_collisions,
+        "world": args.world,
+        "physics": report.physics(),
         "contacts": report.contacts,
         "conflicts": report.conflicts,
         "wall_s": round(report.wall_s, 3),
@@ -351,7 +365,10 @@ def cmd_soak(args: argparse.Namespace, console: Console) -> int:
         print(json.dumps(stamped("soak", data)))
     else:
         table = Table("measure", "value")
-        for k, v in data.items():
+        rows = dict(data)
+        for k, v in (rows.pop("physics", None) or {}).items():
+            rows[f"physics: {k}"] = v
+        for k, v in rows.items():
             if k not in ("missed", "crashes"):
                 table.add_row(k, f"{v:.4g}" if isinstance(v, float) else str(v))
         console.print(table)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import random
 import statistics
 import time
@@ -18,7 +19,7 @@ from planhrc.model.rotation import MotionModel
 from planhrc.model.task import Formulation, PlanningTask
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.feasible import plan_feasible
-from planhrc.sim.episode import EpisodeSummary, build_episode
+from planhrc.sim.episode import Episode, EpisodeSummary, build_episode
 from planhrc.sim.human import OperatorSettings
 from planhrc.sim.perceiver import PerceptionNoise
 from planhrc.sim.robot import FaultRates
@@ -115,6 +116,20 @@ class SoakReport:
     summaries: list[EpisodeSummary] = field(default_factory=list)
     wall_s: float = 0.0
 
+    def physics(self) -> dict[str, float | int] | None:
+        """The physics worlds' census over the episodes (None when none ran in physics)."""
+        runs = [x.physics for x in self.summaries if x.physics is not None]
+        if not runs:
+            return None
+        return {
+            "link_link_contacts": sum(int(r["contacts"]["link-link"]) for r in runs),
+            "arm_arm_contacts": sum(int(r["contacts"]["arm-arm"]) for r in runs),
+            "arm_object_contacts": sum(int(r["contacts"]["arm-object"]) for r in runs),
+            "max_lift_mm": max(float(r["contacts"]["max_lift_mm"]) for r in runs),
+            "max_joint_error_deg": max(float(r["max_joint_error_deg"]) for r in runs),
+            "simulation_failures": sum(1 for r in runs if r["failure"]),
+        }
+
     def totals(self) -> dict[str, float]:
         """Aggregates for the report."""
         s = self.summaries
@@ -146,8 +161,12 @@ def run_soak(
     validate: bool = True,
     progress: Callable[[int, EpisodeSummary | None], None] | None = None,
     physical: bool = True,
+    world: str = "kinematic",
+    build: Callable[[Scenario], Episode] | None = None,
 ) -> SoakReport:
-    """Run the episodes; an episode that raises is counted and reported, never fatal."""
+    """Run the episodes; an episode that raises is counted and reported, never fatal.
+    ``world``: the world every episode runs in; ``build`` makes the episode (the composition
+    root's, for the physics world), else the kinematic world's ``build_episode``."""
     report = SoakReport()
     t0 = time.perf_counter()
     for i in range(episodes):
@@ -155,7 +174,9 @@ def run_soak(
         summary: EpisodeSummary | None = None
         try:
             scenario, reachable = random_scenario(seed, i, validate, physical)
-            summary = build_episode(scenario).run()
+            if world != scenario.world:
+                scenario = dataclasses.replace(scenario, world=world)
+            summary = (build or build_episode)(scenario).run()
         except Exception as exc:  # a soak counts and reports every failure, never dies
             report.crashed += 1
             tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
