@@ -178,3 +178,18 @@ def test_executable_the_kernel_cannot_run_is_an_error(tmp_path: Path) -> None:
     res = get_planner(f"command:{binary} {{domain}} {{problem}} {{plan}}").solve(ENC, 5)
     assert res.status is Status.ERROR
     assert res.reason.startswith("could not start:")
+
+
+def test_an_abort_at_the_memory_limit_is_a_memout() -> None:
+    """SIGABRT with nearly all the address space taken is a failed allocation (MpC at planhrc's
+    limit): memout, with the signal and the peak in the reason."""
+    res = fake("abort_at_limit.py", memory_mb=400).solve(ENC, 30)
+    assert res.status is Status.MEMOUT, res.reason
+    assert "SIGABRT" in res.reason and "of the 400 MB limit" in res.reason
+
+
+def test_an_abort_far_below_the_limit_is_an_error_naming_the_signal() -> None:
+    res = fake("crash.py", memory_mb=4096).solve(ENC, 20)
+    assert res.status is Status.ERROR
+    assert res.reason.startswith("killed by signal 6 (SIGABRT) at "), res.reason
+    assert res.reason.endswith("of the 4096 MB limit")

@@ -66,9 +66,11 @@ def default_verdict(proc: ProcessResult) -> Verdict:
     if proc.exit is Exit.TIMEOUT:
         return Verdict(Status.TIMEOUT, f"no plan within {proc.wall_s:.1f} s; process group killed")
     if proc.exit is Exit.MEMOUT:
+        if proc.signal is not None:
+            return Verdict(Status.MEMOUT, f"ran out of memory: {proc.describe_signal()}")
         return Verdict(Status.MEMOUT, "ran out of memory")
     if proc.exit is Exit.SIGNALLED:
-        return Verdict(Status.ERROR, f"killed by signal {-(proc.returncode or 0)}")
+        return Verdict(Status.ERROR, f"killed by {proc.describe_signal()}")
     if proc.returncode:
         return Verdict(Status.ERROR, f"exited with code {proc.returncode} and no plan")
     return Verdict(Status.ERROR, "exited normally without writing a plan")

@@ -44,6 +44,27 @@ class ProcessResult:
     stderr: str
     wall_s: float
     cpu_s: float
+    peak_mb: float | None = None  # the largest address space the program was seen to hold
+    memory_mb: int | None = None  # the address-space limit it ran under
+
+    @property
+    def signal(self) -> int | None:
+        """The signal that killed the program, if one did."""
+        code = self.returncode
+        return -code if self.exit is not Exit.EXITED and code is not None and code < 0 else None
+
+    def describe_signal(self) -> str:
+        """``signal 6 (SIGABRT) at 812 MB of the 4096 MB limit``: what killed it, and how near the
+        memory limit it was."""
+        number = self.signal or 0
+        try:
+            name = f" ({signal.Signals(number).name})"
+        except ValueError:
+            name = ""
+        text = f"signal {number}{name}"
+        if self.peak_mb is not None and self.memory_mb:
+            text += f" at {self.peak_mb:.0f} MB of the {self.memory_mb} MB limit"
+        return text
 
     @property
     def log(self) -> str:
@@ -54,6 +75,13 @@ class ProcessResult:
         parts.append(f"--- {self.exit.value}, code {self.returncode}, {self.wall_s:.3f} s ---")
         return "\n".join(parts)
 
+
+#: Signals a program dies of when an allocation fails (abort() on a NULL malloc, a C++
+#: bad_alloc, a write through a NULL pointer): a memout when the program was at the limit.
+ALLOCATION_SIGNALS = (signal.SIGABRT, signal.SIGSEGV, signal.SIGBUS)
+#: "At the limit": within this share of the address-space limit (a planner allocates in chunks:
+#: Madagascar 32 MB and more a horizon, so the last request that failed can be that far above).
+AT_LIMIT_SHARE = 0.125
 
 MAX_CAPTURE = 8 * 1024 * 1024  # bytes kept of each stream: its first and its last halves
 GRACE_S = 5.0  # after a kill, how long the pipes may take to close
@@ -155,13 +183,22 @@ def run_process(
     out, err = run.streams[0].text(), run.streams[1].text()
     if run.lost:
         err += "\n(output lost: a descendant kept the pipes open past the grace period)"
+    peak = None if run.peak_kb is None else run.peak_kb / 1024
     if (
         exit_kind is not Exit.TIMEOUT
         and memory_mb is not None
-        and _looks_like_memout(code, out + err)
+        and (_looks_like_memout(code, out + err) or at_the_limit(code, peak, memory_mb))
     ):
         exit_kind = Exit.MEMOUT
-    return ProcessResult(tuple(argv), exit_kind, code, out, err, wall, cpu)
+    return ProcessResult(tuple(argv), exit_kind, code, out, err, wall, cpu, peak, memory_mb)
+
+
+def at_the_limit(code: int | None, peak_mb: float | None, memory_mb: int) -> bool:
+    """A program killed by SIGABRT, SIGSEGV or SIGBUS while it held nearly all the address
+    space it may (a failed allocation, as MpC's abort at planhrc's 4 GB limit)."""
+    if code is None or -code not in ALLOCATION_SIGNALS or peak_mb is None:
+        return False
+    return peak_mb >= memory_mb * (1 - AT_LIMIT_SHARE)
 
 
 def prestart(keep: bool | None = None) -> None:
@@ -232,6 +269,7 @@ class _Run:
         self.cwd_error: str | None = None
         self.cpu_s: float | None = None
         self.wall_s: float | None = None
+        self.peak_kb: int | None = None
         self.timed_out = False
         self.lost = False
 
@@ -248,10 +286,12 @@ class _Run:
             elif word == "cwd":
                 self.cwd_error = line
             elif word == "rusage":  # the program's own CPU and wall time, without ours
-                user, system, wall = ([*rest.split(), "", "", ""])[:3]
+                user, system, wall, peak = ([*rest.split(), "", "", "", ""])[:4]
                 with contextlib.suppress(ValueError):
                     self.cpu_s = float(user) + float(system)
                     self.wall_s = float(wall)
+                if peak.isdigit():
+                    self.peak_kb = int(peak)
 
     def collect(self) -> None:
         """Read stdout, stderr and the status pipe until all close; kill at the deadline."""

@@ -21,11 +21,13 @@ MEMORY_MB CLEANUP CWD N ARG1..ARGN KEY=VALUE...``, where MARKER is the token's e
 Protocol on the status descriptor: ``go`` once the command is read (planhrc may retry a run on a
 fresh supervisor only before this line), ``pid N`` once the program runs (or ``error ERRNO TEXT``
 when it cannot start, ``cwd ERRNO TEXT`` when the working directory cannot be entered), then
-``rusage USER SYSTEM WALL`` when it has ended. The supervisor exits with the program's code, or
+``rusage USER SYSTEM WALL PEAK_KB`` when it has ended (PEAK_KB: the largest address space seen,
+``VmPeak`` read every few milliseconds while it ran, or its peak resident set if larger). The supervisor exits with the program's code, or
 dies by the program's signal, so the caller sees what the program did.
 """
 
 import _ctypes
+import _thread
 import posix
 import resource
 import sys
@@ -39,6 +41,7 @@ else:
     import _signal  # signal without its enum wrappers (6 ms to import)
 
 PR_SET_PDEATHSIG = 1
+PEAK_EVERY_S = 0.005  # how often the program's address space is read (VmPeak only grows)
 HEADER = 8  # digits of the command's length
 DEFAULT_PATH = b"/bin:/usr/bin"  # as os.get_exec_path without PATH
 STOPS = (_signal.SIGUSR1, _signal.SIGTERM, _signal.SIGHUP)
@@ -205,6 +208,49 @@ def spawn(order: Order, status: int, mask: "set[int]") -> int:
     return pid
 
 
+def vm_peak_kb(pid: int) -> int:
+    """The process's peak address space (``VmPeak`` of /proc/PID/status) in kB; 0 if unknown."""
+    try:
+        fd = posix.open(f"/proc/{pid}/status", posix.O_RDONLY)
+    except OSError:
+        return 0
+    try:
+        text = posix.read(fd, 65536)
+    except OSError:
+        return 0
+    finally:
+        posix.close(fd)
+    for line in text.split(b"\n"):
+        if line.startswith(b"VmPeak:"):
+            digits = line.split()[1:2]
+            return int(digits[0]) if digits and digits[0].isdigit() else 0
+    return 0
+
+
+class PeakWatch:
+    """A thread that keeps the largest ``VmPeak`` of a running program (the wait stays exact)."""
+
+    def __init__(self, pid: int) -> None:
+        self.pid = pid
+        self.peak_kb = 0
+        self.running = True
+        _thread.start_new_thread(self._watch, ())
+
+    def _watch(self) -> None:
+        delay = 0.0005
+        while self.running:
+            peak = vm_peak_kb(self.pid)
+            if self.running and peak > self.peak_kb:
+                self.peak_kb = peak
+            time.sleep(delay)
+            delay = min(PEAK_EVERY_S, delay * 2)
+
+    def stop(self, maxrss_kb: int) -> int:
+        """Stop watching (the program has been reaped); the peak in kB."""
+        self.running = False
+        return max(self.peak_kb, maxrss_kb)
+
+
 def _read_exactly(fd: int, size: int) -> bytes | None:
     data = b""
     while len(data) < size:
@@ -275,11 +321,14 @@ def supervise(argv: list[str]) -> int:
         finally:
             _signal.pthread_sigmask(_signal.SIG_UNBLOCK, STOPS)  # a stop now finds its group
         _report(status, f"pid {child}")
+        watch = PeakWatch(child)
         _, code, usage = posix.wait4(child, 0)
         wall = time.perf_counter() - start
+        peak = watch.stop(usage.ru_maxrss)
         rc = posix.waitstatus_to_exitcode(code)
         kill_all(child, order.marker)  # descendants left behind, in the group or escaped from it
-        _report(status, f"rusage {usage.ru_utime:.6f} {usage.ru_stime:.6f} {wall:.6f}")
+        times = f"{usage.ru_utime:.6f} {usage.ru_stime:.6f} {wall:.6f}"
+        _report(status, f"rusage {times} {peak}")
     except _Stop as request:
         kill_all(child, order.marker if order is not None else b"")
         if child is not None:
