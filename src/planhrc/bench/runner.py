@@ -1,57 +1,48 @@
 """The benchmark protocol of SPEC §7: grid × formulations × planners × repetitions, one CSV row each.
 
-The CSV is the state: a run whose key (instance, seed, formulation, planner, run) is already in it
-is skipped, so an interrupted benchmark resumes where it stopped. (A CSV without a ``seed`` column
-holds seed 0, the default.)
+:func:`run_job` is one run, the same wherever it happens (here, or on a cluster's worker); the
+table (``bench/table.py``) keeps the rows, so an interrupted benchmark resumes where it stopped.
 """
 
 from __future__ import annotations
 
-import csv
 import dataclasses
-import io
+import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
+from planhrc.bench import machine
 from planhrc.bench.grid import Instance, grid
+from planhrc.bench.table import COLUMNS, KEY_COLUMNS, Row, RunKey, key_of, open_table, read_rows
 from planhrc.errors import InvalidValueError
-from planhrc.files import read_input_text
-from planhrc.locks import exclusive
 from planhrc.model.geometry import Geometry
 from planhrc.model.task import Formulation
 from planhrc.pddl.encoding import Encoding
 from planhrc.planning.backend import PlannerBackend
 from planhrc.planning.exact import plan_exact
 from planhrc.planning.quality import plan_quality
-from planhrc.planning.result import Physical, PlanResult
+from planhrc.planning.result import Physical, PlanResult, Status
 from planhrc.planning.service import judge_physically, plan_and_validate
 
-COLUMNS = (
-    "instance",
-    "links",
-    "orientations",
-    "formulation",
-    "planner",
-    "run",
-    "status",
-    "time_s",
-    "length",
-    "optimal_length",
-    "valid",
-    "cpu_s",
-    "runs",
-    "reversals",
-    "runs_per_joint",
-    "timeout_s",
-    "reason",
-    "seed",
-    "feasible",
-)
-KEY_COLUMNS = ("instance", "formulation", "planner", "run")
+__all__ = [
+    "COLUMNS",
+    "KEY_COLUMNS",
+    "BenchConfig",
+    "Job",
+    "Row",
+    "RunKey",
+    "job_key",
+    "key_of",
+    "pending",
+    "read_rows",
+    "run_bench",
+    "run_job",
+]
 
-Row = dict[str, str]
-RunKey = tuple[str, str, str, str, int]
+#: Seconds the built-in feasible search may take to prove an instance's feasible optimum.
+FEASIBLE_OPTIMUM_S = 10.0
 
 
 @dataclass(frozen=True)
@@ -88,10 +79,14 @@ class BenchConfig:
         return len(self.instances) * len(self.formulations) * len(self.planners) * self.runs
 
 
-def key_of(row: Row) -> RunKey:
-    """The identity of one run in the CSV: instance, seed, formulation, planner, run."""
-    seed = row.get("seed") or "0"
-    return (row["instance"], seed, row["formulation"], row["planner"], int(row["run"]))
+@dataclass(frozen=True)
+class Job:
+    """One run of the protocol: an instance in a formulation, by a planner, the run-th time."""
+
+    instance: Instance
+    formulation: Formulation
+    planner: str
+    run: int
 
 
 def job_key(job: Job) -> RunKey:
@@ -100,36 +95,45 @@ def job_key(job: Job) -> RunKey:
     return (inst.label, str(inst.seed), job.formulation.value, job.planner, job.run)
 
 
-def _complete(row: Row) -> bool:
-    """False for a row cut short (an interrupted write): missing key fields or a bad run index."""
-    if None in row or any(v is None for v in row.values()):
-        return False  # too many fields, or too few
-    if any(not row[c] for c in KEY_COLUMNS):
-        return False
-    return row["run"].isdigit()
+def pending(config: BenchConfig, done: set[RunKey]) -> Iterator[Job]:
+    """The runs of the protocol not yet in the CSV, instance by instance."""
+    for inst in config.instances:
+        for f in config.formulations:
+            for p in config.planners:
+                for run in range(config.runs):
+                    job = Job(inst, f, p, run)
+                    if job_key(job) not in done:
+                        yield job
 
 
-def read_rows(path: Path) -> list[Row]:
-    """The rows of a benchmark CSV (none when it does not exist yet or is empty)."""
-    if not path.exists() or path.stat().st_size == 0:
-        return []
-    text = read_input_text(path, "benchmark CSV", limit=256 * 1024 * 1024)
-    with io.StringIO(text, newline="") as fh:
-        reader = csv.DictReader(fh)
-        missing = set(COLUMNS[:11]) - set(reader.fieldnames or ())
-        if missing:
-            raise InvalidValueError(
-                f"{path} is not a planhrc bench CSV (missing {', '.join(sorted(missing))}); "
-                "choose another --csv"
-            )
-        return [r for r in reader if _complete(r)]
+@lru_cache(maxsize=64)
+def encoding_of(instance: Instance, formulation: Formulation) -> tuple[Encoding, int | None]:
+    """The instance's PDDL in a formulation and its optimum (collision-ignoring for the paper's
+    abstract instances), computed once per process."""
+    task = instance.task(formulation)
+    optimum = plan_exact(task).plan
+    return Encoding.native(task), None if optimum is None else len(optimum)
+
+
+@lru_cache(maxsize=64)
+def feasible_optimum(instance: Instance) -> int | None:
+    """The length of the shortest plan a real object can follow (SPEC §8; the default 15.5 × 3 cm
+    links for an abstract instance), when the built-in search proves it; None when there is none
+    (the start or goal already in contact) or it is not proven within FEASIBLE_OPTIMUM_S."""
+    from planhrc.planning.feasible import SearchStatus, plan_feasible
+
+    task = instance.task(Formulation.RELATIVE)
+    if task.geometry is None:
+        task = dataclasses.replace(task, geometry=Geometry())
+    out = plan_feasible(task, None, FEASIBLE_OPTIMUM_S)
+    return len(out.plan) if out.status is SearchStatus.OPTIMAL and out.plan is not None else None
 
 
 def result_row(
     inst: Instance, formulation: Formulation, planner: str, run: int, res: PlanResult,
     optimal_length: int | None, timeout_s: float,
 ) -> Row:  # fmt: skip
-    """One CSV row for one run."""
+    """One CSV row for one run (who ran it and where is filled in by :func:`stamp`)."""
     q = plan_quality(res.plan) if res.has_plan else None
     return {
         "instance": inst.label,
@@ -154,6 +158,25 @@ def result_row(
     }
 
 
+def stamp(row: Row, worker: str, tries: int = 1) -> Row:
+    """The row with the run's tries, the worker that ran it, its CPU, load and finishing time."""
+    return row | {
+        "tries": str(tries),
+        "worker": worker,
+        "cpu_model": machine.cpu_model(),
+        "load": f"{machine.load():.2f}",
+        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }
+
+
+def failed_row(job: Job, reason: str, timeout_s: float, status: Status = Status.ERROR) -> Row:
+    """The row of a run that ended without a planner's result (its worker died under it)."""
+    res = PlanResult(status, job.planner, reason=reason)
+    return result_row(job.instance, job.formulation, job.planner, job.run, res, None, timeout_s) | {
+        "feasible_optimal_length": ""
+    }
+
+
 def physical_verdict(encoding: Encoding, res: PlanResult) -> PlanResult:
     """Every plan judged physically (SPEC §8): an abstract instance is judged with the default
     object, so the share of the paper's plans a real object could follow is measured too."""
@@ -169,36 +192,16 @@ def physical_verdict(encoding: Encoding, res: PlanResult) -> PlanResult:
     return judge_physically(dataclasses.replace(encoding, task=task), res)
 
 
-def _header(path: Path) -> list[str]:
-    with path.open(newline="") as fh:
-        return next(csv.reader(fh), list(COLUMNS))
-
-
-def _ends_with_newline(path: Path) -> bool:
-    with path.open("rb") as fh:
-        fh.seek(-1, 2)
-        return fh.read(1) in (b"\n", b"\r")
-
-
-@dataclass(frozen=True)
-class Job:
-    """One pending run."""
-
-    instance: Instance
-    formulation: Formulation
-    planner: str
-    run: int
-
-
-def pending(config: BenchConfig, done: set[RunKey]) -> Iterator[Job]:
-    """The runs of the protocol not yet in the CSV, instance by instance."""
-    for inst in config.instances:
-        for f in config.formulations:
-            for p in config.planners:
-                for run in range(config.runs):
-                    job = Job(inst, f, p, run)
-                    if job_key(job) not in done:
-                        yield job
+def run_job(job: Job, backend: PlannerBackend, timeout_s: float, validate: bool = True) -> Row:
+    """One run: plan, validate with VAL, judge physically; its row (without :func:`stamp`)."""
+    enc, optimal_length = encoding_of(job.instance, job.formulation)
+    res = plan_and_validate(enc, backend, timeout_s, validate)
+    res = physical_verdict(enc, res)
+    row = result_row(
+        job.instance, job.formulation, job.planner, job.run, res, optimal_length, timeout_s
+    )
+    best = feasible_optimum(job.instance)
+    return row | {"feasible_optimal_length": "" if best is None else str(best)}
 
 
 def run_bench(
@@ -207,57 +210,13 @@ def run_bench(
     backends: Mapping[str, PlannerBackend],
     on_row: Callable[[Job, Row], None] | None = None,
 ) -> list[Row]:
-    """Run every pending job, appending each row to the CSV as it finishes; all rows returned.
-
-    One writer per table: a second ``bench`` on the same CSV is refused (StoreBusyError) rather
-    than interleaving its rows with this one's or running the same jobs twice."""
-    with exclusive(csv_path, "the benchmark table"):
-        return _run_locked(config, csv_path, backends, on_row)
-
-
-def _run_locked(
-    config: BenchConfig,
-    csv_path: Path,
-    backends: Mapping[str, PlannerBackend],
-    on_row: Callable[[Job, Row], None] | None,
-) -> list[Row]:
-    rows = read_rows(csv_path)
-    done = {key_of(r) for r in rows}
-    csv_path.parent.mkdir(parents=True, exist_ok=True)
-    fresh = not csv_path.exists() or csv_path.stat().st_size == 0
-    fieldnames = list(COLUMNS) if fresh else _header(csv_path)
-    if "seed" not in fieldnames and config.seed != 0:
-        raise InvalidValueError(
-            f"{csv_path} has no seed column (its runs are seed 0); use another --csv for seed "
-            f"{config.seed}"
-        )
-    encodings: dict[tuple[str, Formulation], tuple[Encoding, int | None]] = {}
-    with csv_path.open("a", newline="") as fh:
-        # the existing header decides the column order, so appended rows line up with it
-        writer = csv.DictWriter(fh, fieldnames=fieldnames, extrasaction="ignore")
-        if fresh:
-            writer.writeheader()
-        elif not _ends_with_newline(csv_path):
-            fh.write("\r\n")  # a row cut short by an interruption: start the next on its own line
-        for job in pending(config, done):
-            cache_key = (job.instance.label, job.formulation)
-            if cache_key not in encodings:
-                task = job.instance.task(job.formulation)
-                optimum = plan_exact(task).plan
-                encodings[cache_key] = (
-                    Encoding.native(task),
-                    None if optimum is None else len(optimum),
-                )
-            enc, optimal_length = encodings[cache_key]
-            res = plan_and_validate(enc, backends[job.planner], config.timeout_s, config.validate)
-            res = physical_verdict(enc, res)
-            row = result_row(
-                job.instance, job.formulation, job.planner, job.run, res, optimal_length,
-                config.timeout_s,
-            )  # fmt: skip
-            writer.writerow(row)
-            fh.flush()
-            rows.append(row)
+    """Run every pending job in this process, appending each row to the CSV as it finishes; all
+    rows returned. One writer per table (``table.open_table``)."""
+    with open_table(csv_path, config.seed) as table:
+        for job in pending(config, table.done):
+            row = stamp(run_job(job, backends[job.planner], config.timeout_s, config.validate),
+                        f"local:{machine.host()}")  # fmt: skip
+            table.write(row)
             if on_row is not None:
                 on_row(job, row)
-    return rows
+        return table.rows

@@ -5,11 +5,10 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rich.console import Console
 from rich.markup import escape
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from planhrc.cli.parsing import csv_values, int_range
@@ -17,6 +16,9 @@ from planhrc.errors import InvalidValueError
 from planhrc.model.task import Formulation
 from planhrc.planners.registry import get_planner
 from planhrc.planning.backend import PlannerBackend
+
+if TYPE_CHECKING:
+    from planhrc.bench.table import Row
 
 DEFAULT_SCALE = (10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000)
 
@@ -62,7 +64,32 @@ def register(sub: Any) -> None:
     )
     p.add_argument("--scale-orientations", type=int, default=72, help="|O| of --scale (72)")
     p.add_argument("--scale-tasks", type=int, default=5, help="random tasks per size (5)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--cluster",
+        metavar="ADDRESS",
+        help="run on the Dask scheduler at ADDRESS (tcp://HOST:PORT; the cluster extra); "
+        "workers need --resources core=N",
+    )
+    where.add_argument(
+        "--workers",
+        type=int,
+        help="run on N worker processes started here (Dask, 127.0.0.1; one core each)",
+    )
+    p.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=10.0,
+        help="seconds to wait for the --cluster scheduler (10)",
+    )
     p.set_defaults(run=cmd_bench)
+    bsub = p.add_subparsers(dest="bench_command", required=False, parser_class=type(p))
+    r = bsub.add_parser(
+        "report", help="a Markdown report of a bench CSV with Figures 8-11 beside the paper's"
+    )
+    r.add_argument("table", type=Path, metavar="CSV", help="a planhrc bench CSV")
+    r.add_argument("--out", type=Path, help="report directory (default: next to the CSV)")
+    r.set_defaults(run=cmd_report)
     q = sub.add_parser("planners", help="list planner backends and whether they are available")
     q.set_defaults(run=cmd_planners)
 
@@ -101,10 +128,10 @@ def _backends(names: list[str], console: Console) -> dict[str, PlannerBackend]:
 
 
 def cmd_bench(args: argparse.Namespace, console: Console) -> int:
-    """``planhrc bench``: run (or resume) the protocol, then summarise and chart it."""
+    """``planhrc bench``: run (or resume) the protocol, here or on a cluster, then summarise it."""
     if args.scale is not None:
         return _cmd_scale(args, console)
-    from planhrc.bench.runner import BenchConfig, Job, Row, run_bench
+    from planhrc.bench.runner import BenchConfig, RunKey, job_key, key_of, pending
     from planhrc.bench.summary import markdown_table, summaries
 
     try:
@@ -113,43 +140,34 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
         raise InvalidValueError(
             f"--formulations {','.join(args.formulations)}: use relative and/or absolute"
         ) from None
-    backends = _backends(args.planners, console)
+    distributed = args.cluster is not None or args.workers is not None
+    if distributed:
+        _check_cluster_extra()
+        names = [n.strip() for n in args.planners if n.strip()]
+        for name in names:  # an unknown name is bad input here too
+            get_planner(name.replace("+", ","))
+        backends: dict[str, PlannerBackend] = {}
+    else:
+        backends = _backends(args.planners, console)
+        names = list(backends)
     config = BenchConfig(
         args.links,
         args.orientations,
         args.seed,
         formulations,
-        list(backends),
+        names,
         args.runs,
         args.timeout,
         not args.no_validate,
         args.physical,
     )
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-    )
-    with Progress(*columns, console=console, transient=True) as progress:
-        bar = progress.add_task("benchmark", total=config.total)
-
-        def advance(job: Job, row: Row) -> None:
-            desc = f"{job.instance.label} {job.formulation.value} {job.planner} → {row['status']}"
-            progress.update(bar, advance=1, description=desc)
-
-        from planhrc.bench.runner import RunKey, job_key, key_of, pending, read_rows
-
-        wanted = {job_key(j) for j in pending(config, set())}
-        progress.update(bar, completed=len(wanted & {key_of(r) for r in read_rows(args.csv)}))
-        rows = run_bench(config, args.csv, backends, advance)
-    # only this protocol's runs, each once (the CSV may hold other seeds, more runs, repeats)
-    unique: dict[RunKey, Row] = {}
-    for r in rows:
-        if key_of(r) in wanted:
-            unique.setdefault(key_of(r), r)
+    wanted = {job_key(j) for j in pending(config, set())}
+    skipped = _run(args, config, backends, wanted, console)
+    rows = _protocol_rows(args.csv, wanted)
+    unique: dict[RunKey, Row] = {key_of(r): r for r in rows}
     rows = list(unique.values())
-    items = summaries(rows, [f.value for f in formulations], list(backends))
+    ran = [n for n in names if n not in skipped]
+    items = summaries(rows, [f.value for f in formulations], ran)
     _print_summary(items, console)
     console.print(f"rows: {args.csv}")
     if args.markdown is not None:
@@ -161,6 +179,128 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
         out = args.plots if args.plots is not None else args.csv.parent
         paths = draw_all(rows, items, out)
         console.print(f"charts: {out} ({len(paths)} PNG)")
+    return 0
+
+
+def _protocol_rows(path: Path, wanted: set[Any]) -> list[Row]:
+    """This protocol's runs in the CSV, each once (it may hold other seeds, more runs)."""
+    from planhrc.bench.runner import key_of, read_rows
+
+    seen: dict[Any, Row] = {}
+    for r in read_rows(path):
+        if key_of(r) in wanted:
+            seen.setdefault(key_of(r), r)
+    return list(seen.values())
+
+
+def _check_cluster_extra() -> None:
+    import importlib.util
+
+    if importlib.util.find_spec("distributed") is None:
+        raise InvalidValueError(
+            "--cluster and --workers need Dask distributed: pip install -e '.[cluster]'"
+        )
+
+
+def _run(
+    args: argparse.Namespace,
+    config: Any,
+    backends: dict[str, PlannerBackend],
+    wanted: set[Any],
+    console: Console,
+) -> list[str]:
+    """Run the pending runs (here, or on the cluster) with a live progress line; the planners
+    skipped because no worker can run them."""
+    import time
+
+    from planhrc.bench.progress import Tally
+
+    tally = Tally(config.total, _protocol_rows(args.csv, wanted), time.monotonic())
+    with _ProgressLine(console, tally) as line:
+        if args.cluster is None and args.workers is None:
+            from planhrc.bench.runner import run_bench
+
+            run_bench(config, args.csv, backends, line.row)
+            return []
+        from planhrc.bench.cluster import connect, dashboard, dispatch
+        from planhrc.bench.table import open_table
+
+        # the table is locked first: a second writer is refused before any worker starts
+        with (
+            open_table(args.csv, config.seed) as table,
+            connect(args.cluster, args.workers, args.connect_timeout) as client,
+        ):
+            link = dashboard(client)
+            line.say(f"dashboard: {link}" if link else "dashboard: not served (no bokeh)")
+            return dispatch(client, config, table, line.say, line.row)
+
+
+class _ProgressLine:
+    """The progress line: redrawn in place on a terminal, a plain line every PLAIN_EVERY_S
+    seconds (and at the end) otherwise."""
+
+    PLAIN_EVERY_S = 30.0
+
+    def __init__(self, console: Console, tally: Any) -> None:
+        from rich.live import Live
+        from rich.text import Text
+
+        self.console = console
+        self.tally = tally
+        self.terminal = console.is_terminal
+        self._text = Text
+        self.live = Live(console=console, transient=True, auto_refresh=False)
+        self.last_plain = -math.inf
+
+    def __enter__(self) -> _ProgressLine:
+        if self.terminal:
+            self.live.start()
+            self._draw()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.terminal:
+            self.live.stop()
+        self._plain(force=True)
+
+    def _now(self) -> float:
+        import time
+
+        return time.monotonic()
+
+    def _draw(self) -> None:
+        self.live.update(self._text(self.tally.line(self._now())), refresh=True)
+
+    def _plain(self, force: bool = False) -> None:
+        now = self._now()
+        if force or now - self.last_plain >= self.PLAIN_EVERY_S:
+            self.last_plain = now
+            self.console.print(
+                f"progress: {self.tally.line(now)}", markup=False, highlight=False, soft_wrap=True
+            )
+
+    def say(self, text: str) -> None:
+        """One line above the progress line."""
+        self.console.print(text, markup=False, highlight=False, soft_wrap=True)
+        if self.terminal:
+            self._draw()
+
+    def row(self, job: Any, row: Row) -> None:
+        """A finished run."""
+        self.tally.add(row)
+        if self.terminal:
+            self._draw()
+        else:
+            self._plain()
+
+
+def cmd_report(args: argparse.Namespace, console: Console) -> int:
+    """``planhrc bench report CSV``: the Markdown report and its charts."""
+    from planhrc.bench.report import write_report
+
+    out = args.out if args.out is not None else args.table.parent
+    path = write_report(args.table, out)
+    console.print(f"report: {path}")
     return 0
 
 

@@ -32,6 +32,7 @@ OUTPUTS: dict[tuple[str, str], tuple[Kind, tuple[str, ...]]] = {
     ("bench", "csv"): (Kind.FILE, (".csv",)),
     ("bench", "plots"): (Kind.DIR, ()),
     ("bench", "markdown"): (Kind.FILE, ()),
+    ("bench report", "out"): (Kind.DIR, ()),
     ("perceive-render", "out"): (Kind.FILE, IMAGES),
     ("perceive-bench", "csv"): (Kind.FILE, (".csv",)),
     ("perceive-bench", "chart"): (Kind.FILE, CHARTS),

@@ -73,6 +73,7 @@ RANGES: dict[str, Range] = {
     "speed": Range(0, 1e4, low_open=True),
     "time_limit": SECONDS,
     "ack_timeout": SECONDS,
+    "connect_timeout": SECONDS,
     "camera_hz": Range(0, 1000, low_open=True),
     "domain_id": _int(0, 232),  # the ROS 2 domain ids DDS can map to ports
     "link_length": Range(0, 10, low_open=True),  # metres: a link on a table
@@ -85,6 +86,7 @@ OVERRIDES: dict[tuple[str, str], Range] = {
     ("perceive-render", "links"): _int(1, 50),
     ("bench", "links"): _int(1, 200),
     ("bench", "orientations"): _int(3, 360),
+    ("bench", "workers"): _int(1, 1024),
     ("ontology", "links"): _int(1, 200),
     ("ontology", "steps"): _int(1, 1000),
 }

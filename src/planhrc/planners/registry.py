@@ -169,6 +169,21 @@ def availability(name: str) -> Availability:
     raise PlannerError(_unknown(name))
 
 
+def planner_missing(name: str) -> str | None:
+    """Why the planner a name denotes cannot run here (not installed, an unknown name), or None.
+    A portfolio (``a+b`` or ``a,b``) can run when any member can."""
+    spec = name.replace("+", ",").strip()
+    if spec in ENTRIES or spec in PRESETS:
+        return availability(spec).reason
+    try:
+        backend = get_planner(spec)
+    except PlannerError as exc:
+        return str(exc)
+    missing = getattr(backend, "missing", None)
+    reason = missing() if callable(missing) else None
+    return None if reason is None else str(reason)
+
+
 def _unknown(name: str) -> str:
     names = [*ENTRIES, *PRESETS]
     return (
