@@ -102,9 +102,10 @@ def connect(address: str | None, workers: int | None, timeout_s: float) -> Itera
     with dask.config.set(settings):
         if address is not None:
             try:
+                _answers(address, timeout_s)  # bounded: a port that never speaks hangs a Client
                 client = Client(address, timeout=timeout_s, set_as_default=True)
             except (OSError, TimeoutError, ValueError) as exc:
-                why = " ".join(str(exc).split()) or type(exc).__name__
+                why = " ".join(str(exc).split()) or "no answer"
                 raise InvalidValueError(
                     f"--cluster {address}: no Dask scheduler answered within {timeout_s:g} s "
                     f"({why[:160]})"
@@ -128,6 +129,19 @@ def connect(address: str | None, workers: int | None, timeout_s: float) -> Itera
             Client(cluster, set_as_default=True) as client,
         ):
             yield client
+
+
+def _answers(address: str, timeout_s: float) -> None:
+    """Connect to the address and complete Dask's handshake within the timeout, or raise."""
+    import asyncio
+
+    from distributed.comm.core import connect
+
+    async def handshake() -> None:
+        comm = await asyncio.wait_for(connect(address, timeout=timeout_s), timeout_s)
+        await comm.close()
+
+    asyncio.run(handshake())
 
 
 def dashboard(client: Client) -> str | None:
@@ -243,7 +257,10 @@ def dispatch(
                 inflight[_submit(client, job, config, allowed)] = (job, frozenset(allowed))
             if inflight:
                 idle_since = None
-                done = wait(list(inflight), timeout=POLL_S, return_when="FIRST_COMPLETED").done
+                try:
+                    done = wait(list(inflight), timeout=POLL_S, return_when="FIRST_COMPLETED").done
+                except TimeoutError:  # none finished within the poll: look at the workers
+                    done = set()
                 for future in done:
                     job, _ = inflight.pop(future)
                     row = _row(future, job, config, starts, fleet)

@@ -152,3 +152,26 @@ def draw_all(rows: Sequence[Row], items: Sequence[Summary], out: Path) -> list[P
         quality_chart(rows, items, out),
         feasible_chart(items, out),
     ]
+
+
+def paper_chart(items: Sequence[Summary], paper: dict[tuple[str, str], int], out: Path) -> Path:
+    """Solved instances beside the paper's, for the formulation × planner pairs it reports."""
+    plt = _pyplot()
+    pairs = [k for k in paper if any((s.formulation, s.planner) == k for s in items)]
+    ours = [next(s.solved for s in items if (s.formulation, s.planner) == k) for k in pairs]
+    cap = max((s.instances for s in items), default=0)
+    fig, ax = plt.subplots(figsize=(6.5, 3.4))
+    xs = range(len(pairs))
+    a = ax.bar([x - 0.2 for x in xs], [paper[k] for k in pairs], 0.4, label="paper (300 s)")
+    b = ax.bar([x + 0.2 for x in xs], ours, 0.4, label="this run")
+    ax.bar_label(a, fontsize=7)
+    ax.bar_label(b, fontsize=7)
+    ax.set_xticks(list(xs), [f"{f}\n{p}" for f, p in pairs], fontsize=8)
+    ax.set_ylabel(f"instances solved (of {cap})")
+    ax.set_title("Solved instances: the paper's Figures 8–11 and this run")
+    ax.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    path = out / "paper.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
