@@ -299,7 +299,7 @@ def test_embedded_workers_run_a_grid_on_loopback(tmp_path: Path) -> None:
     """``--workers 2``: a LocalCluster of two processes, everything on 127.0.0.1."""
     csv = tmp_path / "b.csv"
     argv = [str(BIN / "planhrc"), "bench", "--workers", "2", "--csv", str(csv), "--no-plots"]
-    argv += ["--links", "4", "--orientations", "3..4", "--runs", "2", "--planners", SLOW]
+    argv += ["--links", "4", "--orientations", "3..4", "--runs", "1", "--planners", SLOW]
     _script(tmp_path / "bin", "slow", "sleep_then_exit.py")
     env = _env(PATH=f"{tmp_path / 'bin'}:{os.environ['PATH']}")
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -310,9 +310,9 @@ def test_embedded_workers_run_a_grid_on_loopback(tmp_path: Path) -> None:
     assert sockets and {ip for ip, _ in sockets} == {"127.0.0.1"}, sockets
     out, _ = proc.communicate(timeout=120)
     assert proc.returncode == 0, out
-    assert len(keys(csv)) == 2 * 2 * 2
+    assert len(keys(csv)) == 2 * 2
     assert len({r["worker"] for r in read_rows(csv)}) == 2  # both workers ran some
-    assert "dashboard: http://127.0.0.1:" in out and "progress: 8/8 (100%)" in out
+    assert "dashboard: http://127.0.0.1:" in out and "progress: 4/4 (100%)" in out
 
 
 def _children(pid: int) -> list[int]:

@@ -6,14 +6,16 @@ honest. Before any run is sent, every worker says which planners it can run and 
 (``bench/task.py``); a run goes only to workers that can run its planner. Only this process writes
 the CSV (``bench/table.py``), one row per finished run, keyed as without a cluster, so:
 
-- a worker that dies mid-run has its run started again elsewhere by Dask; the start events count
-  the tries, and the row says them and the worker that finished it;
-- a run whose worker died twice under it is not tried a third time (the scheduler's
-  ``allowed-failures`` is 1): its row is ``error`` with that reason;
+- a worker that dies mid-run has its run sent again, to the workers left: the scheduler fails a
+  task whose worker died at once (``allowed-failures`` 0), and this process decides from the
+  start events each run sends: a run that had not started, or had started once, is sent again; a
+  run whose worker died under it twice is not tried a third time, its row is ``error`` with that
+  reason; every row says its tries and the worker that finished it;
 - a client killed and started again reads the CSV and sends only the runs not in it.
 
-At most as many runs are in flight as the checked workers have cores, so a run is sent to a worker
-when it can start, and a worker lost takes no waiting runs with it.
+At most one run per core is running and one more per worker waits on it (so a core goes from one
+run to the next without a round trip to this process); Dask's resources keep the waiting one from
+starting before the core is free.
 """
 
 from __future__ import annotations
@@ -36,8 +38,10 @@ from planhrc.errors import InvalidValueError
 if TYPE_CHECKING:
     from distributed import Client, Future
 
+#: The scheduler fails a task whose worker died at once; the client counts the starts.
+ALLOWED_FAILURES = 0
 #: A run whose worker died under it this many times is recorded as an error, not tried again.
-ALLOWED_FAILURES = 1
+MAX_CRASHES = 2
 POLL_S = 1.0  # how often the workers are looked at while runs are in flight
 
 Say = Callable[[str], None]
@@ -182,8 +186,8 @@ class Fleet:
         return [a for a, w in self.workers.items() if w.can_run(planner)]
 
     def slots(self) -> int:
-        """Cores of the usable workers: how many runs may be in flight."""
-        return sum(w.cores for w in self.workers.values() if w.usable)
+        """How many runs may be in flight: the usable workers' cores, and one waiting each."""
+        return sum(w.cores + 1 for w in self.workers.values() if w.usable)
 
     def why_not(self, planner: str) -> str:
         """Why no worker can run the planner."""
@@ -224,9 +228,14 @@ class Starts:
             )
 
     def tries(self, key: RunKey) -> list[str]:
-        """The workers the run was started on, in order (and forget them)."""
+        """The workers the run was started on, in order."""
         with self._lock:
-            return self._where.pop(key, [])
+            return list(self._where.get(key, []))
+
+    def forget(self, key: RunKey) -> None:
+        """The run has its row."""
+        with self._lock:
+            self._where.pop(key, None)
 
 
 def dispatch(
@@ -246,6 +255,7 @@ def dispatch(
     client.subscribe_topic(START_TOPIC, starts)
     inflight: dict[Future[Row], tuple[Job, frozenset[str]]] = {}
     idle_since: float | None = None
+    looked = time.monotonic()
     try:
         while queue or inflight:
             while queue and len(inflight) < fleet.slots():
@@ -266,15 +276,19 @@ def dispatch(
                     row = _row(future, job, config, starts, fleet)
                     if row is None:
                         queue.appendleft(job)
-                    elif table.write(row) and on_row is not None:
+                        continue
+                    starts.forget(job_key(job))
+                    if table.write(row) and on_row is not None:
                         on_row(job, row)
             else:
                 if idle_since is None:
                     idle_since = time.monotonic()
                     say("waiting for a worker that can run the remaining runs")
                 time.sleep(POLL_S)
-            if fleet.refresh():
-                _requeue_stranded(inflight, fleet, queue)
+            if time.monotonic() - looked >= POLL_S:
+                looked = time.monotonic()
+                if fleet.refresh():
+                    _requeue_stranded(inflight, fleet, queue)
     finally:
         client.unsubscribe_topic(START_TOPIC)
         for future in inflight:
@@ -316,7 +330,8 @@ def _requeue_stranded(
 def _row(
     future: Future[Row], job: Job, config: BenchConfig, starts: Starts, fleet: Fleet
 ) -> Row | None:
-    """The finished run's row (None: cancelled, to be sent again)."""
+    """The finished run's row (None: to be sent again: cancelled, or its worker died under it
+    fewer than MAX_CRASHES times)."""
     from distributed.scheduler import KilledWorker
 
     if future.status == "cancelled":
@@ -327,12 +342,13 @@ def _row(
         return row | {"tries": str(max(1, len(tried)))}
     exc = future.exception()
     if isinstance(exc, KilledWorker):
+        if len(tried) < MAX_CRASHES:
+            return None
         last = exc.last_worker.address
         reason = (
-            f"its worker died {exc.allowed_failures + 1} times while it ran (last {last}); "
-            "not tried again"
+            f"its worker died {len(tried)} times while it ran ({', '.join(tried)}); not tried again"
         )
-        tries = max(len(tried), exc.allowed_failures + 1)
+        tries = len(tried)
     else:
         last = tried[-1] if tried else ""
         reason = f"the run failed on its worker: {type(exc).__name__}: {exc}"

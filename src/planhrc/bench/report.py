@@ -97,19 +97,20 @@ def estimate(rows: Sequence[Row], workers_used: int) -> list[Estimate]:
     groups: dict[tuple[str, str, str], list[Row]] = defaultdict(list)
     for r in rows:
         groups[(r["instance"], r["formulation"], r["planner"])].append(r)
-    low = high = 0.0
-    longest = 0.0
+    low = high = longest_low = longest_high = 0.0
     for rs in groups.values():
         lo = statistics.fmean(float(r["time_s"]) for r in rs)
         capped = [r for r in rs if r["status"] == "timeout"]
         hi = lo + (FULL_CAP_S - float(rs[0]["timeout_s"] or FULL_CAP_S)) * len(capped) / len(rs)
         low, high = low + FULL_RUNS * lo, high + FULL_RUNS * hi
-        longest = max(longest, FULL_CAP_S if capped else max(float(r["time_s"]) for r in rs))
+        slowest = max(float(r["time_s"]) for r in rs)
+        longest_low = max(longest_low, slowest)  # no run is shorter than the longest one here
+        longest_high = max(longest_high, FULL_CAP_S if capped else slowest)
     planner_s = sum(float(r["time_s"]) for r in rows)
     wall = busy_wall_s(rows)
     factor = max(1.0, wall * workers_used / planner_s) if planner_s > 0 and wall > 0 else 1.0
     return [
-        Estimate(w, max(factor * low / w, longest), max(factor * high / w, longest))
+        Estimate(w, max(factor * low / w, longest_low), max(factor * high / w, longest_high))
         for w in ESTIMATE_WORKERS
     ]
 
