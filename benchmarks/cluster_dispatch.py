@@ -2,8 +2,9 @@
 
 Run: .venv/bin/python benchmarks/cluster_dispatch.py [--runs 40] [--spin 1.0]
 
-- Overhead: a planner that exits at once (``true``), the same runs in this process and on one
-  worker; a run's cost on the cluster minus its cost here, median and p90 (target: median ≤ 20 ms).
+- Overhead: a planner that exits at once (``true``) on one worker: how long its core stays idle
+  between one run and the next (Dask's task stream), median and p90 (target: median ≤ 20 ms);
+  and a run's wall time there and in this process.
 - Throughput: a planner that burns ``--spin`` CPU seconds, the same grid on one worker and on two
   (target on a 2-core machine: two ≥ 1.8 × one).
 - Fault: two workers, one SIGKILLed mid-run (its nanny starts it again): rows lost and repeated
@@ -15,6 +16,7 @@ Each prints the machine's load, since the machine may be shared.
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import signal
 import statistics
@@ -44,22 +46,26 @@ def _config(planner: str, runs: int) -> BenchConfig:
 
 
 def _on_cluster(config: BenchConfig, csv: Path, workers: int) -> tuple[float, list[float]]:
-    """Wall time of the grid on ``workers`` embedded workers and the gaps between rows."""
-    stamps: list[float] = []
+    """Wall time of the grid on ``workers`` embedded workers, and the idle gaps of their core
+    between one run and the next (Dask's task stream: compute intervals on each worker)."""
+    from distributed import get_task_stream
+
     with connect(None, workers, 30.0) as client:
         client.wait_for_workers(workers)
         client.run(lambda: None)  # warm: the workers have imported what a run needs
-        with open_table(csv, config.seed) as table:
+        with open_table(csv, config.seed) as table, get_task_stream(client) as stream:
             start = time.perf_counter()
-            dispatch(
-                client,
-                config,
-                table,
-                lambda text: None,
-                lambda j, r: stamps.append(time.perf_counter()),
-            )
+            dispatch(client, config, table, lambda text: None)
             wall = time.perf_counter() - start
-    gaps = [b - a for a, b in zip([start, *stamps], stamps, strict=False)]
+    spans: dict[str, list[tuple[float, float]]] = {}
+    for task in stream.data:
+        for part in task["startstops"]:
+            if part["action"] == "compute":
+                spans.setdefault(task["worker"], []).append((part["start"], part["stop"]))
+    gaps = []
+    for intervals in spans.values():
+        intervals.sort()
+        gaps += [b[0] - a[1] for a, b in itertools.pairwise(intervals)]
     return wall, gaps
 
 
@@ -77,13 +83,13 @@ def overhead(runs: int, tmp: Path) -> None:
     run_bench(_config(planner, 3), tmp / "warm.csv", {planner: get_planner(planner)})
     last[0] = time.perf_counter()
     run_bench(config, tmp / "local.csv", {planner: get_planner(planner)}, tick)
-    _, gaps = _on_cluster(config, tmp / "one.csv", 1)
-    here, there = statistics.median(local), statistics.median(gaps[1:])
-    extra = sorted(g - here for g in gaps[1:])
+    wall, gaps = _on_cluster(config, tmp / "one.csv", 1)
+    gaps.sort()
     print(
-        f"overhead: {runs} runs of `true`; in this process median {here * 1000:.1f} ms a run, "
-        f"on one worker {there * 1000:.1f} ms: dispatch median {(there - here) * 1000:.1f} ms, "
-        f"p90 {extra[int(0.9 * (len(extra) - 1))] * 1000:.1f} ms (load {machine.load():.2f})"
+        f"overhead: {runs} runs of `true` on one worker, {wall / runs * 1000:.1f} ms a run "
+        f"(in this process {statistics.median(local) * 1000:.1f} ms); the core idle between "
+        f"runs: median {statistics.median(gaps) * 1000:.1f} ms, p90 "
+        f"{gaps[int(0.9 * (len(gaps) - 1))] * 1000:.1f} ms (load {machine.load():.2f})"
     )
 
 

@@ -13,9 +13,9 @@ the CSV (``bench/table.py``), one row per finished run, keyed as without a clust
   reason; every row says its tries and the worker that finished it;
 - a client killed and started again reads the CSV and sends only the runs not in it.
 
-At most one run per core is running and one more per worker waits on it (so a core goes from one
-run to the next without a round trip to this process); Dask's resources keep the waiting one from
-starting before the core is free.
+At most one run per core is running and two more per worker wait on it (so a core goes from one
+run to the next without a round trip to this process); Dask's resources keep the waiting ones
+from starting before a core is free.
 """
 
 from __future__ import annotations
@@ -42,6 +42,8 @@ if TYPE_CHECKING:
 ALLOWED_FAILURES = 0
 #: A run whose worker died under it this many times is recorded as an error, not tried again.
 MAX_CRASHES = 2
+#: Runs waiting on each worker for a core, so that it goes from run to run without a round trip.
+WAITING = 2
 POLL_S = 1.0  # how often the workers are looked at while runs are in flight
 
 Say = Callable[[str], None]
@@ -165,7 +167,11 @@ class Fleet:
 
     def refresh(self) -> bool:
         """Forget workers gone, survey the new ones; True when the set changed."""
-        current = self.client.scheduler_info(n_workers=-1).get("workers", {})
+        # asked afresh: the client's cached identity is refreshed without workers behind our back
+        scheduler = self.client.scheduler
+        assert scheduler is not None  # a connected client
+        identity = self.client.sync(scheduler.identity, n_workers=-1)
+        current: dict[str, Any] = identity.get("workers", {})
         gone = [a for a in self.workers if a not in current]
         for address in gone:
             del self.workers[address]
@@ -186,8 +192,8 @@ class Fleet:
         return [a for a, w in self.workers.items() if w.can_run(planner)]
 
     def slots(self) -> int:
-        """How many runs may be in flight: the usable workers' cores, and one waiting each."""
-        return sum(w.cores + 1 for w in self.workers.values() if w.usable)
+        """How many runs may be in flight: the usable workers' cores, and WAITING more each."""
+        return sum(w.cores + WAITING for w in self.workers.values() if w.usable)
 
     def why_not(self, planner: str) -> str:
         """Why no worker can run the planner."""
