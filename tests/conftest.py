@@ -14,3 +14,14 @@ PACO = FIXTURES / "paco"
 def paco() -> Path:
     """The published benchmark (domains, problems, logs)."""
     return PACO
+
+
+def anchor(name: str) -> Path | None:
+    """A binary of the paper's planners built for testing here (``../shared/anchors/bin`` beside
+    the repository, or the directory in PLANHRC_ANCHORS); None when absent (the tests skip)."""
+    import os
+
+    base = os.environ.get("PLANHRC_ANCHORS")
+    where = Path(base) if base else Path(__file__).resolve().parents[2] / "shared/anchors/bin"
+    path = where / name
+    return path if path.is_file() and os.access(path, os.X_OK) else None

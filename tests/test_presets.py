@@ -17,6 +17,7 @@ from planhrc.planning.backend import BuiltinPlanner
 from planhrc.planning.result import Status
 from planhrc.planning.service import plan_and_validate
 
+from .conftest import anchor
 from .corpus import EXAMPLES
 
 FAKES = Path(__file__).parent / "fakes"
@@ -105,3 +106,21 @@ def test_an_empty_plan_for_a_goal_already_met_is_a_plan(tmp_path: Path) -> None:
     argv = (sys.executable, str(FAKES / "empty_plan.py"), "{domain}", "{problem}", "{plan}")
     res = plan_and_validate(same, CommandPlanner("empty", argv), 20)
     assert res.status is Status.SOLVED and res.length == 0 and res.valid is True
+
+
+MPC = anchor("MpC")
+
+
+@pytest.mark.integration
+@pytest.mark.skipif(MPC is None, reason="MpC is not in ../shared/anchors/bin (or PLANHRC_ANCHORS)")
+def test_the_real_mpc_aborting_at_the_memory_limit_is_a_memout() -> None:
+    """MpC told it may use 3,000 MB under a 600 MB address-space limit fails an allocation and
+    aborts (``ownalloc: Assertion `ptr' failed``, SIGABRT): a memout, not an error."""
+    from planhrc.bench.grid import make_instance
+    from planhrc.model.task import Formulation
+
+    enc = Encoding.native(make_instance(12, 6, 0).task(Formulation.ABSOLUTE))
+    template = (str(MPC), "-Q", "-m", "3000", "{domain}", "{problem}", "-o", "{plan}")
+    res = CommandPlanner("mpc", template, memory_mb=600).solve(enc, 60)
+    assert res.status is Status.MEMOUT, res.reason
+    assert "SIGABRT" in res.reason and "of the 600 MB limit" in res.reason
