@@ -362,4 +362,4 @@ def _row(
     row = stamp(failed_row(job, reason, config.timeout_s), last, tries)
     info = fleet.workers.get(last)
     model = info.survey.cpu_model if info is not None and info.survey is not None else ""
-    return row | {"cpu_model": model, "load": ""}
+    return row | {"cpu_model": model, "load": "", "host": "", "host_cpus": ""}

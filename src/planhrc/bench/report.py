@@ -130,19 +130,26 @@ def _num(x: float, digits: int) -> str:
 def machine_lines(rows: Sequence[Row]) -> list[str]:
     """The report's header: CPU models, workers, load and the period of the run."""
     models = Counter(r.get("cpu_model") or "unknown" for r in rows)
+    hosts = {r["host"]: r.get("host_cpus", "") for r in rows if r.get("host")}
     workers = {r.get("worker", "") for r in rows if r.get("worker")}
     loads = [float(x) for r in rows if (x := r.get("load", "")) and x != "nan"]
     times = sorted(t for r in rows if (t := _when(r)) is not None)
-    lines = [
-        "- CPU: " + "; ".join(f'"{m}" ({n} runs)' for m, n in models.most_common()),
-        f"- workers: {len(workers)} distinct ({', '.join(sorted(workers)[:6])}"
-        + (", …" if len(workers) > 6 else "")
-        + "), one core each (the `core` resource)",
-    ]
+    lines = ["- CPU: " + "; ".join(f'"{m}" ({n} runs)' for m, n in models.most_common())]
+    if hosts:
+        lines.append(
+            f"- hosts: {len(hosts)} ("
+            + ", ".join(f"{h}: {c or '?'} logical CPUs" for h, c in sorted(hosts.items()))
+            + ")"
+        )
+    lines.append(
+        f"- workers: {len(workers)} addresses over the run (one core each, the `core` resource; "
+        "a restarted worker or a resumed run has new ones)"
+    )
     if loads:
         lines.append(
-            f"- load average (1 min, on the worker as each run ended): min {min(loads):.2f}, "
-            f"median {statistics.median(loads):.2f}, max {max(loads):.2f}"
+            f"- load average (1 min, on the worker's host as each run ended; it counts this "
+            f"run's own workers): min {min(loads):.2f}, median {statistics.median(loads):.2f}, "
+            f"max {max(loads):.2f}"
         )
     if times:
         start = datetime.utcfromtimestamp(times[0]).strftime("%Y-%m-%d %H:%M")

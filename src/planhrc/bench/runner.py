@@ -159,13 +159,16 @@ def result_row(
 
 
 def stamp(row: Row, worker: str, tries: int = 1) -> Row:
-    """The row with the run's tries, the worker that ran it, its CPU, load and finishing time."""
+    """The row with the run's tries, the worker that ran it, its CPU, load, finishing time, host
+    and the host's logical CPUs."""
     return row | {
         "tries": str(tries),
         "worker": worker,
         "cpu_model": machine.cpu_model(),
         "load": f"{machine.load():.2f}",
         "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "host": machine.host(),
+        "host_cpus": str(machine.cores()),
     }
 
 

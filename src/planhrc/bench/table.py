@@ -45,6 +45,8 @@ COLUMNS = (
     "cpu_model",
     "load",
     "finished_at",
+    "host",
+    "host_cpus",
 )
 KEY_COLUMNS = ("instance", "formulation", "planner", "run")
 
