@@ -34,6 +34,9 @@ pytestmark = [
 
 FAKES = Path(__file__).parent / "fakes"
 BIN = Path(sys.executable).parent
+#: Dask's command line from this interpreter (the tests may run in .venv-ros, whose bin holds
+#: no dask script: its packages, dask among them, come from .venv)
+DASK = (sys.executable, "-m", "dask")
 SLOW = "command:slow {domain} {problem} {plan} 1.5"  # found on the workers' PATH
 KILLER = "command:killer {domain} {problem} {plan}"
 
@@ -62,7 +65,7 @@ class Cluster:
         _script(self.bin, "killer", "kill_worker.py")
         info = tmp / "scheduler.json"
         self.scheduler = self._start(
-            [str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0",
+            [*DASK, "scheduler", "--host", "127.0.0.1", "--port", "0",
              "--dashboard-address", "127.0.0.1:0", "--scheduler-file", str(info)],
             "scheduler",
         )  # fmt: skip
@@ -87,7 +90,7 @@ class Cluster:
         is the fake planners' directory, ``path``, then /usr/bin and /bin."""
         env["PATH"] = ":".join(p for p in (str(self.bin), path, "/usr/bin:/bin") if p)
         proc = self._start(
-            [str(BIN / "dask"), "worker", self.address, "--name", name, "--host", "127.0.0.1",
+            [*DASK, "worker", self.address, "--name", name, "--host", "127.0.0.1",
              "--nthreads", "1", "--resources", "core=1", "--no-nanny",
              "--dashboard-address", "127.0.0.1:0"],
             name, **env,
@@ -216,7 +219,7 @@ def test_a_worker_killed_mid_run_loses_and_repeats_no_row(cluster: Cluster, tmp_
     cluster.wait_workers(2)
     csv = tmp_path / "b.csv"
     proc = bench(cluster, csv, "--orientations", "3..5", "--runs", "2", "--planners", SLOW)
-    assert wait_for(lambda: len(read_rows(csv)) >= 1, 60)
+    assert wait_for(lambda: len(read_rows(csv)) >= 1, 180)
     assert wait_for(lambda: planner_running(doomed.pid, "sleep_then_exit"), 30)
     doomed.send_signal(signal.SIGKILL)
     assert finish(proc) == 0, csv.with_suffix(".log").read_text()

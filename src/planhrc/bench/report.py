@@ -3,7 +3,7 @@
 The report has the machine (CPU models, workers, load while it ran), each formulation × planner's
 solved count beside the paper's (absolute: Probe 125/170, Madagascar 91/170 within 300 s;
 relative: both 170/170, each under 0.2 s), the columns the paper has not (the share of plans a real
-object can follow, SPEC §8, and their length over the feasible optimum), Figures 8–11 redrawn from
+object can follow, docs/spec.md §8, and their length over the feasible optimum), Figures 8–11 redrawn from
 the rows, and the full protocol's wall time estimated from the measured runs.
 """
 
@@ -38,7 +38,7 @@ FIGURES = {
     10: ("relative", "probe"),
     11: ("relative", "madagascar"),
 }
-#: The paper's protocol (SPEC §7), for the estimate: 10 runs of each, capped at 300 s.
+#: The paper's protocol (docs/spec.md §7), for the estimate: 10 runs of each, capped at 300 s.
 FULL_RUNS, FULL_CAP_S = 10, 300.0
 ESTIMATE_WORKERS = (1, 8, 64)
 PAUSE_S = 600.0  # a gap between two finished runs longer than this is a pause (a resumed run)
@@ -198,7 +198,7 @@ def render(rows: Sequence[Row], charts: Sequence[str]) -> str:
         f"{len(rows)} runs: {instances} instances × {len(formulations)} formulations × "
         f"{len(planners)} planners ({', '.join(planners)}) × up to {runs} runs, capped at "
         f"{', '.join(caps)} s. Every plan checked by VAL and replayed through the contact tests "
-        "(SPEC §8, the default 15.5 × 3 cm links).\n",
+        "(docs/spec.md §8, the default 15.5 × 3 cm links).\n",
         "## Machine\n",
         *machine_lines(rows),
         "",

@@ -117,7 +117,7 @@ def encoding_of(instance: Instance, formulation: Formulation) -> tuple[Encoding,
 
 @lru_cache(maxsize=64)
 def feasible_optimum(instance: Instance) -> int | None:
-    """The length of the shortest plan a real object can follow (SPEC §8; the default 15.5 × 3 cm
+    """The length of the shortest plan a real object can follow (docs/spec.md §8; the default 15.5 × 3 cm
     links for an abstract instance), when the built-in search proves it; None when there is none
     (the start or goal already in contact) or it is not proven within FEASIBLE_OPTIMUM_S."""
     from planhrc.planning.feasible import SearchStatus, plan_feasible
