@@ -38,10 +38,14 @@ FIGURES = {
     10: ("relative", "probe"),
     11: ("relative", "madagascar"),
 }
-#: The paper's protocol (SPEC §7), for the estimate: 10 runs of each, capped at 300 s.
+#: The paper's protocol (SPEC §7), for the estimate: 10 runs of each, capped at 300 s, on the
+#: instances x−y, x links 4..20 × y orientations 3..12.
 FULL_RUNS, FULL_CAP_S = 10, 300.0
+PAPER_LINKS, PAPER_ORIENTATIONS = range(4, 21), range(3, 13)
 ESTIMATE_WORKERS = (1, 8, 64)
-PAUSE_S = 600.0  # a gap between two finished runs longer than this is a pause (a resumed run)
+#: A gap between two finished runs longer than this many caps is a pause (the run stopped and
+#: resumed): one core is never busy longer than a cap and the checks after it.
+PAUSE_CAPS, PAUSE_MIN_S = 2.0, 60.0
 
 
 @dataclass(frozen=True)
@@ -67,10 +71,84 @@ def _when(row: Row) -> float | None:
         return None
 
 
+def pause_s(rows: Sequence[Row]) -> float:
+    """The shortest gap between two finished runs that is a pause: PAUSE_CAPS × the longest cap,
+    at least PAUSE_MIN_S."""
+    cap = max((float(r["timeout_s"]) for r in rows if r.get("timeout_s")), default=FULL_CAP_S)
+    return max(PAUSE_MIN_S, PAUSE_CAPS * cap)
+
+
 def busy_wall_s(rows: Sequence[Row]) -> float:
-    """Wall time from the first finished run to the last, without pauses (gaps > PAUSE_S)."""
+    """Wall time from the first finished run to the last, without pauses (gaps > pause_s)."""
     times = sorted(t for r in rows if (t := _when(r)) is not None)
-    return sum(b - a for a, b in itertools.pairwise(times) if b - a <= PAUSE_S)
+    pause = pause_s(rows)
+    return sum(b - a for a, b in itertools.pairwise(times) if b - a <= pause)
+
+
+def busy_core_s(rows: Sequence[Row]) -> float:
+    """The cores' busy time: for each worker (one core), the time from each of its finished runs
+    to its next, without pauses. A resumed run or a restarted worker has new worker addresses, so
+    the workers are not counted once over the whole run but followed one by one."""
+    by_worker: dict[str, list[float]] = defaultdict(list)
+    for r in rows:
+        if (t := _when(r)) is not None:
+            by_worker[r.get("worker", "")].append(t)
+    pause = pause_s(rows)
+    return sum(
+        b - a
+        for times in by_worker.values()
+        for a, b in itertools.pairwise(sorted(times))
+        if b - a <= pause
+    )
+
+
+def overhead_factor(rows: Sequence[Row]) -> float:
+    """The cores' busy time (:func:`busy_core_s`) over the planners' time, at least 1: what a run
+    costs beside its planner (VAL, the contact check, dispatch)."""
+    planner_s = sum(float(r["time_s"]) for r in rows)
+    busy = busy_core_s(rows)
+    return max(1.0, busy / planner_s) if planner_s > 0 and busy > 0 else 1.0
+
+
+def missing(rows: Sequence[Row]) -> tuple[int, dict[str, int]]:
+    """The runs of the paper's grid (PAPER_LINKS × PAPER_ORIENTATIONS) × the formulations,
+    planners and runs these rows have, and the instances with fewer runs than that: instance →
+    runs it lacks."""
+    combos = {(r["formulation"], r["planner"], r["run"]) for r in rows}
+    have: dict[str, set[tuple[str, str, str]]] = defaultdict(set)
+    for r in rows:
+        have[r["instance"]].add((r["formulation"], r["planner"], r["run"]))
+    lacking = {
+        name: len(combos - have[name])
+        for links in PAPER_LINKS
+        for orientations in PAPER_ORIENTATIONS
+        if len(combos - have[name := f"{links}-{orientations}"])
+    }
+    return len(PAPER_LINKS) * len(PAPER_ORIENTATIONS) * len(combos), lacking
+
+
+def filled(rows: Sequence[Row]) -> list[Row]:
+    """The rows, and for each run of the paper's grid they lack, a copy of the same formulation,
+    planner and run on the instance with the same orientations and the most links below it (a
+    low guess: times grow with the links); none where there is no such instance."""
+    by_key = {
+        (r["links"], r["orientations"], r["formulation"], r["planner"], r["run"]): r for r in rows
+    }
+    combos = sorted({(r["formulation"], r["planner"], r["run"]) for r in rows})
+    out = list(rows)
+    for links in PAPER_LINKS:
+        for orientations in PAPER_ORIENTATIONS:
+            for f, p, run in combos:
+                o = str(orientations)
+                if (str(links), o, f, p, run) in by_key:
+                    continue
+                below = [k for k in range(links - 1, PAPER_LINKS[0] - 1, -1)
+                         if (str(k), o, f, p, run) in by_key]  # fmt: skip
+                if below:
+                    source = by_key[(str(below[0]), o, f, p, run)]
+                    out.append(source | {"instance": f"{links}-{o}", "links": str(links),
+                                         "finished_at": ""})  # fmt: skip
+    return out
 
 
 def feasible_ratio(rows: Sequence[Row], formulation: str, planner: str) -> tuple[float, int]:
@@ -88,12 +166,12 @@ def feasible_ratio(rows: Sequence[Row], formulation: str, planner: str) -> tuple
     return (statistics.fmean(ratios) if ratios else float("nan")), len(ratios)
 
 
-def estimate(rows: Sequence[Row], workers_used: int) -> list[Estimate]:
+def estimate(rows: Sequence[Row], factor: float | None = None) -> list[Estimate]:
     """The paper's whole protocol (these instances, formulations and planners, 10 runs of each,
     300 s cap) on 1, 8 and 64 workers, from the mean time of each instance × formulation × planner
     here. A run that hit this run's cap counts as that cap (low) or the full cap (high). The time
     beside the planner's (VAL, the physical check, dispatch, a loaded machine) is carried over as
-    the ratio of the cores' busy time here to the planners' time."""
+    as :func:`overhead_factor` of these rows, or ``factor``."""
     groups: dict[tuple[str, str, str], list[Row]] = defaultdict(list)
     for r in rows:
         groups[(r["instance"], r["formulation"], r["planner"])].append(r)
@@ -106,9 +184,7 @@ def estimate(rows: Sequence[Row], workers_used: int) -> list[Estimate]:
         slowest = max(float(r["time_s"]) for r in rs)
         longest_low = max(longest_low, slowest)  # no run is shorter than the longest one here
         longest_high = max(longest_high, FULL_CAP_S if capped else slowest)
-    planner_s = sum(float(r["time_s"]) for r in rows)
-    wall = busy_wall_s(rows)
-    factor = max(1.0, wall * workers_used / planner_s) if planner_s > 0 and wall > 0 else 1.0
+    factor = overhead_factor(rows) if factor is None else factor
     return [
         Estimate(w, max(factor * low / w, longest_low), max(factor * high / w, longest_high))
         for w in ESTIMATE_WORKERS
@@ -154,8 +230,12 @@ def machine_lines(rows: Sequence[Row]) -> list[str]:
     if times:
         start = datetime.utcfromtimestamp(times[0]).strftime("%Y-%m-%d %H:%M")
         end = datetime.utcfromtimestamp(times[-1]).strftime("%Y-%m-%d %H:%M")
+        pause = pause_s(rows)
+        pauses = sum(1 for a, b in itertools.pairwise(times) if b - a > pause)
         lines.append(
-            f"- runs finished {start} – {end} UTC; busy wall time {_hours(busy_wall_s(rows))}"
+            f"- runs finished {start} – {end} UTC; busy wall time {_hours(busy_wall_s(rows))} "
+            f"(without {pauses} pause{'' if pauses == 1 else 's'}: gaps over {pause:.0f} s between two finished runs, "
+            "where the run was stopped and resumed)"
         )
     return lines
 
@@ -192,13 +272,13 @@ def render(rows: Sequence[Row], charts: Sequence[str]) -> str:
     caps = sorted({r["timeout_s"] for r in rows}, key=float)
     runs = max((int(r["run"]) + 1 for r in rows), default=0)
     instances = len({r["instance"] for r in rows})
-    workers = len({r.get("worker") for r in rows if r.get("worker")}) or 1
     out = [
         "# The paper's evaluation (Section 5.2, Figures 8–11), reproduced\n",
         f"{len(rows)} runs: {instances} instances × {len(formulations)} formulations × "
         f"{len(planners)} planners ({', '.join(planners)}) × up to {runs} runs, capped at "
         f"{', '.join(caps)} s. Every plan checked by VAL and replayed through the contact tests "
         "(SPEC §8, the default 15.5 × 3 cm links).\n",
+        _coverage(rows),
         "## Machine\n",
         *machine_lines(rows),
         "",
@@ -224,27 +304,93 @@ def render(rows: Sequence[Row], charts: Sequence[str]) -> str:
         out += [f"![{c}]({c})" for c in others]
         out.append("")
     out += [f"![{c}]({c})" for c in charts if not c.startswith("time-")]
-    out += ["", "## The full protocol's wall time, estimated\n", _estimates(rows, workers)]
+    out += ["", "## The full protocol's wall time, estimated\n", _estimates(rows)]
     return "\n".join(out) + "\n"
+
+
+def _ranges(values: Sequence[int]) -> str:
+    """``3, 4, 5, 7`` → ``3–5, 7``."""
+    parts: list[list[int]] = []
+    for v in sorted(values):
+        if parts and v == parts[-1][-1] + 1:
+            parts[-1].append(v)
+        else:
+            parts.append([v])
+    return ", ".join(f"{p[0]}–{p[-1]}" if len(p) > 1 else f"{p[0]}" for p in parts)
+
+
+def _coverage(rows: Sequence[Row]) -> str:
+    """Whether the rows hold the paper's whole grid, and which instances they lack."""
+    total, lacking = missing(rows)
+    if not lacking:
+        return f"**Complete**: all {total} runs of the paper's 170 instances.\n"
+    combos = total // (len(PAPER_LINKS) * len(PAPER_ORIENTATIONS))
+    absent = defaultdict(list)
+    partly = []
+    for name, n in lacking.items():
+        links, orientations = (int(x) for x in name.split("-"))
+        if n == combos:
+            absent[links].append(orientations)
+        else:
+            partly.append(f"{name} ({n} of {combos})")
+    text = (
+        f"**Incomplete**: {total - sum(lacking.values())} of the {total} runs of the paper's 170 "
+        f"instances × these formulations, planners and runs; {sum(lacking.values())} not run"
+    )
+    if absent:
+        text += "; instances with no run: " + "; ".join(
+            f"{links} links × {_ranges(o)} orientations" for links, o in sorted(absent.items())
+        )
+    if partly:
+        text += "; instances with some runs missing: " + ", ".join(partly)
+    return text + ". Running the same `planhrc bench` command again runs only the rest.\n"
 
 
 def _figure_files() -> set[str]:
     return {f"time-{f}-{p}.png" for f, p in FIGURES.values()}
 
 
-def _estimates(rows: Sequence[Row], workers: int) -> str:
-    est = estimate(rows, workers)
+def _estimates(rows: Sequence[Row]) -> str:
+    factor = overhead_factor(rows)
+    cpu = sum(float(r["cpu_s"]) for r in rows if r.get("cpu_s"))
+    wall = sum(float(r["time_s"]) for r in rows)
+    groups = len({(r["instance"], r["formulation"], r["planner"]) for r in rows})
     text = (
-        f"The paper's protocol on these instances, formulations and planners: 10 runs each, "
-        f"300 s cap ({len({(r['instance'], r['formulation'], r['planner']) for r in rows}) * 10} "
-        "runs). From the mean time of each instance × formulation × planner here; a run stopped "
-        "at this run's cap takes between that cap (low) and 300 s (high); the time beside the "
-        "planners' here (VAL, the contact check, dispatch, the shared machine) is carried over. "
-        "A core's speed is this machine's.\n\n| workers (one core each) | low | high |\n|---|---|---|\n"
+        "The paper's protocol with these formulations and planners: 10 runs each, 300 s cap. From "
+        "the mean time of each instance × formulation × planner here; a run stopped at this run's "
+        "cap takes between that cap (low) and 300 s (high); the time beside the planners' here "
+        f"(VAL, the contact check, dispatch: the cores' busy time is {factor:.2f}× the planners' "
+        "time) is carried over. A core's speed is this machine's, loaded as above"
+        + (f" (the planners' wall time here is {wall / cpu:.2f}× their CPU time)" if cpu else "")
+        + ".\n\n"
     )
-    return text + "\n".join(
-        f"| {e.workers} | {_hours(e.low_s)} | {_hours(e.high_s)} |" for e in est
-    )
+    table = [
+        f"| workers (one core each) | {groups} instance × formulation × planner measured, "
+        f"{groups * FULL_RUNS} runs: low | high |"
+    ]
+    est = [estimate(rows, factor)]
+    _, lacking = missing(rows)
+    all_rows = filled(rows) if lacking else []
+    all_groups = len({(r["instance"], r["formulation"], r["planner"]) for r in all_rows})
+    if lacking and all_groups > groups:
+        table[0] = (
+            f"| workers (one core each) | measured ({groups * FULL_RUNS} runs): low | high "
+            f"| all 170 instances, the rest guessed ({all_groups * FULL_RUNS} runs): low | high |"
+        )
+        est.append(estimate(all_rows, factor))
+        text += (
+            "The runs these rows lack are guessed from the instance with the same orientations "
+            "and the most links measured below it (times grow with the links, so the guess is "
+            "low).\n\n"
+        )
+    table.append("|---" * (1 + 2 * len(est)) + "|")
+    for i, w in enumerate(ESTIMATE_WORKERS):
+        table.append(
+            f"| {w} | "
+            + " | ".join(f"{_hours(e[i].low_s)} | {_hours(e[i].high_s)}" for e in est)
+            + " |"
+        )
+    return text + "\n".join(table)
 
 
 def write_report(csv_path: Path, out: Path) -> Path:
