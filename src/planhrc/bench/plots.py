@@ -158,16 +158,16 @@ def paper_chart(items: Sequence[Summary], paper: dict[tuple[str, str], int], out
     """Solved instances beside the paper's, for the formulation × planner pairs it reports."""
     plt = _pyplot()
     pairs = [k for k in paper if any((s.formulation, s.planner) == k for s in items)]
-    ours = [next(s.solved for s in items if (s.formulation, s.planner) == k) for k in pairs]
-    cap = max((s.instances for s in items), default=0)
+    mine = [next(s for s in items if (s.formulation, s.planner) == k) for k in pairs]
+    ours = [s.solved for s in mine]
     fig, ax = plt.subplots(figsize=(6.5, 3.4))
     xs = range(len(pairs))
     a = ax.bar([x - 0.2 for x in xs], [paper[k] for k in pairs], 0.4, label="paper (300 s)")
     b = ax.bar([x + 0.2 for x in xs], ours, 0.4, label="this run")
-    ax.bar_label(a, fontsize=7)
-    ax.bar_label(b, fontsize=7)
+    ax.bar_label(a, [f"{paper[k]}/170" for k in pairs], fontsize=7)  # of the paper's 170
+    ax.bar_label(b, [f"{s.solved}/{s.instances}" for s in mine], fontsize=7)
     ax.set_xticks(list(xs), [f"{f}\n{p}" for f, p in pairs], fontsize=8)
-    ax.set_ylabel(f"instances solved (of {cap})")
+    ax.set_ylabel("instances solved")
     ax.set_title("Solved instances: the paper's Figures 8–11 and this run")
     ax.legend(fontsize=7, loc="lower left")
     fig.tight_layout()
