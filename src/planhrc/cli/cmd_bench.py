@@ -147,8 +147,8 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
     if distributed:
         _check_cluster_extra()
         names = [n.strip() for n in args.planners if n.strip()]
-        for name in names:  # an unknown name is bad input here too
-            get_planner(name.replace("+", ","))
+        for name in names:  # an unknown name is bad input here too (the workers have the programs)
+            get_planner(name.replace("+", ","), check_program=False)
         backends: dict[str, PlannerBackend] = {}
     else:
         backends = _backends(args.planners, console)

@@ -205,8 +205,10 @@ def _portfolio(name: str, mode: ModeName, specs: list[str]) -> Portfolio:
     return Portfolio(name, members, Mode(mode))
 
 
-def get_planner(name: str) -> PlannerBackend:
-    """The backend a name denotes; raises PlannerError naming the valid forms."""
+def get_planner(name: str, check_program: bool = True) -> PlannerBackend:
+    """The backend a name denotes; raises PlannerError naming the valid forms.
+    ``check_program=False``: a ``command:`` planner's program need not be on this machine's
+    PATH (a cluster's client: the workers are asked whether they have it)."""
     spec = name.strip()
     if spec == "builtin":
         return BuiltinPlanner()
@@ -216,7 +218,7 @@ def get_planner(name: str) -> PlannerBackend:
         head, _, template = spec.partition(":")
         rule = PlanRule.NUMBERED if head == "command+numbered" else PlanRule.FILE
         command = CommandPlanner.from_template(template, rule)
-        missing = command.missing()
+        missing = command.missing() if check_program else None
         if missing is not None:  # a command that can never run here is bad input, not an outcome
             raise PlannerError(
                 f"--planner {spec!r}: the program {command.template[0]!r} is {missing}"
