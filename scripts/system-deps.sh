@@ -16,7 +16,10 @@ if [ "${1:-}" = test ]; then
 fi
 if [ "${#need[@]}" -gt 0 ]; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" >/dev/null
+    # another apt-get on the machine (a second ./dev at the same time): wait for its lock
+    local_lock=(-o DPkg::Lock::Timeout=600)
+    apt-get "${local_lock[@]}" update -qq \
+      && DEBIAN_FRONTEND=noninteractive apt-get "${local_lock[@]}" install -y -qq "${need[@]}" >/dev/null
   else
     echo "planhrc: please install: ${need[*]}" >&2
   fi
