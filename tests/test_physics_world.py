@@ -195,3 +195,43 @@ def test_a_scenario_can_ask_for_the_physics_world() -> None:
     with pytest.raises(InvalidValueError, match="world"):
         parse_scenario(ONE_TURN + "world: mujoco\n", "test")
     assert dataclasses.replace(sc, world="kinematic").world == "kinematic"
+
+
+def test_the_dashboards_live_run_in_physics_shows_the_head_camera_and_its_arms() -> None:
+    """``run --world physics --dashboard``'s session: the camera panel gets the head camera's
+    frames, the live tick names the arms the physics robot's plan chose, and a drag on the page
+    is a human's hand in the physics."""
+    pytest.importorskip("starlette", reason="the dashboard extra")
+    from planhrc.dashboard.control import parse_drag
+    from planhrc.dashboard.live import LiveOptions, LiveSession
+
+    text = ONE_TURN.replace("mode: simulated, sigma_deg: 0.5", "mode: camera") + "world: physics\n"
+    session = LiveSession(
+        parse_scenario(text, "test"),
+        options=LiveOptions(speed=float("inf"), keep_monitoring=False),
+    )
+    ticks: list[dict[str, object]] = []
+    session.bus.tick = ticks.append  # type: ignore[method-assign]
+    session.start()
+    summary = session.wait(300)
+    assert session.error is None and summary is not None and summary.reached
+    try:
+        assert session.camera is not None and session.camera.count >= 1
+        latest = session.camera.latest
+        assert latest is not None
+        head = session.world.engine.cell.head  # type: ignore[attr-defined]
+        assert latest.image.shape[:2] == (head.size[1], head.size[0])
+        arms = {(a["hold_arm"], a["move_arm"]) for t in ticks if (a := t["activity"])}  # type: ignore[index]
+        assert arms and all(h in ("left", "right") and m in ("left", "right") for h, m in arms)
+        drag = parse_drag(session.scenario.task.object, {"joint": 3, "degrees": -45})
+        session.controls.drags.put(drag)  # type: ignore[arg-type]
+        world = session.world
+        before = len(world.events)
+        world.wait(0.2)
+        while world.hands.busy:  # type: ignore[attr-defined]
+            world.wait(0.5)
+        (event,) = world.events[before:]
+        assert event.actor == "human (dashboard)" and event.what.startswith("rotate j3 by -45.0")
+        assert abs(((world.pose.relative_angles()[2] + 180) % 360) - 180) > 5.0  # it turned
+    finally:
+        session.world.renderer.close()  # type: ignore[attr-defined]

@@ -123,9 +123,14 @@ class OperatorHand:
     def _arms_of(self, ordinal: int, held: int, moving: int) -> tuple[str | None, str]:
         if ordinal not in self._arms:
             robot = self.session.episode.monitor.robot
+            # the physics robot says which arms its plan chose (duck-typed: the dashboard does
+            # not import the physics world, an optional extra)
+            used = getattr(robot, "arms_in_use", None)
             if isinstance(robot, SimulatedRobot):
                 h, m = robot.assign_arms(held, moving)
                 self._arms = {ordinal: (None if h is None else h.value, m.value)}
+            elif isinstance(used, dict) and ordinal in used:
+                self._arms = {ordinal: used[ordinal]}
             else:
                 return None, ""
         return self._arms[ordinal]

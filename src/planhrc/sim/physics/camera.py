@@ -139,7 +139,9 @@ class PhysicsFrames:
         top = e.cell.table_height + e.physics.thickness + 0.0004
         mujoco.mj_forward(e.model, e.data)
         self.homography = homography(e, mount, top)
-        self.last: Image | None = None
+        self.last: Frame | None = (
+            None  # as perception's other sources keep it (the dashboard's tap)
+        )
         self.render_s = 0.0
 
     def grab(self) -> Frame:
@@ -150,7 +152,7 @@ class PhysicsFrames:
         try:
             rgb = self.renderer.render(self.mount)
             bgr = np.ascontiguousarray(rgb[:, :, ::-1])
-            self.last = degrade(bgr, self.imaging, self.rng)
-            return Frame(self.last, self.homography)
+            self.last = Frame(degrade(bgr, self.imaging, self.rng), self.homography)
+            return self.last
         finally:
             self.render_s += time.perf_counter() - t0

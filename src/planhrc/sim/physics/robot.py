@@ -146,6 +146,9 @@ class PhysicsRobot:
         self._holds: list[_Hold] = []
         self._records: list[BehaviourRecord] = []
         self.clearance = Clearance(world.engine)
+        #: The arms each motion's plan chose, by the motion's ordinal: (holding arm or None,
+        #: moving arm), for viewers (the dashboard draws them)
+        self.arms_in_use: dict[int, tuple[str | None, str]] = {}
 
     def cancel(self, reason: str) -> None:
         """Stop at the next control period."""
@@ -358,6 +361,8 @@ class PhysicsRobot:
             return self._refused(command, start, f"no safe way to do it: {plan}")
         seconds = plan.seconds + 2.0 + 3.0
         ordinal = w.begin_motion(command, seconds)
+        hold_name = None if plan.hold_arm is None else plan.hold_arm.value
+        self.arms_in_use = {ordinal: (hold_name, plan.move_arm.value)}
         fault = next((f for f in self.faults if f.motion == ordinal), None)
         status, done, reason = MotionStatus.SUCCEEDED, 0.0, ""
         try:
