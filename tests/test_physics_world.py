@@ -11,6 +11,7 @@ import sys
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from planhrc.errors import InvalidValueError
@@ -85,7 +86,13 @@ def test_the_head_camera_reads_the_pose_through_aruco() -> None:
 
 
 def test_baxter_turns_a_link_with_its_grippers() -> None:
+    from planhrc.sim.physics.camera import Renderer
+    from planhrc.sim.physics.stills import RestStills
+
     sc, world, robot = _cell()
+    renderer = Renderer(world.engine)
+    stills = RestStills(world, renderer, world.engine.cell.overhead)  # the storyboard's panels
+    world.observers.append(stills)
     seen = world.pose
     rotation = Rotation(2, Direction.ANTICLOCKWISE, MovingSide.DOWNSTREAM)
     cmd = command_for(sc.task.initial, rotation, 1, 0, seen)
@@ -102,6 +109,17 @@ def test_baxter_turns_a_link_with_its_grippers() -> None:
     behaviours = [b.behaviour.value for b in out.behaviours]
     assert behaviours[:2] == ["grasp_and_hold", "grasp_and_move"] and "rotate" in behaviours
     assert out.end - out.start > 3.0  # simulated seconds: the arms took their time
+    world.wait(0.1)
+    renderer.close()
+    # one still at the start, one once the link rests at the goal (none mid-turn: not at rest)
+    assert [s.indices for s in stills.stills] == [
+        sc.task.initial.relative_indices(),
+        reached.relative_indices(),
+    ]
+    first, last = (s.image for s in stills.stills)
+    assert first.shape == last.shape and first.shape[2] == 3 and first.size > 0
+    assert np.abs(first.astype(int) - last.astype(int)).mean() > 0.5  # the link moved in it
+    assert stills.image_for(reached, out.end) is last
 
 
 def test_a_pose_out_of_reach_or_off_the_table_is_refused() -> None:

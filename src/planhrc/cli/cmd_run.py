@@ -180,6 +180,8 @@ def _run_scenario(plan: RunPlan, args: argparse.Namespace, console: Console) -> 
                 scenario, kb, stream=stream, knowledge_label=kb_label, start=start
             )
             video = _attach_video(episode, args) if args.video is not None else None
+            if scenario.world == "physics":
+                _attach_stills(episode)
             if not args.quiet and not args.json:
                 console.print(
                     f"[bold]{scenario.name}[/]: {scenario.task.initial.describe()} → "
@@ -229,6 +231,25 @@ def _attach_video(episode: Episode, args: argparse.Namespace) -> Any:
     return recorder
 
 
+def _attach_stills(episode: Episode) -> None:
+    """The storyboard's panels from the physics cell's overhead camera (a still each time the
+    object rests in a new configuration); the drawn panels where no GL context can be had."""
+    from planhrc.sim.physics.camera import Renderer
+    from planhrc.sim.physics.stills import RestStills
+    from planhrc.sim.physics.world import PhysicsWorld
+
+    world = episode.world
+    assert isinstance(world, PhysicsWorld)
+    if world.renderer is None:
+        world.renderer = Renderer(world.engine)
+    try:
+        stills = RestStills(world, world.renderer, world.engine.cell.overhead)
+    except UnsupportedError:  # no GL backend: the storyboard is drawn instead
+        return
+    world.observers.append(stills)
+    episode.stills = stills
+
+
 def _write_summary(out: Path, s: EpisodeSummary, interrupted: bool, plan: RunPlan) -> None:
     data = stamped("summary", {**s.as_dict(), "interrupted": interrupted})
     data["resumed_at_s"] = None if plan.resume is None else round(plan.resume.time, 6)
@@ -269,6 +290,7 @@ def _storyboard(episode: Episode, path: Path) -> Path:
     frames = episode.frames
     if len(frames) > 24:
         frames = frames[:12] + frames[-12:]
+    stills = episode.stills
     return draw_storyboard(
         [f.config for f in frames],
         [f.step for f in frames],
@@ -276,6 +298,7 @@ def _storyboard(episode: Episode, path: Path) -> Path:
         title=f"{episode.scenario.name}: goal {episode.scenario.task.goal.describe()}",
         captions=[f.caption for f in frames],
         geometry=episode.scenario.task.geometry,
+        images=None if stills is None else [stills.image_for(f.config, f.time) for f in frames],
     )
 
 

@@ -10,7 +10,7 @@ import time
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import IO, Any
+from typing import IO, Any, Protocol
 
 from planhrc.execution.monitor import Monitor, MonitorSettings
 from planhrc.execution.robot import Robot
@@ -58,11 +58,20 @@ def simulated_perceiver(scenario: Scenario, world: World) -> tuple[Perceiver, st
 
 @dataclass(frozen=True)
 class StoryFrame:
-    """A configuration the episode passed through, what produced it, and when."""
+    """A configuration the episode passed through, what produced it, and when it was seen."""
 
     config: Configuration
     step: Rotation | None
     caption: str
+    time: float = 0.0
+
+
+class Stills(Protocol):
+    """Pictures of the cell by configuration (the physics world's renders)."""
+
+    def image_for(self, config: Configuration, time: float) -> Any:
+        """An RGB image (rows × columns × 3) of ``config`` taken by ``time``, or None."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -110,6 +119,7 @@ class Episode:
     perceiver_label: str
     world_label: str = KINEMATIC_LABEL
     frames: list[StoryFrame] = field(default_factory=list)
+    stills: Stills | None = None  # the storyboard's panels rendered, where the world can
     _causes: list[tuple[float, str, Rotation | None]] = field(default_factory=list)
     _started: float = field(default_factory=time.perf_counter)
 
@@ -124,7 +134,7 @@ class Episode:
         seen = [0, 0, 0]  # world events, motions, perceptions already looked at
         held_since: float | None = None
         end = "time limit"
-        self._frame(self.scenario.task.initial, None, "t=0s initial")
+        self._frame(self.scenario.task.initial, None, "t=0s initial", self.world.now())
         while True:
             if len(self.trace.decisions) >= timing.max_decisions:
                 end = "decision limit"
@@ -184,10 +194,12 @@ class Episode:
         """How the episode went so far (``end``: why it stopped, e.g. it was interrupted)."""
         return self._summary(end, time.perf_counter() - self._started)
 
-    def _frame(self, config: Configuration, step: Rotation | None, caption: str) -> None:
+    def _frame(
+        self, config: Configuration, step: Rotation | None, caption: str, time: float = 0.0
+    ) -> None:
         rel = config.relative_indices()
         if not self.frames or self.frames[-1].config.relative_indices() != rel:
-            self.frames.append(StoryFrame(config, step, caption))
+            self.frames.append(StoryFrame(config, step, caption, time))
 
     def _story(self, seen: list[int]) -> None:
         """Storyboard frames: each newly seen configuration, captioned with what caused it."""
@@ -209,7 +221,8 @@ class Episode:
                 self._causes = [c for c in self._causes if c[0] > p.time + 1e-9]
             labels = list(dict.fromkeys(c[1] for c in causes))
             step = next((c[2] for c in reversed(causes) if c[2] is not None), None)
-            self._frame(p.configuration, step, f"t={p.time:.0f}s " + (" + ".join(labels) or "seen"))
+            caption = f"t={p.time:.0f}s " + (" + ".join(labels) or "seen")
+            self._frame(p.configuration, step, caption, p.time)
         seen[:] = [len(self.world.events), len(self.trace.motions), len(self.trace.perceptions)]
 
     def _summary(self, end: str, wall: float) -> EpisodeSummary:

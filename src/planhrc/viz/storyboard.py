@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from planhrc.model.configuration import Configuration
 from planhrc.model.geometry import Contact, Feasibility, Geometry
@@ -22,10 +23,12 @@ def draw_storyboard(
     captions: Sequence[str] | None = None,
     max_columns: int = 6,
     geometry: Geometry | None = None,
+    images: Sequence[Any] | None = None,
 ) -> Path:
     """Write a PNG/SVG (by suffix) with each state drawn and the step that produced it; with a
     geometry, obstacles and the table are drawn and links in contact (at rest, or during the
-    motion that led to the state) are marked in red."""
+    motion that led to the state) are marked in red. ``images``: per state, a picture of it
+    (an RGB array: the physics camera's still) shown instead of the drawing, or None."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -47,6 +50,12 @@ def draw_storyboard(
     for i, ax in enumerate(axes.flat):
         ax.set_axis_off()
         if i >= count:
+            continue
+        image = images[i] if images is not None and i < len(images) else None
+        if image is not None:
+            ax.imshow(image)
+            colour = "#c0392b" if contacts[i] is not None else "black"
+            ax.set_title(_label(states, steps, captions, contacts, i), fontsize=7, color=colour)
             continue
         poses = forward_kinematics(states[i], base)
         step = steps[i] if i < len(steps) else None
@@ -99,13 +108,7 @@ def draw_storyboard(
         ax.set_xlim(x0, x1)
         ax.set_ylim(y0, y1)
         ax.set_aspect("equal")
-        label = (
-            captions[i]
-            if captions is not None and i < len(captions)
-            else ("initial" if i == 0 else f"{i}: " + (step.describe() if step else ""))
-        )
-        if contact is not None:
-            label += f"\ncontact: {contact.describe()}"
+        label = _label(states, steps, captions, contacts, i)
         ax.set_title(label, fontsize=7, color="#c0392b" if contact is not None else "black")
     if title:
         fig.suptitle(title, fontsize=9)
@@ -114,6 +117,24 @@ def draw_storyboard(
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _label(
+    states: Sequence[Configuration],
+    steps: Sequence[Rotation | None],
+    captions: Sequence[str] | None,
+    contacts: Sequence[Contact | None],
+    i: int,
+) -> str:
+    """A panel's title: its caption (or its step), and the contact that marks it."""
+    step = steps[i] if i < len(steps) else None
+    label = (
+        captions[i]
+        if captions is not None and i < len(captions)
+        else ("initial" if i == 0 else f"{i}: " + (step.describe() if step else ""))
+    )
+    contact = contacts[i]
+    return label if contact is None else label + f"\ncontact: {contact.describe()}"
 
 
 def _contacts(
