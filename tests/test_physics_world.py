@@ -253,3 +253,19 @@ def test_the_dashboards_live_run_in_physics_shows_the_head_camera_and_its_arms()
         assert abs(((world.pose.relative_angles()[2] + 180) % 360) - 180) > 5.0  # it turned
     finally:
         session.world.renderer.close()  # type: ignore[attr-defined]
+
+
+def test_the_human_hand_turns_a_link_to_where_it_means_and_holds_the_one_before() -> None:
+    """A turn by hand about j3 (the hand on l2 holding it): j3 ends within 1 deg of the turn
+    (the hands correct what the joint's friction leaves short), j1 and j2 stay within 1 deg."""
+    _, world, _ = _cell()
+    before = world.pose.relative_angles()
+    world.rotate_joint(3, -45.0)
+    world.wait(0.1)
+    while world.hands.busy:
+        world.wait(0.5)
+    after = world.pose.relative_angles()
+    moved = [((a - b + 180) % 360) - 180 for a, b in zip(after, before, strict=True)]
+    assert abs(moved[2] + 45.0) <= 1.0, moved
+    assert abs(moved[0]) <= 1.0 and abs(moved[1]) <= 1.0, moved
+    assert world.failure is None and world.report()["contacts"]["link-link"] == 0

@@ -67,6 +67,9 @@ class Cell:
     mount_height: float = 0.95
     reach: float = 0.76  # the farthest a grasp can be from a shoulder, horizontally (measured)
     near: float = 0.38  # the nearest (an arm cannot fold its gripper onto its own shoulder)
+    #: The nearest table y the head camera sees past Baxter's own torso (measured at home: the
+    #: torso fills its image below row 820, the table's y = -0.22 there; 2 cm spare).
+    view_near: float = -0.20
     head_mount: CameraMount | None = None  # None: the Kinect-like one on Baxter's head
     overhead_mount: CameraMount | None = None  # None: straight down over the table
 
@@ -109,7 +112,7 @@ class Cell:
         xs = [p[0] for p in pose.joints()]
         ys = [p[1] for p in pose.joints()]
         cx, cy = (min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2
-        best: tuple[float, tuple[float, float]] | None = None
+        best: tuple[bool, float, tuple[float, float]] | None = None
         for i in range(-20, 21):
             for j in range(-30, 21):
                 tx, ty = i * 0.01, self.table.centre[1] + j * 0.01
@@ -117,10 +120,21 @@ class Cell:
                 moved = [ObjectPose(p.object, base, p.angles) for p in (pose, *also)]
                 if not all(self._on_table(p) for p in moved):
                     continue
-                m = min(self.margin(p) for p in moved)
-                if best is None or m > best[0] + 1e-9:
-                    best = (m, base)
-        return best[1] if best is not None else pose.base
+                # in the head camera's clear view first (else perception waits from the start:
+                # the torso hides the links nearest the robot), then the best reach margin
+                key = (all(self._in_view(p) for p in moved), min(self.margin(p) for p in moved))
+                if (
+                    best is None
+                    or key[0] > best[0]
+                    or (key[0] == best[0] and key[1] > best[1] + 1e-9)
+                ):
+                    best = (*key, base)
+        return best[2] if best is not None else pose.base
+
+    def _in_view(self, pose: ObjectPose) -> bool:
+        """True when every joint lies beyond the nearest table line the head camera sees."""
+        pad = max(link.width for link in pose.object.links)
+        return all(y >= self.view_near + pad for _, y in pose.joints())
 
     def _on_table(self, pose: ObjectPose) -> bool:
         t = self.table

@@ -25,6 +25,10 @@ Vector = npt.NDArray[np.float64]
 
 #: How fast the hands move (m/s) and turn a link (degrees per second).
 REACH_SPEED, TURN_SPEED = 0.5, 90.0
+#: After a turn the hands hold on for at least, and at most, these times (s), adding this share
+#: of what their links lack per control period until within the tolerance (degrees): with
+#: friction in the joints the servos alone stopped 3-5 deg short.
+SETTLE_S, SETTLE_GAIN, SETTLE_TOL = (0.3, 1.5), 0.2, 0.3
 #: Height of a hand's grip above the top of the link it takes (m), and of its travel.
 GRIP_HEIGHT, TRAVEL_HEIGHT = 0.004, 0.12
 
@@ -40,6 +44,7 @@ class Take:
 
     link: int
     path: Callable[[ObjectPose], PathFn]
+    pivot: int | None = None  # the joint the link turns about (None: it is held or slid)
 
 
 @dataclass
@@ -55,6 +60,7 @@ class HandAction:
     t: float = 0.0
     starts: list[Vector] = field(default_factory=list)
     paths: list[PathFn] = field(default_factory=list)
+    extra: list[float] = field(default_factory=list)  # settling: the turn added (degrees)
 
 
 class Hands:
@@ -102,14 +108,17 @@ class Hands:
         elif a.phase == "act":
             s = min(1.0, a.t / max(a.seconds, dt))
             for i, take in enumerate(a.takes):
-                self._command(i, self._grip_pose(take.link, a.paths[i](s)))
+                yaw = float(self._pose(i)[3])
+                self._command(i, self._grip_pose(take.link, a.paths[i](s), yaw))
             if s >= 1.0:
                 a.phase, a.t = "settle", 0.0
-        elif a.phase == "settle" and a.t >= 0.3:
-            for i, take in enumerate(a.takes):
-                self.engine.weld_off(self.engine.welds[i][take.link - 1])
-            a.phase, a.t = "leave", 0.0
-            a.starts = [self._pose(i) for i in range(len(a.takes))]
+        elif a.phase == "settle":
+            worst = self._settle(a)
+            if (a.t >= SETTLE_S[0] and worst <= SETTLE_TOL) or a.t >= SETTLE_S[1]:
+                for i, take in enumerate(a.takes):
+                    self.engine.weld_off(self.engine.welds[i][take.link - 1])
+                a.phase, a.t = "leave", 0.0
+                a.starts = [self._pose(i) for i in range(len(a.takes))]
         elif a.phase == "leave":
             done = self._leave(a)
             if done:
@@ -117,11 +126,41 @@ class Hands:
                 a.on_done(a.what)
 
     # the phases
-    def _grip_pose(self, k: int, frame: tuple[float, float, float]) -> Vector:
-        """Where a hand holds lk when lk's frame is at ``frame``: over its middle."""
+    def _settle(self, a: HandAction) -> float:
+        """A person looks and corrects: a turned link is turned on about its joint (where the
+        joint is now) by what it still lacks, plus what has been added so far (integral action:
+        the servos stop short by the joints' friction over their stiffness, 3-5 deg). The
+        largest lack (degrees)."""
+        if not a.extra:
+            a.extra = [0.0] * len(a.takes)
+        joints = self.engine.object_pose().joints()
+        worst = 0.0
+        for i, take in enumerate(a.takes):
+            want = a.paths[i](1.0)
+            yaw = float(self._pose(i)[3])
+            if take.pivot is None:
+                self._command(i, self._grip_pose(take.link, want, yaw))
+                continue
+            x, y, heading = self._link_frame(take.link)
+            lack = wrap180(want[2] - heading)
+            worst = max(worst, abs(lack))
+            a.extra[i] += lack * SETTLE_GAIN
+            t = math.radians(lack + a.extra[i])
+            px, py = joints[take.pivot - 1]
+            dx, dy = x - px, y - py
+            c, sn = math.cos(t), math.sin(t)
+            frame = (px + dx * c - dy * sn, py + dx * sn + dy * c, heading + math.degrees(t))
+            self._command(i, self._grip_pose(take.link, frame, yaw))
+        return worst
+
+    def _grip_pose(self, k: int, frame: tuple[float, float, float], ref: float) -> Vector:
+        """Where a hand holds lk when lk's frame is at ``frame``: over its middle, its yaw the
+        one nearest ``ref`` (radians, the hand's yaw now): headings come in [0, 360) from the
+        pose and in (-180, 180] from MuJoCo, and the yaw servo would otherwise be sent a whole
+        turn away (it then wrenched the links with all its torque)."""
         x, y, heading = frame
         length = self.engine.object.links[k - 1].length
-        t = math.radians(heading)
+        t = ref + math.radians(wrap180(heading - math.degrees(ref)))
         z = self.engine.rest_z + self.engine.physics.thickness / 2 + GRIP_HEIGHT
         return np.array([x + math.cos(t) * length / 2, y + math.sin(t) * length / 2, z, t])
 
@@ -133,14 +172,14 @@ class Hands:
         travel = self.engine.rest_z + TRAVEL_HEIGHT
         arrived = True
         for i, take in enumerate(a.takes):
-            goal = self._grip_pose(take.link, self._link_frame(take.link))
             start = a.starts[i]
+            goal = self._grip_pose(take.link, self._link_frame(take.link), float(start[3]))
             dist = float(np.linalg.norm(goal[:2] - start[:2]))
             above = max(0.3, dist / REACH_SPEED)
             if a.t < above:
                 s = _smooth(a.t / above)
                 p = start + (goal - start) * s
-                p[3] = start[3] + wrap180(math.degrees(goal[3] - start[3])) * math.pi / 180 * s
+                p[3] = start[3] + (goal[3] - start[3]) * s  # goal's yaw is the nearest already
                 p[2] = max(travel, start[2]) if s < 1 else travel
                 self._command(i, p)
                 arrived = False

@@ -369,7 +369,7 @@ def _hands(spec: mujoco.MjSpec, pose: ObjectPose, cell: Cell) -> None:
             act = spec.add_actuator(name=f"{name}_{joint}", target=f"{name}_{joint}")
             act.trntype = mujoco.mjtTrn.mjTRN_JOINT
             rot = joint == "yaw"
-            act.set_to_position(kp=2.0 if rot else 400.0, kv=0.15 if rot else 40.0)
+            act.set_to_position(kp=20.0 if rot else 400.0, kv=0.6 if rot else 40.0)
             limit = HAND_TORQUE if rot else HAND_FORCE
             act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
             act.forcerange = [-limit, limit]

@@ -143,7 +143,7 @@ class PhysicsWorld(World):
         what = f"rotate j{joint}{side} by {degrees:+.1f} deg"
         turner = joint - 1 if upstream else joint
         holder = joint if upstream else joint - 1
-        takes = [Take(turner, lambda p: turn_path(p, turner, joint, degrees))]
+        takes = [Take(turner, lambda p: turn_path(p, turner, joint, degrees), joint)]
         if holder >= 1 and not self._robot_moves(holder):
             takes.append(Take(holder, lambda p: hold_path(p, holder)))
         moved = set(range(1, joint)) if upstream else set(range(joint, obj.n + 1))
@@ -154,7 +154,7 @@ class PhysicsWorld(World):
         n = self.pose.object.n
         what = f"turn the object by {degrees:+.1f} deg"
         ends = sorted({1, n})
-        takes = tuple(Take(k, _turning(k, 1, degrees)) for k in ends)
+        takes = tuple(Take(k, _turning(k, 1, degrees), 1) for k in ends)
         self._act(actor, what, takes, turn_seconds(degrees), set(range(1, n + 1)))
 
     def move_object(self, dx: float, dy: float, actor: str = "human") -> None:
@@ -178,7 +178,7 @@ class PhysicsWorld(World):
         what = f"complete the robot's rotation of j{k} ({rest:+.1f} deg)"
         turner = cmd.moving_link
         holder = cmd.held_link
-        takes = [Take(turner, lambda p: turn_path(p, turner, k, turn))]
+        takes = [Take(turner, lambda p: turn_path(p, turner, k, turn), k)]
         if holder >= 1:
             takes.append(Take(holder, lambda p: hold_path(p, holder)))
         moved = set(range(1, k)) if upstream else set(range(k, self.pose.object.n + 1))
