@@ -15,7 +15,7 @@ pytest.importorskip("starlette", reason="the dashboard extra (pip install planhr
 from planhrc.app.episode import build_episode
 from planhrc.dashboard.bus import EventBus, Frame
 from planhrc.dashboard.control import Drag, OperatorControls, Refusal, parse_drag, parse_goal
-from planhrc.dashboard.live import LiveOptions, LiveSession, WallClockPacer
+from planhrc.dashboard.live import LiveOptions, LiveSession
 from planhrc.dashboard.replay import TraceFile, TraceProblem, list_traces, load_trace
 from planhrc.dashboard.security import inside, origin_allowed, token_matches
 from planhrc.dashboard.serve import exposure_warning
@@ -24,6 +24,7 @@ from planhrc.execution.trace import DecisionKind
 from planhrc.model.articulated import DEFAULT_LENGTH
 from planhrc.model.configuration import Frame as CFrame
 from planhrc.model.configuration import Goal
+from planhrc.sim.pacing import WallClockPacer
 from planhrc.sim.scenario import Scenario, parse_scenario
 from planhrc.sim.world import World
 

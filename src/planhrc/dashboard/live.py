@@ -17,6 +17,7 @@ from planhrc.dashboard.control import OperatorControls, take_all
 from planhrc.execution.trace import goal_json
 from planhrc.knowledge.base import KnowledgeBase
 from planhrc.sim.episode import Episode, EpisodeSummary
+from planhrc.sim.pacing import WallClockPacer
 from planhrc.sim.robot import SimulatedRobot
 from planhrc.sim.scenario import Scenario
 from planhrc.sim.world import World
@@ -33,41 +34,6 @@ class LiveOptions:
     def __post_init__(self) -> None:
         if not self.speed > 0 or not self.tick_hz > 0:
             raise ValueError("speed and tick_hz must be positive")
-
-
-class WallClockPacer:
-    """A per-tick hook on the simulated world that holds simulated time to wall time × speed."""
-
-    def __init__(
-        self,
-        speed: float,
-        wall: Callable[[], float] = time.monotonic,
-        sleep: Callable[[float], None] = time.sleep,
-        max_lag_s: float = 0.5,
-    ) -> None:
-        self.speed = speed
-        self.wall = wall
-        self.sleep = sleep
-        self.max_lag_s = max_lag_s
-        self._anchor: tuple[float, float] | None = None
-
-    def act(self, world: World) -> None:
-        """Sleep until the wall clock catches up; after a long computation, start afresh."""
-        if math.isinf(self.speed):
-            return
-        now, sim = self.wall(), world.now()
-        if self._anchor is None:
-            self._anchor = (now, sim)
-            return
-        ahead = self._anchor[0] + (sim - self._anchor[1]) / self.speed - now
-        if ahead > 0:
-            self.sleep(ahead)
-        elif -ahead > self.max_lag_s:  # planning took long: do not rush to make up for it
-            self._anchor = (now, sim)
-
-    def pending(self, world: World) -> bool:
-        """The pacer never keeps an episode open."""
-        return False
 
 
 class OperatorHand:
