@@ -10,8 +10,10 @@ else OSMesa; the rest is MuJoCo's own scene update, render and read-back calls.
 
 from __future__ import annotations
 
+import gc
 import importlib
 import os
+import sys
 from typing import Any
 
 import mujoco
@@ -38,18 +40,34 @@ def gl_context(width: int, height: int) -> Any:
     asked = os.environ.get("MUJOCO_GL", "").strip().lower()
     names = [asked] if asked in _BACKENDS else list(_BACKENDS)
     errors = []
-    for name in names:
-        try:
-            module = importlib.import_module(_BACKENDS[name])
-            ctx = module.GLContext(width, height)
-            ctx.make_current()
-            return ctx
-        except Exception as exc:  # a missing library shows here as any of several errors
-            errors.append(f"{name}: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}")
+    # A context that fails half-made fails again in its __del__ (mujoco's OSMesa one reads an
+    # attribute never set): silence that, or the one-line error comes with a traceback.
+    hook = sys.unraisablehook
+    sys.unraisablehook = lambda _: None
+    try:
+        for name in names:
+            try:
+                module = importlib.import_module(_BACKENDS[name])
+                ctx = module.GLContext(width, height)
+                ctx.make_current()
+                return ctx
+            except Exception as exc:  # a missing library shows here as any of several errors
+                text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+                errors.append(f"{name}: {text}")
+        gc.collect()
+    finally:
+        sys.unraisablehook = hook
     raise UnsupportedError(
         f"--world physics cannot render: no OpenGL backend ({'; '.join(errors)}); "
         f"install {GL_PACKAGES}"
     )
+
+
+def require_gl() -> None:
+    """Raise one line naming what to install unless an offscreen OpenGL context can be made.
+    The context is freed at once: one is bound to the thread that makes it, and the renderer
+    makes its own in the thread that renders (the world's)."""
+    gl_context(16, 16).free()
 
 
 class Renderer:
@@ -120,6 +138,15 @@ def homography(engine: Engine, mount: CameraMount, height: float) -> Homography:
     return Homography.of(m @ a)
 
 
+def marker_homography(engine: Engine, mount: CameraMount) -> Homography:
+    """The homography of the plane of the markers on the links' tops, as perception reads a
+    mounted camera's frames with it; needs the compiled cell, no renderer (a process that only
+    reads the frames computes it from the cell rebuilt from the scenario)."""
+    top = engine.cell.table_height + engine.physics.thickness + 0.0004
+    mujoco.mj_forward(engine.model, engine.data)
+    return homography(engine, mount, top)
+
+
 class PhysicsFrames:
     """The head camera as perception's frame source: the rendered image (BGR, with the camera's
     sensor noise) and the homography of the plane of the markers on the links."""
@@ -135,10 +162,7 @@ class PhysicsFrames:
         self.mount = mount
         self.imaging = imaging
         self.rng = rng if rng is not None else np.random.default_rng(0)
-        e = renderer.engine
-        top = e.cell.table_height + e.physics.thickness + 0.0004
-        mujoco.mj_forward(e.model, e.data)
-        self.homography = homography(e, mount, top)
+        self.homography = marker_homography(renderer.engine, mount)
         self.last: Image | None = None
         self.render_s = 0.0
 

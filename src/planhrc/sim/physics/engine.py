@@ -15,12 +15,14 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
+from planhrc.errors import UnsupportedError
 from planhrc.execution.robot import Arm
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.material import ObjectPhysics
 from planhrc.model.orientations import wrap180
 from planhrc.model.pose import ObjectPose
 from planhrc.sim.physics.cell import Cell
+from planhrc.sim.physics.joints import MJCF_NAME, JointSample, baxter_joint_names, missing_joints
 from planhrc.sim.physics.scene import (
     ARM_JOINTS,
     GRIP_FORCE,
@@ -193,6 +195,17 @@ class Engine:
                 [m.equality(f"{h}_takes_l{k}").id for k in range(1, n + 1)] for h in HANDS
             ]
         self.part, self.link_of = self._parts()
+        names = [m.joint(j).name for j in range(m.njnt)]
+        lacking = missing_joints(names)
+        if lacking:
+            raise UnsupportedError(
+                f"the Baxter model lacks the joints {', '.join(lacking)} (robosuite's assets "
+                "renamed?): the joint states cannot be read"
+            )
+        self._joint_names = baxter_joint_names()
+        mj = [m.joint(MJCF_NAME[b]) for b in self._joint_names]
+        self._joint_qpos = np.array([j.qposadr[0] for j in mj], dtype=int)
+        self._joint_dofs = np.array([j.dofadr[0] for j in mj], dtype=int)
         self.census = Census()
         self.grasp_target: dict[Arm, int] = {}  # the link each gripper is closing on or holds
         self._start: Vector | None = None
@@ -255,6 +268,18 @@ class Engine:
         shorter than that between two samples can go uncounted (docs/physics.md)."""
         mujoco.mj_step(self.model, self.data, n)
         self._count_contacts()
+
+    def joint_states(self) -> JointSample:
+        """Baxter's joints now, named as a real Baxter names them: positions, velocities and
+        the actuators' force on each (the servo's torque, the finger motor's force)."""
+        d = self.data
+        return JointSample(
+            self.time,
+            self._joint_names,
+            tuple(float(v) for v in d.qpos[self._joint_qpos]),
+            tuple(float(v) for v in d.qvel[self._joint_dofs]),
+            tuple(float(v) for v in d.qfrc_actuator[self._joint_dofs]),
+        )
 
     # the object
     def object_pose(self) -> ObjectPose:
