@@ -78,6 +78,39 @@ def test_driver_dying_mid_motion_is_a_failure_within_the_budget() -> None:
     assert reports[0].information["source"] == "executor"
 
 
+def test_a_renewed_enabled_extends_the_deadline_and_its_silence_ends_it() -> None:
+    """A physics driver says "action enabled" again while the motion runs: the deadline counts
+    from the last renewal, so a motion longer than first announced still ends well; once the
+    renewals stop, the budget of the last one runs out."""
+
+    def renewing(robot: DispatchingRobot, d: Dispatch) -> None:
+        for _ in range(6):  # 0.6 s in all, past the first budget of 1.5 x 0.1 s + 0.1 s
+            robot.on_feedback(
+                Feedback(d.action_id, 0, FeedbackStatus.ENABLED, {"expected_duration_s": 0.1})
+            )
+            time.sleep(0.1)
+        robot.on_feedback(Feedback(d.action_id, 0, FeedbackStatus.ACHIEVED))
+
+    robot, _, reports = _robot(renewing, slack=1.5, margin_s=0.1)
+    outcome = robot.execute(COMMAND)
+    assert outcome.status is MotionStatus.SUCCEEDED and not reports
+    assert robot.renewals == 5
+
+    def falls_silent(robot: DispatchingRobot, d: Dispatch) -> None:
+        for _ in range(3):
+            robot.on_feedback(
+                Feedback(d.action_id, 0, FeedbackStatus.ENABLED, {"expected_duration_s": 0.1})
+            )
+            time.sleep(0.1)
+
+    robot, _, reports = _robot(falls_silent, slack=1.5, margin_s=0.1)
+    t0 = time.monotonic()
+    outcome = robot.execute(COMMAND)
+    assert 0.45 <= time.monotonic() - t0 < 10  # the last renewal at 0.2 s, then 0.25 s
+    assert outcome.status is MotionStatus.FAILED and "of its last renewal" in outcome.reason
+    assert reports[0].information["source"] == "executor"
+
+
 def test_precondition_false_and_stray_feedback() -> None:
     def driver(robot: DispatchingRobot, d: Dispatch) -> None:
         robot.on_feedback(Feedback(d.action_id + 5, 0, FeedbackStatus.ACHIEVED))  # someone else's

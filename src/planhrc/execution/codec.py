@@ -27,6 +27,7 @@ from planhrc.knowledge.state import Fact, State
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.perception import LinkIssue, Perception
+from planhrc.model.pose import ObjectPose
 from planhrc.model.rotation import Direction, MovingSide, Rotation
 
 Document = dict[str, Any]
@@ -203,8 +204,10 @@ def _base(value: Any) -> tuple[float, float] | None:
 
 
 def command_doc(command: MotionCommand) -> Document:
-    """A motion as ActionDispatch parameters."""
-    return {
+    """A motion as ActionDispatch parameters; with ``seen`` (the perceived pose it was decided
+    on: j1's base in metres, θa in degrees) when there is one, which a driver that grasps the
+    links where they were seen needs (Baxter in physics)."""
+    doc: Document = {
         **rotation_doc(command.rotation),
         "steps": command.steps,
         "first_step": command.first_step,
@@ -213,11 +216,22 @@ def command_doc(command: MotionCommand) -> Document:
         "relative_delta": command.relative_delta,
         "target_relative": command.target_relative,
     }
+    if command.seen is not None:
+        doc["seen"] = {"base": list(command.seen.base), "angles": list(command.seen.angles)}
+    return doc
 
 
-def command_of(doc: Mapping[str, Any]) -> MotionCommand:
-    """Inverse of :func:`command_doc`."""
+def command_of(doc: Mapping[str, Any], obj: ArticulatedObject | None = None) -> MotionCommand:
+    """Inverse of :func:`command_doc`; ``seen`` is read only when the object is given."""
     what = "motion parameters"
+    seen = None
+    raw = doc.get("seen")
+    if obj is not None and raw is not None:
+        try:
+            x, y = (float(v) for v in raw["base"])
+            seen = ObjectPose(obj, (x, y), tuple(float(a) for a in raw["angles"]))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InvalidValueError(f"{what}: unreadable seen pose {raw!r} ({exc})") from None
     return MotionCommand(
         rotation_of(doc),
         int(_field(doc, "steps", what)),
@@ -226,6 +240,7 @@ def command_of(doc: Mapping[str, Any]) -> MotionCommand:
         int(_field(doc, "moving_link", what)),
         float(_field(doc, "relative_delta", what)),
         float(_field(doc, "target_relative", what)),
+        seen,
     )
 
 

@@ -14,6 +14,7 @@ from typing import Any
 
 from planhrc.errors import InvalidValueError
 from planhrc.execution.robot import MotionCommand, MotionOutcome, MotionStatus
+from planhrc.model.articulated import ArticulatedObject
 from planhrc.ros.codec import Document, command_doc, command_of, outcome_doc, outcome_of
 
 ROTATE = "rotate"
@@ -74,11 +75,12 @@ class Dispatch:
         """Ask the driver to stop an action (ROSPlan's ``cancel_action``)."""
         return cls(action_id, plan_id, CANCEL, {"reason": reason}, 0.0, now)
 
-    def command(self) -> MotionCommand:
-        """The motion of a ``rotate`` dispatch."""
+    def command(self, obj: ArticulatedObject | None = None) -> MotionCommand:
+        """The motion of a ``rotate`` dispatch (with the pose it was decided on, given the
+        object)."""
         if self.name != ROTATE:
             raise InvalidValueError(f"action {self.action_id} is {self.name!r}, not a motion")
-        return command_of(self.parameters)
+        return command_of(self.parameters, obj)
 
     def doc(self) -> Document:
         """The wire document."""

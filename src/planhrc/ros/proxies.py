@@ -83,7 +83,10 @@ class DispatchingRobot:
 
     A dispatched action must be acknowledged ("action enabled") within ``ack_timeout_s`` and end
     within its expected duration (from the acknowledgement) times ``slack`` plus ``margin_s``;
-    otherwise the robot reports the action failed on action_feedback and returns a failure.
+    otherwise the robot reports the action failed on action_feedback and returns a failure. A
+    driver may say "action enabled" again while the action runs, with what is left of it: the
+    deadline then counts from that renewal (a physics driver knows a motion's length only once
+    it has planned it, and its simulation may run slower than the wall clock asks).
     """
 
     def __init__(
@@ -113,7 +116,9 @@ class DispatchingRobot:
         self._cond = threading.Condition()
         self._current: Dispatch | None = None
         self._enabled: Feedback | None = None
+        self._enabled_at = 0.0
         self._final: Feedback | None = None
+        self.renewals = 0
         self.ignored: collections.deque[Feedback] = collections.deque(maxlen=100)
 
     def on_feedback(self, fb: Feedback) -> None:
@@ -128,7 +133,9 @@ class DispatchingRobot:
                 self.ignored.append(fb)
                 return
             if fb.status is FeedbackStatus.ENABLED:
-                self._enabled = fb
+                if self._enabled is not None:
+                    self.renewals += 1
+                self._enabled, self._enabled_at = fb, self.stamp()
             else:
                 self._final = fb
             self._cond.notify_all()
@@ -148,6 +155,7 @@ class DispatchingRobot:
         d = Dispatch.rotate(next(self._ids), self.plan_id, command, 0.0, start)
         with self._cond:
             self._current, self._enabled, self._final = d, None, None
+            self.renewals = 0
             drivers = self.drivers
             if drivers is not None and not self._await(lambda: drivers() > 0, self.ack_timeout_s):
                 why = f"no driver subscribed to action_dispatch within {self.ack_timeout_s:g} s"
@@ -159,12 +167,15 @@ class DispatchingRobot:
             if not acked:
                 why = f"the driver did not acknowledge action {d.action_id} within {self.ack_timeout_s:g} s"
                 return self._timeout(d, command, start, why)
-            if self._final is None:
-                assert self._enabled is not None
-                expected = self._expected_s(self._enabled)
-                budget = expected * self.slack + self.margin_s
-                if not self._await(lambda: self._final is not None, budget):
-                    why = f"no result for action {d.action_id} within {budget:.1f} s of its start"
+            while self._final is None:
+                enabled, since = self._enabled, self._enabled_at
+                assert enabled is not None
+                budget = self._expected_s(enabled) * self.slack + self.margin_s
+                left = since + budget - self.stamp()
+                if not self._await(self._ended_or_renewed(enabled), left):
+                    why = f"no result for action {d.action_id} within {budget:.1f} s of its " + (
+                        "last renewal" if self.renewals else "start"
+                    )
                     return self._timeout(d, command, start, why)
             final = self._final
             self._current = None
@@ -183,6 +194,10 @@ class DispatchingRobot:
             return MotionOutcome(
                 command, MotionStatus.FAILED, 0, 0.0, (), start, self.stamp(), reason
             )
+
+    def _ended_or_renewed(self, enabled: Feedback) -> Callable[[], bool]:
+        """Until the action ends, or the driver renews it with another "action enabled"."""
+        return lambda: self._final is not None or self._enabled is not enabled
 
     def _expected_s(self, enabled: Feedback) -> float:
         """The driver's expected duration; the default when absent, unreadable or not finite."""
