@@ -370,3 +370,113 @@ def test_camera_images_over_ros_reach_the_goal() -> None:
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stdout + out.stderr
     assert "goal_reached" in out.stdout and "goal holds" in out.stdout
+
+
+#: The one-step physics scenario of tests/test_physics_world.py (ONE_TURN): Baxter turns j2 by
+#: 45 degrees, holding l1.
+PHYSICS_ONE_TURN = """\
+name: one-turn
+seed: 1
+object: {links: 3, orientations: 8, length: 0.155, width: 0.03}
+frame: relative
+initial: [0, 45, 0]
+goal: [0, 0, 0]
+planner: builtin
+perception: {mode: simulated, sigma_deg: 0.5}
+"""
+ARM_JOINTS = [
+    f"{a}_{j}" for a in ("left", "right") for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
+]
+FINGER_JOINTS = [f"{a}_gripper_{f}_finger_joint" for a in "lr" for f in "lr"]
+
+
+def _physics_missing() -> str | None:
+    for module in ("mujoco", "mink"):
+        if importlib.util.find_spec(module) is None:
+            return module
+    return None
+
+
+class JointWatch:
+    """What the probe saw on joint_states and image: counts, names, how far the arms moved."""
+
+    def __init__(self, probe: Probe) -> None:
+        from sensor_msgs.msg import Image, JointState
+
+        from planhrc.ros.core import READINGS
+
+        self.lock = probe.lock
+        self.count = 0
+        self.names: list[str] = []
+        self.first: list[float] | None = None
+        self.moved = 0.0  # the largest change of an arm joint from the first message (rad)
+        self.finite = True
+        self.stamps: list[float] = []
+        self.images: list[tuple[int, int, str, str]] = []
+        node = probe.node
+        self.subs = [
+            node.create_subscription(JointState, "joint_states", self.on_joints, READINGS),
+            node.create_subscription(Image, "image", self.on_image, READINGS),
+        ]
+
+    def on_joints(self, msg: Any) -> None:
+        import math
+
+        with self.lock:
+            self.count += 1
+            self.names = list(msg.name)
+            q = [float(v) for v in msg.position]
+            self.finite &= all(
+                math.isfinite(float(v)) for v in [*q, *msg.velocity, *msg.effort]
+            ) and len(q) == len(msg.velocity) == len(msg.effort) == len(self.names)
+            arms = [q[self.names.index(n)] for n in ARM_JOINTS]
+            if self.first is None:
+                self.first = arms
+            self.moved = max(
+                self.moved, *(abs(a - b) for a, b in zip(arms, self.first, strict=True))
+            )
+            self.stamps.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+
+    def on_image(self, msg: Any) -> None:
+        with self.lock:
+            self.images.append((msg.width, msg.height, msg.encoding, msg.header.frame_id))
+
+
+@pytest.mark.skipif(_physics_missing() is not None, reason="the physics extra (mujoco, mink)")
+@pytest.mark.parametrize("camera", ["markers", "image"])
+def test_ros_run_in_physics_reaches_the_goal_publishing_baxters_joints(
+    probe: Probe, domain_id: int, tmp_path: Path, camera: str
+) -> None:
+    """``ros run --world physics``: Baxter in MuJoCo turns j2 and the goal holds; the probe
+    hears Baxter's joint states (his own joint names) change while the arm moves and, with
+    ``--camera image``, the head camera's frames, which perception read the goal from."""
+    if camera == "image" and camera_missing() is not None:
+        pytest.skip("the camera extra (OpenCV, numba) missing")
+    watch = JointWatch(probe)
+    (tmp_path / "one.yaml").write_text(PHYSICS_ONE_TURN)
+    scenario = str(tmp_path / "one.yaml")
+    cmd = [sys.executable, "-m", "planhrc.cli.main", "ros", "run", scenario, "--world"]
+    cmd += ["physics", "--speed", SPEED, "--domain-id", str(domain_id), "--time-limit", "90"]
+    cmd += ["--camera", camera, "--camera-hz", "1" if camera == "image" else "10"]
+    t0 = time.monotonic()
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=150)
+    wall = time.monotonic() - t0
+    log = out.stdout + out.stderr
+    assert out.returncode == 0, log
+    assert "goal holds" in out.stdout and "goal_reached" in out.stdout and "Traceback" not in log
+    time.sleep(0.5)  # the last messages in flight
+    from planhrc.sim.physics.cell import CELL
+
+    with watch.lock:
+        assert watch.count >= 50, f"{watch.count} joint states; {log}"
+        assert set(ARM_JOINTS + FINGER_JOINTS) <= set(watch.names), watch.names
+        assert watch.finite
+        assert watch.moved > 0.1, f"the arm joints moved by {watch.moved:.3f} rad at most"
+        span = watch.stamps[-1] - watch.stamps[0]
+        images = list(watch.images)
+    print(f"{camera}: {wall:.1f} s wall, {watch.count} joint states over {span:.1f} s; {log}")
+    if camera == "image":
+        w, h = CELL.head.size
+        assert (w, h, "mono8", "head_camera") in images, images[:3]
+    else:
+        assert not images

@@ -11,12 +11,17 @@ import dataclasses
 import importlib.util
 import os
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rich.console import Console
 
 from planhrc.errors import ExternalToolError, InvalidValueError
 from planhrc.ros import graph
+from planhrc.sim.scenario import WORLDS, Scenario
+
+if TYPE_CHECKING:
+    from planhrc.sim.episode import WorldFactory
+    from planhrc.sim.robot import Fault
 
 DEFAULT_SCENARIO = "paper-fig16"
 _ALL = tuple(n.value for n in graph.Node)
@@ -98,7 +103,24 @@ def register(sub: Any) -> None:
         default="markers",
         help="the simulated camera publishes marker poses, or rendered images (needs OpenCV)",
     )
-    r.add_argument("--camera-hz", type=float, default=10.0, help="frames per second")
+    r.add_argument(
+        "--camera-hz",
+        type=float,
+        default=10.0,
+        help="frames per second (with --world physics: per simulated second)",
+    )
+    r.add_argument(
+        "--world",
+        choices=list(WORLDS),
+        help="kinematic (the paper's model) or physics (Baxter in MuJoCo: the physics extra); "
+        "default: the scenario's",
+    )
+    r.add_argument(
+        "--joint-states-hz",
+        type=float,
+        default=50.0,
+        help="with --world physics: Baxter's joint_states per simulated second",
+    )
     r.add_argument("--trace", type=Path, help="write the monitor's JSONL trace here")
     r.add_argument(
         "--ignore-collisions",
@@ -133,7 +155,7 @@ def cmd_ros_topics(args: argparse.Namespace, console: Console) -> int:
     return 0
 
 
-def _faults(specs: list[str]) -> tuple[Any, ...]:
+def _faults(specs: list[str]) -> tuple[Fault, ...]:
     from planhrc.sim.robot import Fault, FaultKind
 
     out = []
@@ -158,14 +180,21 @@ def cmd_ros_run(args: argparse.Namespace, console: Console) -> int:
     from planhrc.ros.network import DiscoveryRange, NetworkSettings, configure
     from planhrc.sim.scenario import load_scenario
 
-    for name in ("speed", "camera_hz", "ack_timeout"):
-        if not getattr(args, name) > 0:
+    for name in ("speed", "camera_hz", "ack_timeout", "joint_states_hz"):
+        value = getattr(args, name)
+        if not 0 < value < float("inf"):  # the monitor's clock multiplies by the speed
             flag = "--" + name.replace("_", "-")
-            raise InvalidValueError(f"{flag} must be positive, got {getattr(args, name)}")
+            raise InvalidValueError(f"{flag} must be positive and finite, got {value}")
     scenario = load_scenario(args.scenario)
     if args.ignore_collisions:
         task = dataclasses.replace(scenario.task, geometry=None)
         scenario = dataclasses.replace(scenario, task=task)
+    if args.world is not None:
+        scenario = dataclasses.replace(scenario, world=args.world)
+    faults = _faults(args.fault)
+    world_for = None
+    if scenario.world == "physics":
+        scenario, world_for = _physics(scenario, faults, args)
     domain = args.domain_id
     if domain is None:
         text = os.environ.get("ROS_DOMAIN_ID", "") or "0"
@@ -188,18 +217,20 @@ def cmd_ros_run(args: argparse.Namespace, console: Console) -> int:
         args.namespace,
         args.speed,
         args.human == "script",
-        _faults(args.fault),
+        faults,
         until_goal=not args.forever,
         time_limit_s=args.time_limit,
         camera_hz=args.camera_hz,
         images=args.camera == "image",
         ack_timeout_s=args.ack_timeout,
+        joint_hz=args.joint_states_hz,
         knowledge=knowledge,
+        world_for=world_for,
     )
     console.print(
         f"[bold]{scenario.name}[/]: {scenario.task.initial.describe()} → "
-        f"{scenario.task.goal.describe()}; knowledge: {kb_label}; network: {args.network}, "
-        f"ROS_AUTOMATIC_DISCOVERY_RANGE={args.discovery_range}"
+        f"{scenario.task.goal.describe()}; knowledge: {kb_label}; world: {scenario.world}; "
+        f"network: {args.network}, ROS_AUTOMATIC_DISCOVERY_RANGE={args.discovery_range}"
     )
     if args.trace is not None:
         with args.trace.open("w") as stream:
@@ -208,6 +239,34 @@ def cmd_ros_run(args: argparse.Namespace, console: Console) -> int:
         outcome = run_nodes(opts, _log(console))
     console.print(f"{'goal holds' if outcome.reached else 'goal not held'}: {outcome.reason}")
     return 0 if outcome.reached or outcome.signalled else 1
+
+
+def _physics(
+    scenario: Scenario, faults: tuple[Fault, ...], args: argparse.Namespace
+) -> tuple[Scenario, WorldFactory | None]:
+    """The scenario placed in the physics cell (every process places it alike) and, when this
+    process hosts the world, the cell's factory; one line naming what to install when MuJoCo,
+    robosuite's assets or (for --camera image) an OpenGL backend is missing."""
+    from planhrc.app.episode import physics_world, placed_in_cell
+
+    scenario = dataclasses.replace(placed_in_cell(scenario), faults=scenario.faults + faults)
+    world = "world" in args.nodes
+    images = args.camera == "image"
+    if not world and not (images and "perception" in args.nodes):
+        return scenario, None  # markers over ROS: the core needs no MuJoCo
+    from planhrc.sim.physics.assets import require_engine, robosuite_assets
+
+    require_engine()
+    robosuite_assets()
+    if images:
+        from planhrc.ros.camera import require_opencv
+
+        require_opencv()
+        if world:
+            from planhrc.sim.physics.camera import require_gl
+
+            require_gl()
+    return scenario, physics_world(scenario) if world else None
 
 
 def _log(console: Console) -> Any:

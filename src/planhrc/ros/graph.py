@@ -65,9 +65,21 @@ IMAGE = Endpoint(
     "image",
     Kind.TOPIC,
     "sensor_msgs/msg/Image",
-    (),
+    (Node.WORLD,),
     (Node.PERCEPTION,),
-    "camera frames (bgr8, rgb8 or mono8) read by the ArUco pipeline when OpenCV is installed",
+    "camera frames (bgr8, rgb8 or mono8) read by the ArUco pipeline when OpenCV is installed; "
+    "the world publishes them with --camera image (kinematic: the overhead camera, frame_id "
+    "camera; physics: Baxter's head camera rendered by MuJoCo, frame_id head_camera)",
+)
+JOINT_STATES = Endpoint(
+    "joint_states",
+    Kind.TOPIC,
+    "sensor_msgs/msg/JointState",
+    (Node.WORLD,),
+    (),
+    "--world physics: Baxter's joints as a real Baxter names them (left_s0 .. left_w2, "
+    "right_s0 .. right_w2, l_gripper_l_finger_joint ..): position, velocity, effort from "
+    "MuJoCo, at --joint-states-hz in simulated time",
 )
 CONFIGURATION = Endpoint(
     "configuration",
@@ -191,6 +203,7 @@ RESUME = Endpoint(
 ENDPOINTS: tuple[Endpoint, ...] = (
     MARKERS,
     IMAGE,
+    JOINT_STATES,
     CONFIGURATION,
     HUMAN,
     HELP,

@@ -13,7 +13,7 @@ import random
 import threading
 import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from geometry_msgs.msg import PoseArray
@@ -23,7 +23,7 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import String
 
 from planhrc.errors import InvalidValueError, PlanhrcError
-from planhrc.execution.robot import MotionCommand
+from planhrc.execution.robot import MotionCommand, MotionOutcome
 from planhrc.model.configuration import Goal
 from planhrc.model.geometry import Feasibility
 from planhrc.model.geometry_spec import ANCHORED_NO_UPSTREAM
@@ -34,7 +34,7 @@ from planhrc.ros.dispatch import CANCEL, Dispatch, Feedback, FeedbackStatus
 from planhrc.ros.messages import doc_of, image_msg, markers_of_pose, string_msg
 from planhrc.sim.human import Act, Intervention, Trigger
 from planhrc.sim.perceiver import PerceptionNoise, SimulatedPerceiver
-from planhrc.sim.robot import SimulatedRobot
+from planhrc.sim.robot import Durations
 from planhrc.sim.world import World
 
 if TYPE_CHECKING:
@@ -134,11 +134,15 @@ class WorldNode:
         human: QueuedHuman,
         noise: PerceptionNoise,
         seed: int,
-        camera_hz: float,
+        camera_hz: float | None,
         camera: Camera | None = None,
     ):
+        """``camera_hz`` None: no timers, the world's own thread publishes (the physics cell,
+        whose state only that thread may read)."""
         self.node = Node(graph.Node.WORLD.value, context=context, namespace=namespace)
         self.world, self.human = world, human
+        # read once, here: the physics world's pose is MuJoCo's, for the world's thread only
+        self.object, self.physical = world.pose.object, world.feasibility is not None
         self.camera = SimulatedPerceiver(world, noise, random.Random(f"{seed}-perception"))
         self.interventions = 0
         self.markers = self.node.create_publisher(PoseArray, graph.MARKERS.name, READINGS)
@@ -146,7 +150,8 @@ class WorldNode:
         self.node.create_subscription(String, graph.HELP.name, self.on_help, LATCHED)
         self.frames: SimulatedFrames | None = None
         if camera is None:
-            self.node.create_timer(1.0 / camera_hz, self.publish_markers)
+            if camera_hz is not None:
+                self.node.create_timer(1.0 / camera_hz, self.publish_markers)
             return
         from planhrc.perception.camera import CAMERA_LIKE
         from planhrc.perception.sources import SimulatedFrames
@@ -154,7 +159,8 @@ class WorldNode:
         rng = np.random.default_rng(seed)
         self.frames = SimulatedFrames(lambda: world.pose, camera, imaging=CAMERA_LIKE, rng=rng)
         self.images = self.node.create_publisher(Image, graph.IMAGE.name, READINGS)
-        self.node.create_timer(1.0 / camera_hz, self.publish_image)
+        if camera_hz is not None:
+            self.node.create_timer(1.0 / camera_hz, self.publish_image)
 
     def publish_markers(self) -> None:
         """One camera frame: the true pose with the scenario's noise and occlusions."""
@@ -181,9 +187,8 @@ class WorldNode:
     def on_human(self, msg: Any) -> None:
         """An intervention on the object, applied at the world's next tick."""
         try:
-            obj = self.world.pose.object
-            physical = self.world.feasibility is not None
-            iv = intervention_of(doc_of(msg, "human"), obj.n, obj.anchored, physical)
+            obj = self.object
+            iv = intervention_of(doc_of(msg, "human"), obj.n, obj.anchored, self.physical)
         except PlanhrcError as exc:
             self.node.get_logger().error(f"intervention ignored: {exc}")
             return
@@ -205,17 +210,63 @@ class WorldNode:
             self.human.put(lambda w: w.request(str(reason), w.now()))
 
 
-class RobotNode:
-    """The simulated dual-arm robot as an action_dispatch driver with ROSPlan feedback."""
+class DrivenRobot(Protocol):
+    """What the driver node needs of a robot: the kinematic ``SimulatedRobot`` or Baxter in the
+    physics cell (``PhysicsRobot``)."""
 
-    def __init__(self, context: Context, namespace: str, robot: SimulatedRobot, speed: float):
+    @property
+    def world(self) -> World:
+        """The world the robot acts in."""
+        ...
+
+    @property
+    def durations(self) -> Durations:
+        """The behaviours' nominal durations (the first estimate of a motion's length)."""
+        ...
+
+    def execute(self, command: MotionCommand) -> MotionOutcome:
+        """Carry out one motion (in the world's thread)."""
+        ...
+
+    def cancel(self, reason: str) -> None:
+        """Stop the motion in progress soon."""
+        ...
+
+
+#: Wall seconds between two renewals of "action enabled" while a motion runs.
+RENEW_EVERY_S = 0.5
+#: Wall seconds before the achieved rate of simulated time is trusted over ``speed``.
+RATE_AFTER_S = 0.2
+
+
+class RobotNode:
+    """The simulated dual-arm robot as an action_dispatch driver with ROSPlan feedback.
+
+    ``planning_s``: wall seconds allowed, on top of the nominal durations, before a motion
+    starts (Baxter in physics plans every arm path by IK first, at whatever speed the CPU has).
+    """
+
+    def __init__(
+        self,
+        context: Context,
+        namespace: str,
+        robot: DrivenRobot,
+        speed: float,
+        planning_s: float = 0.0,
+    ):
         self.node = Node(graph.Node.ROBOT.value, context=context, namespace=namespace)
-        self.robot, self.speed = robot, speed
+        self.robot, self.speed, self.planning_s = robot, speed, planning_s
+        # read once, before the world's thread starts: the physics world's pose is MuJoCo's,
+        # which only that thread may read
+        self.object = robot.world.pose.object
         self.feedback = self.node.create_publisher(String, graph.FEEDBACK.name, EVENTS)
         self.node.create_subscription(String, graph.DISPATCH.name, self.on_dispatch, EVENTS)
         self.work: queue.SimpleQueue[tuple[Dispatch, MotionCommand]] = queue.SimpleQueue()
         self.busy: Dispatch | None = None
+        self.renewals = 0
         self._lock = threading.Lock()
+        self._renew_at = 0.0
+        self._since: tuple[int, float, float] | None = None  # action, wall and sim at its start
 
     def _send(self, fb: Feedback) -> None:
         self.feedback.publish(string_msg(fb.doc()))
@@ -224,7 +275,41 @@ class RobotNode:
         """Wall seconds the motion should take at this speed."""
         d = self.robot.durations
         sim = d.grasp_hold_s + d.grasp_move_s + d.rotation(command.relative_delta) + d.release_s
-        return sim / self.speed
+        return sim / self.speed + self.planning_s
+
+    def renew(self, world: World, wall: float) -> None:
+        """In the world's thread, while a motion runs: "action enabled" again with the wall
+        seconds left of the motion as the robot planned it (``world.activity``), at the rate
+        simulated time has actually kept since the motion began (physics under load runs
+        slower than ``speed``). Nothing once the planned time is up: a motion that overruns its
+        plan meets the executor's deadline."""
+        with self._lock:
+            d = self.busy
+        a = world.activity
+        if d is None or a is None or wall < self._renew_at:
+            return
+        now = world.now()
+        if self._since is None or self._since[0] != d.action_id:
+            self._since = (d.action_id, wall, now)
+        _, wall0, sim0 = self._since
+        left = a.start + a.duration - now
+        if left <= 0:
+            return
+        rate = self.speed
+        if wall - wall0 > RATE_AFTER_S:
+            rate = min(self.speed, max((now - sim0) / (wall - wall0), 1e-3))
+        self._renew_at = wall + RENEW_EVERY_S
+        self.renewals += 1
+        info = {"expected_duration_s": left / rate, "renewed": True}
+        self._send(Feedback(d.action_id, d.plan_id, FeedbackStatus.ENABLED, info))
+
+    def cancel_current(self, reason: str) -> bool:
+        """Cancel the motion in progress (shutdown); True if there was one."""
+        with self._lock:
+            if self.busy is None:
+                return False
+            self.robot.cancel(reason)
+            return True
 
     def on_dispatch(self, msg: Any) -> None:
         """Accept a motion (action enabled), refuse it (precondition false), or cancel one."""
@@ -245,7 +330,7 @@ class RobotNode:
                     Feedback(d.action_id, d.plan_id, FeedbackStatus.PRECONDITION_FALSE, info)
                 )
                 return
-            command = d.command()
+            command = d.command(self.object)
             self.busy = d
         self._send(
             Feedback(
@@ -261,8 +346,8 @@ class RobotNode:
         if self.busy is not None:
             return f"busy with action {self.busy.action_id}"
         try:
-            command = d.command()
-            self.robot.world.pose.object.check_joint(command.rotation.joint)
+            command = d.command(self.object)
+            self.object.check_joint(command.rotation.joint)
         except PlanhrcError as exc:
             return str(exc)
         return None
@@ -275,9 +360,12 @@ class RobotNode:
         self._send(Feedback.of_outcome(d, outcome))
 
 
-def run_world(world: PacedWorld, robot: RobotNode | None, stop: threading.Event) -> None:
-    """The world's only thread: carry out queued motions, otherwise let time pass in ticks."""
+def run_world(world: World, robot: RobotNode | None, stop: threading.Event) -> str | None:
+    """The world's only thread: carry out queued motions, otherwise let time pass in ticks.
+    Returns why the world cannot go on (an unsound physics simulation), or None on shutdown."""
     while not stop.is_set():
+        if world.failure is not None:  # the physics stands still from now on
+            return world.failure
         if robot is not None:
             try:
                 d, command = robot.work.get_nowait()
@@ -287,3 +375,4 @@ def run_world(world: PacedWorld, robot: RobotNode | None, stop: threading.Event)
                 robot.carry_out(d, command)
                 continue
         world.wait(world.tick_s)
+    return None
