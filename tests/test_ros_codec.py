@@ -24,6 +24,7 @@ from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.orientations import OrientationSet
 from planhrc.model.perception import quantize
+from planhrc.model.pose import ObjectPose
 from planhrc.model.rotation import Direction, MovingSide, Rotation
 from planhrc.model.task import Formulation
 from planhrc.ros import codec
@@ -114,6 +115,20 @@ def test_motion_dispatch_and_feedback_round_trip(moving: MovingSide) -> None:
     assert fb.status is FeedbackStatus.FAILED and fb.doc()["code"] == 10
     wired = Feedback.of(_wire(fb.doc()))
     assert wired == fb and wired.outcome(command, 3.0) == outcome
+
+
+def test_a_dispatch_carries_the_pose_the_motion_was_decided_on() -> None:
+    """Baxter in physics grasps the links where they were perceived: the dispatch carries that
+    pose (off-grid angles and base kept); a driver reads it given the object."""
+    before = Configuration.from_angles(FIG16, Frame.RELATIVE, [0, 90, 90])
+    seen = ObjectPose(FIG16, (-0.21, -0.05), (359.1, 89.2, 181.0))
+    command = command_for(before, Rotation(2, Direction.ANTICLOCKWISE), 1, 0, seen)
+    back = Dispatch.of(_wire(Dispatch.rotate(3, 1, command, 0.0, 0.0).doc()))
+    assert back.command(FIG16) == command
+    assert back.command().seen is None  # without the object, the motion alone
+    bad = dict(back.parameters, seen={"base": [0.0], "angles": [0.0, 0.0, 0.0]})
+    with pytest.raises(InvalidValueError, match="unreadable seen pose"):
+        dataclasses.replace(back, parameters=bad).command(FIG16)
 
 
 def test_feedback_statuses_are_rosplans() -> None:

@@ -9,6 +9,7 @@ text), so old trace files keep loading.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -224,15 +225,7 @@ def command_doc(command: MotionCommand) -> Document:
 def command_of(doc: Mapping[str, Any], obj: ArticulatedObject | None = None) -> MotionCommand:
     """Inverse of :func:`command_doc`; ``seen`` is read only when the object is given."""
     what = "motion parameters"
-    seen = None
-    raw = doc.get("seen")
-    if obj is not None and raw is not None:
-        try:
-            x, y = (float(v) for v in raw["base"])
-            seen = ObjectPose(obj, (x, y), tuple(float(a) for a in raw["angles"]))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InvalidValueError(f"{what}: unreadable seen pose {raw!r} ({exc})") from None
-    return MotionCommand(
+    command = MotionCommand(
         rotation_of(doc),
         int(_field(doc, "steps", what)),
         int(_field(doc, "first_step", what)),
@@ -240,8 +233,16 @@ def command_of(doc: Mapping[str, Any], obj: ArticulatedObject | None = None) -> 
         int(_field(doc, "moving_link", what)),
         float(_field(doc, "relative_delta", what)),
         float(_field(doc, "target_relative", what)),
-        seen,
     )
+    raw = doc.get("seen")
+    if obj is None or raw is None:
+        return command
+    try:
+        x, y = (float(v) for v in raw["base"])
+        seen = ObjectPose(obj, (x, y), tuple(float(a) for a in raw["angles"]))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InvalidValueError(f"{what}: unreadable seen pose {raw!r} ({exc})") from None
+    return dataclasses.replace(command, seen=seen)
 
 
 def behaviour_doc(b: BehaviourRecord) -> Document:
