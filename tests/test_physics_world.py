@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from planhrc.errors import InvalidValueError
-from planhrc.execution.robot import MotionStatus, command_for
+from planhrc.execution.robot import Arm, MotionStatus, command_for
 from planhrc.model.material import physics_of
 from planhrc.model.pose import ObjectPose
 from planhrc.model.rotation import Direction, MovingSide, Rotation
@@ -195,3 +195,47 @@ def test_a_scenario_can_ask_for_the_physics_world() -> None:
     with pytest.raises(InvalidValueError, match="world"):
         parse_scenario(ONE_TURN + "world: mujoco\n", "test")
     assert dataclasses.replace(sc, world="kinematic").world == "kinematic"
+
+
+def test_baxters_joints_are_named_and_read_as_a_real_baxter_reports_them() -> None:
+    """The cell's MJCF names (robosuite's prefixes) map to a real Baxter's joint names, one to
+    one; the engine reads the 18 joints' positions, velocities and efforts from MuJoCo."""
+    import math
+
+    from planhrc.sim.physics.joints import BAXTER_NAME, MJCF_NAME, baxter_joint_names
+
+    names = baxter_joint_names()
+    assert names[:7] == (
+        "left_s0",
+        "left_s1",
+        "left_e0",
+        "left_e1",
+        "left_w0",
+        "left_w1",
+        "left_w2",
+    )
+    assert names[7:14] == tuple(n.replace("left", "right") for n in names[:7])
+    assert names[14:] == (
+        "l_gripper_l_finger_joint",
+        "l_gripper_r_finger_joint",
+        "r_gripper_l_finger_joint",
+        "r_gripper_r_finger_joint",
+    )
+    assert MJCF_NAME["r_gripper_l_finger_joint"] == "baxter/right_gripper/l_finger_joint"
+    assert MJCF_NAME["left_w2"] == "baxter/left_w2"
+    assert {BAXTER_NAME[m] for m in MJCF_NAME.values()} == set(names)
+
+    _, world, robot = _cell()
+    model_joints = {world.engine.model.joint(j).name for j in range(world.engine.model.njnt)}
+    assert set(MJCF_NAME.values()) <= model_joints
+    before = world.engine.joint_states()
+    assert before.names == names
+    assert all(math.isfinite(v) for v in (*before.positions, *before.velocities, *before.efforts))
+    home = robot.arms.home
+    for k, arm in enumerate(("left", "right")):
+        q = home[Arm(arm)]
+        got = before.positions[7 * k : 7 * k + 7]
+        assert max(abs(a - float(b)) for a, b in zip(got, q, strict=True)) < 0.05
+    # robosuite's Baxter compensates gravity on its links: servos at rest on target push not
+    # at all (the integration test sees them work while the arm moves)
+    assert max(abs(e) for e in before.efforts[:14]) < 1.0

@@ -410,6 +410,7 @@ class JointWatch:
         self.names: list[str] = []
         self.first: list[float] | None = None
         self.moved = 0.0  # the largest change of an arm joint from the first message (rad)
+        self.effort = 0.0  # the largest effort on an arm joint (N·m)
         self.finite = True
         self.stamps: list[float] = []
         self.images: list[tuple[int, int, str, str]] = []
@@ -430,6 +431,8 @@ class JointWatch:
                 math.isfinite(float(v)) for v in [*q, *msg.velocity, *msg.effort]
             ) and len(q) == len(msg.velocity) == len(msg.effort) == len(self.names)
             arms = [q[self.names.index(n)] for n in ARM_JOINTS]
+            effort = [abs(float(msg.effort[self.names.index(n)])) for n in ARM_JOINTS]
+            self.effort = max(self.effort, *effort)
             if self.first is None:
                 self.first = arms
             self.moved = max(
@@ -472,6 +475,7 @@ def test_ros_run_in_physics_reaches_the_goal_publishing_baxters_joints(
         assert set(ARM_JOINTS + FINGER_JOINTS) <= set(watch.names), watch.names
         assert watch.finite
         assert watch.moved > 0.1, f"the arm joints moved by {watch.moved:.3f} rad at most"
+        assert watch.effort > 1.0, f"the servos pushed {watch.effort:.3f} N·m at most"
         span = watch.stamps[-1] - watch.stamps[0]
         images = list(watch.images)
     print(f"{camera}: {wall:.1f} s wall, {watch.count} joint states over {span:.1f} s; {log}")
@@ -480,3 +484,71 @@ def test_ros_run_in_physics_reaches_the_goal_publishing_baxters_joints(
         assert (w, h, "mono8", "head_camera") in images, images[:3]
     else:
         assert not images
+
+
+@pytest.mark.skipif(_physics_missing() is not None, reason="the physics extra (mujoco, mink)")
+def test_ros_run_in_physics_stops_mid_motion_on_sigint(
+    probe: Probe, domain_id: int, tmp_path: Path
+) -> None:
+    """Ctrl-C while Baxter turns the link: the motion is cancelled (the arms let go and go home
+    at once, unpaced), the driver says so, and the process ends promptly with no traceback."""
+    (tmp_path / "one.yaml").write_text(PHYSICS_ONE_TURN)
+    cmd = [sys.executable, "-m", "planhrc.cli.main", "ros", "run", str(tmp_path / "one.yaml")]
+    cmd += ["--world", "physics", "--speed", "1", "--domain-id", str(domain_id)]
+    log = (tmp_path / "run.log").open("w")
+    proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, text=True)
+    try:
+        probe.wait_for(probe.status(1, "action enabled"), 60, "acknowledgement of action 1")
+        time.sleep(1.0)  # into the motion: at speed 1 it takes ten seconds or so
+        signalled = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        code = proc.wait(timeout=30)
+        took = time.monotonic() - signalled
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    out = (tmp_path / "run.log").read_text()
+    assert code == 0 and "stopped by SIGINT" in out and "Traceback" not in out, out
+    assert took < 15, f"{took:.1f} s to shut down"
+    final = probe.wait_for(probe.status(1, "action failed"), 5, "the driver's cancellation")
+    assert "shutting down" in final["information"]["reason"], final
+
+
+def test_ros_run_in_physics_bad_environment_is_one_line(tmp_path: Path) -> None:
+    """No MuJoCo (a path hook refuses it, as a venv without the extra would), no OpenGL backend
+    for --camera image (MUJOCO_GL names one the machine lacks), a speed that is not finite:
+    one line naming what to do, exit 2, no traceback, no node started."""
+    (tmp_path / "one.yaml").write_text(PHYSICS_ONE_TURN)
+    hide = tmp_path / "hide"
+    hide.mkdir()
+    (hide / "sitecustomize.py").write_text(
+        "import sys\n"
+        "class _No:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name.split('.')[0] in ('mujoco', 'mink'):\n"
+        "            raise ModuleNotFoundError(name)\n"
+        "        return None\n"
+        "sys.meta_path.insert(0, _No())\n"
+    )
+    path = os.environ.get("PYTHONPATH", "")
+    base = [sys.executable, "-m", "planhrc.cli.main", "ros", "run", str(tmp_path / "one.yaml")]
+    base += ["--domain-id", str(random.Random().randrange(101, 232)), "--time-limit", "5"]
+    cases: list[tuple[list[str], dict[str, str], str]] = [
+        (["--world", "physics"], {"PYTHONPATH": f"{hide}{os.pathsep}{path}"}, "planhrc[physics]"),
+        (["--joint-states-hz", "inf"], {}, "--joint-states-hz"),
+        (["--speed", "inf"], {}, "must be a finite number"),
+    ]
+    import ctypes.util
+
+    if _physics_missing() is None and ctypes.util.find_library("OSMesa") is None:
+        osmesa = {"MUJOCO_GL": "osmesa"}
+        cases.append((["--world", "physics", "--camera", "image"], osmesa, "libosmesa6"))
+    for args, env, want in cases:
+        res = subprocess.run(
+            [*base, *args], capture_output=True, text=True, timeout=120, env={**os.environ, **env}
+        )
+        lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+        assert res.returncode == 2, (args, res.stdout, res.stderr)
+        assert len(lines) == 1 and want in lines[0], (args, res.stderr)
+        assert "hosting" not in res.stdout and "Traceback" not in res.stderr
