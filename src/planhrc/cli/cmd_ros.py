@@ -119,7 +119,8 @@ def register(sub: Any) -> None:
         "--joint-states-hz",
         type=float,
         default=50.0,
-        help="with --world physics: Baxter's joint_states per simulated second",
+        help="with --world physics: Baxter's joint_states per simulated second (at most one "
+        "per 20 ms control period: 50)",
     )
     r.add_argument("--trace", type=Path, help="write the monitor's JSONL trace here")
     r.add_argument(
