@@ -108,3 +108,20 @@ def test_image_rows_may_be_padded() -> None:
     msg = image_msg(pixels, "mono8")
     msg.step, msg.data = 4, bytes([0, 1, 2, 99, 3, 4, 5, 99])
     assert np.array_equal(image_pixels(msg), pixels)
+
+
+def test_the_world_thread_ends_with_the_reason_an_unsound_world_gives() -> None:
+    """The physics world stands still once unsound (``failure``): the world's thread stops at
+    once with the reason, which then stops the run, instead of spinning on a frozen clock."""
+    import threading
+
+    from planhrc.model.configuration import Configuration, Frame, Goal
+    from planhrc.ros.sim import run_world
+    from planhrc.sim.world import World
+
+    obj = ArticulatedObject.chain(3, OrientationSet.uniform(4))
+    start = Configuration.from_angles(obj, Frame.RELATIVE, [0, 90, 0])
+    world = World(ObjectPose.of(start), Goal.of(start), tick_s=0.1)
+    world.failure = "MuJoCo warned of a bad inertia"
+    assert run_world(world, None, threading.Event()) == "MuJoCo warned of a bad inertia"
+    assert world.now() == 0.0
