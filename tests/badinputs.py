@@ -71,6 +71,7 @@ NUMBERS: list[tuple[str, list[str], str, list[str]]] = [
     ("ros", ["ros", "run"], "--time-limit", POSITIVE_BAD),
     ("ros", ["ros", "run"], "--ack-timeout", POSITIVE_BAD),
     ("ros", ["ros", "run"], "--camera-hz", ["0", "-1", "nan", "inf", "1001", "abc"]),
+    ("ros", ["ros", "run"], "--joint-states-hz", ["0", "-1", "nan", "inf", "51", "abc"]),
     ("ros", ["ros", "run"], "--domain-id", ["-1", "233", "nan", "abc", "1e3"]),
     ("obench", OBENCH[:6] + OBENCH[8:], "--steps", COUNT_BAD),
 ]

@@ -182,10 +182,9 @@ def cmd_ros_run(args: argparse.Namespace, console: Console) -> int:
     from planhrc.sim.scenario import load_scenario
 
     for name in ("speed", "camera_hz", "ack_timeout", "joint_states_hz"):
-        value = getattr(args, name)
-        if not 0 < value < float("inf"):  # the monitor's clock multiplies by the speed
+        if not getattr(args, name) > 0:
             flag = "--" + name.replace("_", "-")
-            raise InvalidValueError(f"{flag} must be positive and finite, got {value}")
+            raise InvalidValueError(f"{flag} must be positive, got {getattr(args, name)}")
     scenario = load_scenario(args.scenario)
     if args.ignore_collisions:
         task = dataclasses.replace(scenario.task, geometry=None)

@@ -76,6 +76,7 @@ RANGES: dict[str, Range] = {
     "ack_timeout": SECONDS,
     "connect_timeout": SECONDS,
     "camera_hz": Range(0, 1000, low_open=True),
+    "joint_states_hz": Range(0, 50, low_open=True),  # one per 20 ms control period at most
     "domain_id": _int(0, 232),  # the ROS 2 domain ids DDS can map to ports
     "link_length": Range(0, 10, low_open=True),  # metres: a link on a table
     "link_width": Range(0, 1, low_open=True),
