@@ -370,3 +370,185 @@ def test_camera_images_over_ros_reach_the_goal() -> None:
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stdout + out.stderr
     assert "goal_reached" in out.stdout and "goal holds" in out.stdout
+
+
+#: The one-step physics scenario of tests/test_physics_world.py (ONE_TURN): Baxter turns j2 by
+#: 45 degrees, holding l1.
+PHYSICS_ONE_TURN = """\
+name: one-turn
+seed: 1
+object: {links: 3, orientations: 8, length: 0.155, width: 0.03}
+frame: relative
+initial: [0, 45, 0]
+goal: [0, 0, 0]
+planner: builtin
+perception: {mode: simulated, sigma_deg: 0.5}
+"""
+ARM_JOINTS = [
+    f"{a}_{j}" for a in ("left", "right") for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
+]
+FINGER_JOINTS = [f"{a}_gripper_{f}_finger_joint" for a in "lr" for f in "lr"]
+
+
+def _physics_missing() -> str | None:
+    for module in ("mujoco", "mink"):
+        if importlib.util.find_spec(module) is None:
+            return module
+    return None
+
+
+class JointWatch:
+    """What the probe saw on joint_states and image: counts, names, how far the arms moved."""
+
+    def __init__(self, probe: Probe) -> None:
+        from sensor_msgs.msg import Image, JointState
+
+        from planhrc.ros.core import READINGS
+
+        self.lock = probe.lock
+        self.count = 0
+        self.names: list[str] = []
+        self.first: list[float] | None = None
+        self.moved = 0.0  # the largest change of an arm joint from the first message (rad)
+        self.effort = 0.0  # the largest effort on an arm joint (N·m)
+        self.finite = True
+        self.stamps: list[float] = []
+        self.images: list[tuple[int, int, str, str]] = []
+        node = probe.node
+        self.subs = [
+            node.create_subscription(JointState, "joint_states", self.on_joints, READINGS),
+            node.create_subscription(Image, "image", self.on_image, READINGS),
+        ]
+
+    def on_joints(self, msg: Any) -> None:
+        import math
+
+        with self.lock:
+            self.count += 1
+            self.names = list(msg.name)
+            q = [float(v) for v in msg.position]
+            self.finite &= all(
+                math.isfinite(float(v)) for v in [*q, *msg.velocity, *msg.effort]
+            ) and len(q) == len(msg.velocity) == len(msg.effort) == len(self.names)
+            arms = [q[self.names.index(n)] for n in ARM_JOINTS]
+            effort = [abs(float(msg.effort[self.names.index(n)])) for n in ARM_JOINTS]
+            self.effort = max(self.effort, *effort)
+            if self.first is None:
+                self.first = arms
+            self.moved = max(
+                self.moved, *(abs(a - b) for a, b in zip(arms, self.first, strict=True))
+            )
+            self.stamps.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+
+    def on_image(self, msg: Any) -> None:
+        with self.lock:
+            self.images.append((msg.width, msg.height, msg.encoding, msg.header.frame_id))
+
+
+@pytest.mark.skipif(_physics_missing() is not None, reason="the physics extra (mujoco, mink)")
+@pytest.mark.parametrize("camera", ["markers", "image"])
+def test_ros_run_in_physics_reaches_the_goal_publishing_baxters_joints(
+    probe: Probe, domain_id: int, tmp_path: Path, camera: str
+) -> None:
+    """``ros run --world physics``: Baxter in MuJoCo turns j2 and the goal holds; the probe
+    hears Baxter's joint states (his own joint names) change while the arm moves and, with
+    ``--camera image``, the head camera's frames, which perception read the goal from."""
+    if camera == "image" and camera_missing() is not None:
+        pytest.skip("the camera extra (OpenCV, numba) missing")
+    watch = JointWatch(probe)
+    (tmp_path / "one.yaml").write_text(PHYSICS_ONE_TURN)
+    scenario = str(tmp_path / "one.yaml")
+    cmd = [sys.executable, "-m", "planhrc.cli.main", "ros", "run", scenario, "--world"]
+    cmd += ["physics", "--speed", SPEED, "--domain-id", str(domain_id), "--time-limit", "90"]
+    cmd += ["--camera", camera, "--camera-hz", "1" if camera == "image" else "10"]
+    t0 = time.monotonic()
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=150)
+    wall = time.monotonic() - t0
+    log = out.stdout + out.stderr
+    assert out.returncode == 0, log
+    assert "goal holds" in out.stdout and "goal_reached" in out.stdout and "Traceback" not in log
+    time.sleep(0.5)  # the last messages in flight
+    from planhrc.sim.physics.cell import CELL
+
+    with watch.lock:
+        assert watch.count >= 50, f"{watch.count} joint states; {log}"
+        assert set(ARM_JOINTS + FINGER_JOINTS) <= set(watch.names), watch.names
+        assert watch.finite
+        assert watch.moved > 0.1, f"the arm joints moved by {watch.moved:.3f} rad at most"
+        assert watch.effort > 1.0, f"the servos pushed {watch.effort:.3f} N·m at most"
+        span = watch.stamps[-1] - watch.stamps[0]
+        images = list(watch.images)
+    print(f"{camera}: {wall:.1f} s wall, {watch.count} joint states over {span:.1f} s; {log}")
+    if camera == "image":
+        w, h = CELL.head.size
+        assert (w, h, "mono8", "head_camera") in images, images[:3]
+    else:
+        assert not images
+
+
+@pytest.mark.skipif(_physics_missing() is not None, reason="the physics extra (mujoco, mink)")
+def test_ros_run_in_physics_stops_mid_motion_on_sigint(
+    probe: Probe, domain_id: int, tmp_path: Path
+) -> None:
+    """Ctrl-C while Baxter turns the link: the motion is cancelled (the arms let go and go home
+    at once, unpaced), the driver says so, and the process ends promptly with no traceback."""
+    (tmp_path / "one.yaml").write_text(PHYSICS_ONE_TURN)
+    cmd = [sys.executable, "-m", "planhrc.cli.main", "ros", "run", str(tmp_path / "one.yaml")]
+    cmd += ["--world", "physics", "--speed", "1", "--domain-id", str(domain_id)]
+    log = (tmp_path / "run.log").open("w")
+    proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, text=True)
+    try:
+        probe.wait_for(probe.status(1, "action enabled"), 60, "acknowledgement of action 1")
+        time.sleep(1.0)  # into the motion: at speed 1 it takes ten seconds or so
+        signalled = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        code = proc.wait(timeout=30)
+        took = time.monotonic() - signalled
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    out = (tmp_path / "run.log").read_text()
+    assert code == 0 and "stopped by SIGINT" in out and "Traceback" not in out, out
+    assert took < 15, f"{took:.1f} s to shut down"
+    final = probe.wait_for(probe.status(1, "action failed"), 5, "the driver's cancellation")
+    assert "shutting down" in final["information"]["reason"], final
+
+
+def test_ros_run_in_physics_bad_environment_is_one_line(tmp_path: Path) -> None:
+    """No MuJoCo (a path hook refuses it, as a venv without the extra would), no OpenGL backend
+    for --camera image (MUJOCO_GL names one the machine lacks), a speed that is not finite:
+    one line naming what to do, exit 2, no traceback, no node started."""
+    (tmp_path / "one.yaml").write_text(PHYSICS_ONE_TURN)
+    hide = tmp_path / "hide"
+    hide.mkdir()
+    (hide / "sitecustomize.py").write_text(
+        "import sys\n"
+        "class _No:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name.split('.')[0] in ('mujoco', 'mink'):\n"
+        "            raise ModuleNotFoundError(name)\n"
+        "        return None\n"
+        "sys.meta_path.insert(0, _No())\n"
+    )
+    path = os.environ.get("PYTHONPATH", "")
+    base = [sys.executable, "-m", "planhrc.cli.main", "ros", "run", str(tmp_path / "one.yaml")]
+    base += ["--domain-id", str(random.Random().randrange(101, 232)), "--time-limit", "5"]
+    cases: list[tuple[list[str], dict[str, str], str]] = [
+        (["--world", "physics"], {"PYTHONPATH": f"{hide}{os.pathsep}{path}"}, "planhrc[physics]"),
+        (["--joint-states-hz", "inf"], {}, "--joint-states-hz"),
+        (["--speed", "inf"], {}, "must be a finite number"),
+    ]
+    import ctypes.util
+
+    if _physics_missing() is None and ctypes.util.find_library("OSMesa") is None:
+        osmesa = {"MUJOCO_GL": "osmesa"}
+        cases.append((["--world", "physics", "--camera", "image"], osmesa, "libosmesa6"))
+    for args, env, want in cases:
+        res = subprocess.run(
+            [*base, *args], capture_output=True, text=True, timeout=120, env={**os.environ, **env}
+        )
+        lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+        assert res.returncode == 2, (args, res.stdout, res.stderr)
+        assert len(lines) == 1 and want in lines[0], (args, res.stderr)
+        assert "hosting" not in res.stdout and "Traceback" not in res.stderr
