@@ -9,6 +9,7 @@ layering contract (``tests/test_layers.py``) sees every one of these imports.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import random
 from dataclasses import dataclass
 from typing import IO
@@ -20,7 +21,7 @@ from planhrc.model.configuration import Configuration
 from planhrc.model.geometry import Feasibility
 from planhrc.model.perception import Perceiver
 from planhrc.model.pose import ObjectPose
-from planhrc.sim.episode import Episode, WorldFactory, simulated_perceiver
+from planhrc.sim.episode import Episode, WorldFactory, shortest_plan, simulated_perceiver
 from planhrc.sim.episode import build_episode as assemble
 from planhrc.sim.scenario import Scenario
 from planhrc.sim.world import Human, World
@@ -106,17 +107,27 @@ def make_perceiver(scenario: Scenario, world: World) -> tuple[Perceiver, str]:
 def placed_in_cell(scenario: Scenario) -> Scenario:
     """The scenario with its object where the physics cell's arms reach it best, unless its
     file places it (``object.base``): the kinematic world's default centres the straight
-    object on the table, which can leave a folded one's far end beyond Baxter's reach."""
+    object on the table, which can leave a folded one's far end beyond Baxter's reach. The
+    poses weighed: the start, the goal, and the state after each motion of the shortest plan
+    between them (its equal steps merged, as the robot carries them out: the monitor looks
+    then; the demo's 180 deg turn of j4 swung l5 out of the head camera's view while start and
+    goal were in it)."""
     if scenario.base is not None:
         return scenario
+    from planhrc.model.rotation import merge_rotations, replay
     from planhrc.sim.physics.cell import CELL
 
     start = ObjectPose.of(scenario.task.initial, scenario.start_base)
     goal = scenario.task.goal
     also: tuple[ObjectPose, ...] = ()
+    plan = shortest_plan(scenario.task)
+    if plan:
+        states = replay(scenario.task.initial, plan)
+        ends = itertools.accumulate(n for _, n in merge_rotations(plan))
+        also = tuple(ObjectPose.of(states[i], scenario.start_base) for i in ends)
     if goal.is_full:
         final = Configuration(goal.object, goal.frame, goal.full_indices())
-        also = (ObjectPose.of(final, scenario.start_base),)
+        also += (ObjectPose.of(final, scenario.start_base),)
     base = CELL.placement(start, also)
     task = scenario.task
     if task.geometry is not None:

@@ -112,7 +112,7 @@ class Cell:
         xs = [p[0] for p in pose.joints()]
         ys = [p[1] for p in pose.joints()]
         cx, cy = (min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2
-        best: tuple[bool, float, tuple[float, float]] | None = None
+        best: tuple[tuple[bool, bool, int, float], tuple[float, float]] | None = None
         for i in range(-20, 21):
             for j in range(-30, 21):
                 tx, ty = i * 0.01, self.table.centre[1] + j * 0.01
@@ -120,16 +120,19 @@ class Cell:
                 moved = [ObjectPose(p.object, base, p.angles) for p in (pose, *also)]
                 if not all(self._on_table(p) for p in moved):
                     continue
-                # in the head camera's clear view first (else perception waits from the start:
-                # the torso hides the links nearest the robot), then the best reach margin
-                key = (all(self._in_view(p) for p in moved), min(self.margin(p) for p in moved))
+                # the start and the last pose in the head camera's clear view (else perception
+                # waits: the torso hides the links nearest the robot), every pose in the arms'
+                # reach, as many poses in view as can be, then the best reach margin
+                seen = [self._in_view(p) for p in moved]
+                margin = min(self.margin(p) for p in moved)
+                key = (seen[0] and seen[-1], margin >= 0, sum(seen), margin)
                 if (
                     best is None
-                    or key[0] > best[0]
-                    or (key[0] == best[0] and key[1] > best[1] + 1e-9)
+                    or key[:3] > best[0][:3]
+                    or (key[:3] == best[0][:3] and key[3] > best[0][3] + 1e-9)
                 ):
-                    best = (*key, base)
-        return best[2] if best is not None else pose.base
+                    best = (key, base)
+        return best[1] if best is not None else pose.base
 
     def _in_view(self, pose: ObjectPose) -> bool:
         """True when every joint lies beyond the nearest table line the head camera sees."""
