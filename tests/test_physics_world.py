@@ -313,3 +313,40 @@ def test_baxters_joints_are_named_and_read_as_a_real_baxter_reports_them() -> No
     # robosuite's Baxter compensates gravity on its links: servos at rest on target push not
     # at all (the integration test sees them work while the arm moves)
     assert max(abs(e) for e in before.efforts[:14]) < 1.0
+
+
+class _TurnsOnce:
+    """A human who turns a joint once, at a set simulated time."""
+
+    def __init__(self, at: float, joint: int, degrees: float) -> None:
+        self.at, self.joint, self.degrees, self.done = at, joint, degrees, False
+
+    def act(self, world) -> None:  # type: ignore[no-untyped-def]
+        if not self.done and world.now() >= self.at:
+            self.done = True
+            world.rotate_joint(self.joint, self.degrees)
+
+    def pending(self, world) -> bool:  # type: ignore[no-untyped-def]
+        return not self.done
+
+
+def test_a_human_turning_the_next_link_while_the_robot_turns_its_own_follows_it() -> None:
+    """Figure 16 in physics: while Baxter turns l2 (l1 held) the human turns l3 about j3; the
+    hand follows j3 as the robot carries it, so the robot's motion is not disturbed and both
+    turns land."""
+    text = ONE_TURN.replace("initial: [0, 45, 0]", "initial: [0, 45, 45]")
+    sc, world, robot = _cell(text)
+    world.humans.append(_TurnsOnce(world.now() + 4.0, 3, -45.0))
+    rotation = Rotation(2, Direction.ANTICLOCKWISE, MovingSide.DOWNSTREAM)
+    out = robot.execute(command_for(sc.task.initial, rotation, 1, 0, world.pose))
+    while world.hands.busy:
+        world.wait(0.5)
+    assert out.status is MotionStatus.SUCCEEDED, out.reason
+    (event,) = [e for e in world.events if e.actor == "human"]
+    assert event.what.startswith("rotate j3 by -45.0")
+    rel = world.pose.relative_angles()
+    off = [abs(((a + 180) % 360) - 180) for a in rel[1:]]  # j2 and j3 both turned to 0
+    assert max(off) <= 3.0, rel
+    # l1's own heading (the chain's as a whole, free once the robot let go) is not asserted:
+    # the hand's correction turns the free chain by some degrees (docs/physics.md)
+    assert world.report()["contacts"]["link-link"] == 0

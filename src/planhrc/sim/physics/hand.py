@@ -24,11 +24,11 @@ from planhrc.sim.physics.scene import hand_park
 Vector = npt.NDArray[np.float64]
 
 #: How fast the hands move (m/s) and turn a link (degrees per second).
-REACH_SPEED, TURN_SPEED = 0.5, 90.0
+REACH_SPEED, TURN_SPEED = 0.5, 30.0
 #: After a turn the hands hold on for at least, and at most, these times (s), adding this share
 #: of what their links lack per control period until within the tolerance (degrees): with
 #: friction in the joints the servos alone stopped 3-5 deg short.
-SETTLE_S, SETTLE_GAIN, SETTLE_TOL = (0.3, 1.5), 0.2, 0.3
+SETTLE_S, SETTLE_GAIN, SETTLE_TOL, SETTLE_MAX = (0.3, 1.5), 0.2, 0.3, 15.0
 #: Height of a hand's grip above the top of the link it takes (m), and of its travel.
 GRIP_HEIGHT, TRAVEL_HEIGHT = 0.004, 0.12
 
@@ -61,6 +61,10 @@ class HandAction:
     starts: list[Vector] = field(default_factory=list)
     paths: list[PathFn] = field(default_factory=list)
     extra: list[float] = field(default_factory=list)  # settling: the turn added (degrees)
+    rel0: list[float] = field(default_factory=list)  # each link's angle to the one across its
+    # joint when taken (degrees)
+    anchors: list[tuple[float, float, float]] = field(default_factory=list)  # that link's
+    # heading and the joint's x, y, where last followed
 
 
 class Hands:
@@ -72,6 +76,8 @@ class Hands:
         self.queue: list[HandAction] = []
         self.active: HandAction | None = None
         self._rel: list[Vector] = [np.zeros(3), np.zeros(3)]  # link frame -> hand (x, y, yaw)
+        #: Whether the robot's motion in progress turns a link (the world tells)
+        self.robot_moves: Callable[[int], bool] = lambda link: False
 
     @classmethod
     def of(cls, engine: Engine) -> Hands:
@@ -109,7 +115,7 @@ class Hands:
             s = min(1.0, a.t / max(a.seconds, dt))
             for i, take in enumerate(a.takes):
                 yaw = float(self._pose(i)[3])
-                self._command(i, self._grip_pose(take.link, a.paths[i](s), yaw))
+                self._command(i, self._grip_pose(take.link, self._target(a, i, s), yaw))
             if s >= 1.0:
                 a.phase, a.t = "settle", 0.0
         elif a.phase == "settle":
@@ -136,7 +142,7 @@ class Hands:
         joints = self.engine.object_pose().joints()
         worst = 0.0
         for i, take in enumerate(a.takes):
-            want = a.paths[i](1.0)
+            want = self._target(a, i, 1.0)
             yaw = float(self._pose(i)[3])
             if take.pivot is None:
                 self._command(i, self._grip_pose(take.link, want, yaw))
@@ -144,7 +150,11 @@ class Hands:
             x, y, heading = self._link_frame(take.link)
             lack = wrap180(want[2] - heading)
             worst = max(worst, abs(lack))
-            a.extra[i] += lack * SETTLE_GAIN
+            # bounded (anti-windup): while the link across the joint still moves, the lack is
+            # partly the reference running ahead; the reaction turns a free chain as a whole
+            # (measured: 5-7 deg when the robot let go of it mid-settle)
+            gain = SETTLE_GAIN
+            a.extra[i] = max(-SETTLE_MAX, min(SETTLE_MAX, a.extra[i] + lack * gain))
             t = math.radians(lack + a.extra[i])
             px, py = joints[take.pivot - 1]
             dx, dy = x - px, y - py
@@ -152,6 +162,37 @@ class Hands:
             frame = (px + dx * c - dy * sn, py + dx * sn + dy * c, heading + math.degrees(t))
             self._command(i, self._grip_pose(take.link, frame, yaw))
         return worst
+
+    def _other(self, take: Take) -> int:
+        """The link across the turned link's joint (0: none, a turn of the whole object)."""
+        if take.pivot is None:
+            return 0
+        other = take.pivot - 1 if take.link == take.pivot else take.pivot
+        return other if 1 <= other <= self.engine.object.n and other != take.link else 0
+
+    def _target(self, a: HandAction, i: int, s: float) -> tuple[float, float, float]:
+        """Where take i's link should be at progress s: its angle to the link across its joint
+        goes from what it was when taken by the path's own turn, about the joint. While the
+        robot turns that link (Figure 16: the human turns l3 while Baxter turns l2) the hand
+        follows it and its joint as they are now; otherwise it keeps them where they were last
+        followed (at first, where they were when taken: the path in the table frame)."""
+        take = a.takes[i]
+        other = self._other(take)
+        path = a.paths[i]
+        if other == 0 or take.pivot is None:
+            return path(s)
+        k, j = take.link, take.pivot
+        if self.robot_moves(other):
+            pose = self.engine.object_pose()
+            jx, jy = pose.joints()[j - 1]
+            a.anchors[i] = (pose.angles[other - 1], jx, jy)
+        across, jx, jy = a.anchors[i]
+        heading = across + a.rel0[i] + (path(s)[2] - path(0.0)[2])
+        if k == j:  # downstream: lk starts at the joint
+            return (jx, jy, heading)
+        length = self.engine.object.links[k - 1].length  # upstream: lk ends at the joint
+        t = math.radians(heading)
+        return (jx - length * math.cos(t), jy - length * math.sin(t), heading)
 
     def _grip_pose(self, k: int, frame: tuple[float, float, float], ref: float) -> Vector:
         """Where a hand holds lk when lk's frame is at ``frame``: over its middle, its yaw the
@@ -194,6 +235,12 @@ class Hands:
             e = self.engine
             pose = e.object_pose()
             a.paths = [take.path(pose) for take in a.takes]
+            a.rel0, a.anchors = [], []
+            for t in a.takes:
+                o = self._other(t)
+                a.rel0.append(pose.angles[t.link - 1] - pose.angles[o - 1] if o else 0.0)
+                jx, jy = pose.joints()[t.pivot - 1] if t.pivot is not None else (0.0, 0.0)
+                a.anchors.append((pose.angles[o - 1] if o else 0.0, jx, jy))
             for i, take in enumerate(a.takes):
                 e.weld_on(e.welds[i][take.link - 1], e.hand_body[i], take.link)
             a.phase, a.t = "act", 0.0

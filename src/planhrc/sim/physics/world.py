@@ -62,6 +62,7 @@ class PhysicsWorld(World):
         self._cached: tuple[float, ObjectPose] | None = None
         self.arms = arms
         self.hands = Hands.of(engine)
+        self.hands.robot_moves = self._robot_moves
         self.observers: list[Observer] = []
         self.renderer: Any = None  # the cameras' renderer, once a camera is made (closed last)
         super().__init__(engine.object_pose(), goal, tick_s, start, feasibility)
