@@ -21,6 +21,7 @@ from planhrc.model.pose import ObjectPose
 from planhrc.model.rotation import Direction, MovingSide, Rotation
 from planhrc.sim.physics.cell import CELL
 from planhrc.sim.scenario import parse_scenario
+from tests.hidden import hiding
 
 pytest.importorskip("mujoco")
 pytest.importorskip("mink")
@@ -185,17 +186,7 @@ def test_run_in_physics_reaches_the_goal_and_writes_its_video(tmp_path: Path) ->
 def test_world_physics_without_mujoco_is_one_line(tmp_path: Path) -> None:
     """A Python where ``mujoco`` cannot be imported (a path hook refuses it, as a venv without
     the extra would): one line naming what to install, exit 2."""
-    hide = tmp_path / "hide"
-    hide.mkdir()
-    (hide / "sitecustomize.py").write_text(
-        "import sys\n"
-        "class _No:\n"
-        "    def find_spec(self, name, path=None, target=None):\n"
-        "        if name.split('.')[0] in ('mujoco', 'mink'):\n"
-        "            raise ModuleNotFoundError(name)\n"
-        "        return None\n"
-        "sys.meta_path.insert(0, _No())\n"
-    )
+    hide = hiding(tmp_path)
     (tmp_path / "s.yaml").write_text(ONE_TURN)
     import os
 

@@ -40,6 +40,7 @@ from std_srvs.srv import Trigger  # noqa: E402
 from planhrc.perception import camera_missing  # noqa: E402
 from planhrc.ros.codec import dumps, loads  # noqa: E402
 from planhrc.ros.core import EVENTS  # noqa: E402
+from tests.hidden import hiding  # noqa: E402
 
 pytestmark = pytest.mark.integration
 T = TypeVar("T")
@@ -520,17 +521,7 @@ def test_ros_run_in_physics_bad_environment_is_one_line(tmp_path: Path) -> None:
     for --camera image (MUJOCO_GL names one the machine lacks), a speed that is not finite:
     one line naming what to do, exit 2, no traceback, no node started."""
     (tmp_path / "one.yaml").write_text(PHYSICS_ONE_TURN)
-    hide = tmp_path / "hide"
-    hide.mkdir()
-    (hide / "sitecustomize.py").write_text(
-        "import sys\n"
-        "class _No:\n"
-        "    def find_spec(self, name, path=None, target=None):\n"
-        "        if name.split('.')[0] in ('mujoco', 'mink'):\n"
-        "            raise ModuleNotFoundError(name)\n"
-        "        return None\n"
-        "sys.meta_path.insert(0, _No())\n"
-    )
+    hide = hiding(tmp_path)
     path = os.environ.get("PYTHONPATH", "")
     base = [sys.executable, "-m", "planhrc.cli.main", "ros", "run", str(tmp_path / "one.yaml")]
     base += ["--domain-id", str(random.Random().randrange(101, 232)), "--time-limit", "5"]
