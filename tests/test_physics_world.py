@@ -8,7 +8,6 @@ import dataclasses
 import json
 import subprocess
 import sys
-import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -21,23 +20,11 @@ from planhrc.model.pose import ObjectPose
 from planhrc.model.rotation import Direction, MovingSide, Rotation
 from planhrc.sim.physics.cell import CELL
 from planhrc.sim.scenario import parse_scenario
+from tests.cells import ONE_TURN
 from tests.hidden import hiding
 
 pytest.importorskip("mujoco")
 pytest.importorskip("mink")
-
-ONE_TURN = textwrap.dedent(
-    """\
-    name: one-turn
-    seed: 1
-    object: {links: 3, orientations: 8, length: 0.155, width: 0.03}
-    frame: relative
-    initial: [0, 45, 0]
-    goal: [0, 0, 0]
-    planner: builtin
-    perception: {mode: simulated, sigma_deg: 0.5}
-    """
-)
 
 
 def _cell(text: str = ONE_TURN):  # type: ignore[no-untyped-def]

@@ -40,6 +40,7 @@ from std_srvs.srv import Trigger  # noqa: E402
 from planhrc.perception import camera_missing  # noqa: E402
 from planhrc.ros.codec import dumps, loads  # noqa: E402
 from planhrc.ros.core import EVENTS  # noqa: E402
+from tests.cells import ONE_TURN  # noqa: E402
 from tests.hidden import hiding  # noqa: E402
 
 pytestmark = pytest.mark.integration
@@ -373,18 +374,7 @@ def test_camera_images_over_ros_reach_the_goal() -> None:
     assert "goal_reached" in out.stdout and "goal holds" in out.stdout
 
 
-#: The one-step physics scenario of tests/test_physics_world.py (ONE_TURN): Baxter turns j2 by
-#: 45 degrees, holding l1.
-PHYSICS_ONE_TURN = """\
-name: one-turn
-seed: 1
-object: {links: 3, orientations: 8, length: 0.155, width: 0.03}
-frame: relative
-initial: [0, 45, 0]
-goal: [0, 0, 0]
-planner: builtin
-perception: {mode: simulated, sigma_deg: 0.5}
-"""
+PHYSICS_ONE_TURN = ONE_TURN
 ARM_JOINTS = [
     f"{a}_{j}" for a in ("left", "right") for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 ]
