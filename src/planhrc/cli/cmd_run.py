@@ -352,6 +352,7 @@ def cmd_soak(args: argparse.Namespace, console: Console) -> int:
                     stream.write(
                         json.dumps({"episode": i, **(summary.as_dict() if summary else {})}) + "\n"
                     )
+                    stream.flush()  # each episode kept as it ends (a stopped soak loses none)
                 progress.advance(bar)
 
             report = run_soak(
