@@ -121,10 +121,12 @@ class Cell:
                 if not all(self._on_table(p) for p in moved):
                     continue
                 # the start and the last pose in the head camera's clear view (else perception
-                # waits: the torso hides the links nearest the robot), every pose in the arms'
-                # reach, as many poses in view as can be, then the best reach margin
+                # waits: the torso hides the links nearest the robot) and in the arms' reach,
+                # as many of the others in view as can be, then the best reach margin of the
+                # start and the last (weighing the others' too moved Figure 17's object where
+                # the band's margin was larger but the IK 5 mm short)
                 seen = [self._in_view(p) for p in moved]
-                margin = min(self.margin(p) for p in moved)
+                margin = min(self.margin(p) for p in (moved[0], moved[-1]))
                 key = (seen[0] and seen[-1], margin >= 0, sum(seen), margin)
                 if (
                     best is None
