@@ -21,7 +21,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from tests.test_physics_world import ONE_TURN, _cell  # the same cell the tests use
+from tests.cells import ONE_TURN  # the same cell the tests use
+from tests.test_physics_world import _cell
 
 
 def machine() -> str:
