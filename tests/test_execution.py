@@ -389,3 +389,19 @@ def test_soak_reaches_every_reachable_goal() -> None:
     assert report.crashed == 0, report.crashes
     assert report.reached_reachable == report.reachable, report.missed
     assert report.totals()["steps_over_optimum"] >= 1.0
+
+
+def test_a_soak_counts_a_scenario_the_physics_cell_refuses_apart_from_crashes() -> None:
+    """The physics cell refuses at load an object no placement keeps in reach: the soak counts
+    it as refused, with the reason (not a crash, not a miss); in the kinematic world the same
+    refusal of a drawn scenario is a crash (a bug of the draw)."""
+    from planhrc.errors import InvalidValueError
+
+    def refuse(scenario: Scenario) -> Episode:
+        raise InvalidValueError(f"scenario {scenario.name}: l2 lies out of both arms' reach")
+
+    report = run_soak(3, seed=7, validate=False, world="physics", build=refuse)
+    assert (report.refused, report.crashed, report.reachable) == (3, 0, 0)
+    assert report.refusals[0].startswith("episode 0: scenario soak-7-0: l2 lies out of")
+    kinematic = run_soak(2, seed=7, validate=False, build=refuse)
+    assert (kinematic.refused, kinematic.crashed) == (0, 2)

@@ -375,6 +375,7 @@ def cmd_soak(args: argparse.Namespace, console: Console) -> int:
         "reached_rate": report.reached_reachable / report.reachable if report.reachable else 1.0,
         "unreachable_reached": report.unreachable_reached,
         "crashed": report.crashed,
+        "refused": report.refused,
         "physical": not args.ignore_collisions,
         "world": args.world,
         "physics": report.physics(),
@@ -384,6 +385,7 @@ def cmd_soak(args: argparse.Namespace, console: Console) -> int:
         **{k: round(v, 4) for k, v in totals.items()},
         "missed": report.missed[:20],
         "crashes": report.crashes[:20],
+        "refusals": report.refusals[:20],
     }
     if args.json:
         print(json.dumps(stamped("soak", data)))
@@ -393,11 +395,13 @@ def cmd_soak(args: argparse.Namespace, console: Console) -> int:
         for k, v in (rows.pop("physics", None) or {}).items():
             rows[f"physics: {k}"] = v
         for k, v in rows.items():
-            if k not in ("missed", "crashes"):
+            if k not in ("missed", "crashes", "refusals"):
                 table.add_row(k, f"{v:.4g}" if isinstance(v, float) else str(v))
         console.print(table)
         for line in report.missed[:20] + report.crashes[:20]:
             console.print(f"[red]{line}[/]")
+        for line in report.refusals[:20]:
+            console.print(f"[yellow]refused: {line}[/]")
     ok = report.crashed == 0 and report.reached_reachable == report.reachable
     ok = ok and report.contacts == 0
     return 0 if ok else 1

@@ -10,6 +10,7 @@ import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from planhrc.errors import InvalidValueError
 from planhrc.model.articulated import ArticulatedObject
 from planhrc.model.configuration import Configuration, Frame, Goal
 from planhrc.model.geometry import Feasibility, Geometry
@@ -109,9 +110,11 @@ class SoakReport:
     reached_reachable: int = 0
     unreachable_reached: int = 0
     crashed: int = 0
+    refused: int = 0  # episodes the world refused at load (the physics cell: out of reach)
     contacts: int = 0  # states or motions in contact, from the worlds' ground truth
     conflicts: int = 0  # human turns of held links the worlds refused
     crashes: list[str] = field(default_factory=list)
+    refusals: list[str] = field(default_factory=list)
     missed: list[str] = field(default_factory=list)
     summaries: list[EpisodeSummary] = field(default_factory=list)
     wall_s: float = 0.0
@@ -176,7 +179,20 @@ def run_soak(
             scenario, reachable = random_scenario(seed, i, validate, physical)
             if world != scenario.world:
                 scenario = dataclasses.replace(scenario, world=world)
-            summary = (build or build_episode)(scenario).run()
+            try:
+                episode = (build or build_episode)(scenario)
+            except InvalidValueError as exc:
+                # the physics cell refuses the scenario at load, as `run` would (an object no
+                # placement keeps in both arms' reach): not a crash, not a miss; the kinematic
+                # world refusing a drawn scenario is a bug of the draw, a crash
+                if world != "physics":
+                    raise
+                report.refused += 1
+                report.refusals.append(f"episode {i}: {exc}")
+                if progress is not None:
+                    progress(i, None)
+                continue
+            summary = episode.run()
         except Exception as exc:  # a soak counts and reports every failure, never dies
             report.crashed += 1
             tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
