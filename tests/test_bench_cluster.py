@@ -23,6 +23,7 @@ import pytest
 
 from planhrc.bench.summary import is_solved
 from planhrc.bench.table import key_of, read_rows
+from planhrc.ros.network import listening
 
 from .processes import alive, wait_for
 
@@ -139,31 +140,6 @@ def finish(proc: subprocess.Popen[str], timeout: float = 120) -> int:
 
 def keys(csv: Path) -> Counter[tuple[str, str, str, str, int]]:
     return Counter(key_of(r) for r in read_rows(csv))
-
-
-def listening(pid: int) -> list[tuple[str, int]]:
-    """The (address, port) pairs of the TCP sockets the process listens on."""
-    inodes = set()
-    for fd in Path(f"/proc/{pid}/fd").iterdir():
-        try:
-            target = os.readlink(fd)
-        except OSError:
-            continue
-        if target.startswith("socket:["):
-            inodes.add(target[8:-1])
-    out = []
-    for table in ("tcp", "tcp6"):
-        for line in Path(f"/proc/{pid}/net/{table}").read_text().splitlines()[1:]:
-            cols = line.split()
-            if cols[3] == "0A" and cols[9] in inodes:
-                addr, port = cols[1].split(":")
-                ip = (
-                    ".".join(str(int(addr[i : i + 2], 16)) for i in (6, 4, 2, 0))
-                    if len(addr) == 8
-                    else "ipv6:" + addr
-                )
-                out.append((ip, int(port, 16)))
-    return out
 
 
 def planner_running(pid: int, marker: str) -> bool:

@@ -26,6 +26,7 @@ from planhrc.dashboard.live import LiveOptions, LiveSession
 from planhrc.dashboard.probe import watch_many
 from planhrc.dashboard.serve import DashboardServer
 from planhrc.dashboard.server import STATIC, DashboardConfig
+from planhrc.ros.network import listening
 from planhrc.sim.scenario import parse_scenario
 
 SCENARIO = """
@@ -266,31 +267,6 @@ def test_a_replay_only_dashboard_controls_nothing(tmp_path: Path) -> None:
         server.stop()
 
 
-def _listening(pid: int) -> list[tuple[str, int]]:
-    """The TCP sockets the process listens on, read from /proc (address, port)."""
-    inodes = set()
-    for fd in Path(f"/proc/{pid}/fd").iterdir():
-        try:
-            target = os.readlink(fd)
-        except OSError:
-            continue
-        if target.startswith("socket:["):
-            inodes.add(target[8:-1])
-    out = []
-    for table in ("tcp", "tcp6"):
-        for line in Path(f"/proc/{pid}/net/{table}").read_text().splitlines()[1:]:
-            cols = line.split()
-            local, state, inode = cols[1], cols[3], cols[9]
-            if state == "0A" and inode in inodes:  # LISTEN
-                addr, port = local.split(":")
-                if len(addr) == 8:
-                    ip = ".".join(str(int(addr[i : i + 2], 16)) for i in (6, 4, 2, 0))
-                else:
-                    ip = "ipv6:" + addr
-                out.append((ip, int(port, 16)))
-    return out
-
-
 @pytest.mark.skipif(not Path("/proc/self/net/tcp").exists(), reason="needs Linux /proc")
 def test_the_cli_binds_loopback_only_and_prints_the_url(tmp_path: Path) -> None:
     planhrc = Path(sys.executable).with_name("planhrc")
@@ -337,8 +313,8 @@ def test_the_cli_binds_loopback_only_and_prints_the_url(tmp_path: Path) -> None:
         m = re.match(r"dashboard: (http://127\.0\.0\.1:(\d+)/)#token=(\S+)", line)
         assert m, line
         assert "view only" in proc.stdout.readline()
-        listening = _listening(proc.pid)
-        assert listening == [("127.0.0.1", int(m.group(2)))]
+        bound = listening(proc.pid)
+        assert bound == [("127.0.0.1", int(m.group(2)))]
         assert call(m.group(1), "api/session")[0] == 200
         time.sleep(1.0)
     finally:

@@ -125,9 +125,9 @@ def placed_in_cell(scenario: Scenario) -> Scenario:
         states = replay(scenario.task.initial, plan)
         ends = itertools.accumulate(n for _, n in merge_rotations(plan))
         also = tuple(ObjectPose.of(states[i], scenario.start_base) for i in ends)
-    if goal.is_full:
+    elif goal.is_full:  # no plan: the goal itself (a plan's last state is the goal)
         final = Configuration(goal.object, goal.frame, goal.full_indices())
-        also += (ObjectPose.of(final, scenario.start_base),)
+        also = (ObjectPose.of(final, scenario.start_base),)
     base = CELL.placement(start, also)
     task = scenario.task
     if task.geometry is not None:

@@ -18,7 +18,6 @@ from planhrc.execution.trace import goal_json
 from planhrc.knowledge.base import KnowledgeBase
 from planhrc.sim.episode import Episode, EpisodeSummary
 from planhrc.sim.pacing import WallClockPacer
-from planhrc.sim.robot import SimulatedRobot
 from planhrc.sim.scenario import Scenario
 from planhrc.sim.world import World
 
@@ -43,7 +42,6 @@ class OperatorHand:
         self.session = session
         self.wall = wall
         self._last_tick = -math.inf
-        self._arms: dict[int, tuple[str | None, str]] = {}
 
     def act(self, world: World) -> None:
         """Record the operator's notes, apply their drags, and sample the pose for the viewers."""
@@ -63,7 +61,7 @@ class OperatorHand:
         activity = None
         a = world.activity
         if a is not None:
-            hold, move = self._arms_of(a.ordinal, a.command.held_link, a.command.moving_link)
+            hold, move = self._arms_of(a.ordinal)
             activity = {
                 "ordinal": a.ordinal,
                 "joint": a.command.rotation.joint,
@@ -86,20 +84,13 @@ class OperatorHand:
             "camera": tap.count if tap is not None else None,
         }
 
-    def _arms_of(self, ordinal: int, held: int, moving: int) -> tuple[str | None, str]:
-        if ordinal not in self._arms:
-            robot = self.session.episode.monitor.robot
-            # the physics robot says which arms its plan chose (duck-typed: the dashboard does
-            # not import the physics world, an optional extra)
-            used = getattr(robot, "arms_in_use", None)
-            if isinstance(robot, SimulatedRobot):
-                h, m = robot.assign_arms(held, moving)
-                self._arms = {ordinal: (None if h is None else h.value, m.value)}
-            elif isinstance(used, dict) and ordinal in used:
-                self._arms = {ordinal: used[ordinal]}
-            else:
-                return None, ""
-        return self._arms[ordinal]
+    def _arms_of(self, ordinal: int) -> tuple[str | None, str]:
+        """The arms motion ``ordinal`` took, as the robot recorded them when it began (both
+        simulated robots keep ``arms_in_use``; duck-typed: the dashboard does not import the
+        physics world, an optional extra)."""
+        used = getattr(self.session.episode.monitor.robot, "arms_in_use", {})
+        arms: tuple[str | None, str] = used.get(ordinal, (None, ""))
+        return arms
 
     def pending(self, world: World) -> bool:
         """The page's hand keeps an episode open while the robot asks for help (a person at the

@@ -206,6 +206,15 @@ def process_sockets(pid: int) -> list[Socket]:
     return found
 
 
+def listening(pid: int) -> list[tuple[str, int]]:
+    """The (address, port) of every TCP socket (v4 and v6) a live process listens on."""
+    return [
+        s.local
+        for s in process_sockets(pid)
+        if s.protocol.startswith("tcp") and s.state == "LISTEN"
+    ]
+
+
 def off_loopback(sockets: Iterable[Socket]) -> list[Socket]:
     """The sockets that could carry a packet off the host (bound to a wildcard or an interface)."""
     return [s for s in sockets if not s.loopback]

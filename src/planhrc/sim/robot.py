@@ -101,6 +101,9 @@ class SimulatedRobot:
     rng: random.Random = field(default_factory=lambda: random.Random(0))
     arms: ArmLayout = field(default_factory=ArmLayout)
     _cancel: str | None = field(default=None, init=False)
+    #: The arms the motion in progress took, by its ordinal: (holding arm or None, moving arm),
+    #: for viewers (the dashboard draws them); the physics robot keeps the same
+    arms_in_use: dict[int, tuple[str | None, str]] = field(default_factory=dict, init=False)
 
     def cancel(self, reason: str) -> None:
         """Stop at the next tick."""
@@ -140,6 +143,7 @@ class SimulatedRobot:
         hold_arm, move_arm = self.assign_arms(command.held_link, command.moving_link)
         estimate = d.grasp_hold_s + d.grasp_move_s + d.rotation(command.relative_delta)
         ordinal = w.begin_motion(command, estimate + d.release_s)
+        self.arms_in_use = {ordinal: (None if hold_arm is None else hold_arm.value, move_arm.value)}
         fault = self._fault(ordinal)
         records: list[BehaviourRecord] = []
 

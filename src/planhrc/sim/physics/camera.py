@@ -163,9 +163,8 @@ class PhysicsFrames:
         self.imaging = imaging
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.homography = marker_homography(renderer.engine, mount)
-        self.last: Frame | None = (
-            None  # as perception's other sources keep it (the dashboard's tap)
-        )
+        # the last frame, as perception's other sources keep it (the dashboard's tap reads it)
+        self.last: Frame | None = None
         self.render_s = 0.0
 
     def grab(self) -> Frame:

@@ -137,8 +137,6 @@ class Hands:
         joint is now) by what it still lacks, plus what has been added so far (integral action:
         the servos stop short by the joints' friction over their stiffness, 3-5 deg). The
         largest lack (degrees)."""
-        if not a.extra:
-            a.extra = [0.0] * len(a.takes)
         joints = self.engine.object_pose().joints()
         worst = 0.0
         for i, take in enumerate(a.takes):
@@ -153,8 +151,7 @@ class Hands:
             # bounded (anti-windup): while the link across the joint still moves, the lack is
             # partly the reference running ahead; the reaction turns a free chain as a whole
             # (measured: 5-7 deg when the robot let go of it mid-settle)
-            gain = SETTLE_GAIN
-            a.extra[i] = max(-SETTLE_MAX, min(SETTLE_MAX, a.extra[i] + lack * gain))
+            a.extra[i] = max(-SETTLE_MAX, min(SETTLE_MAX, a.extra[i] + lack * SETTLE_GAIN))
             t = math.radians(lack + a.extra[i])
             px, py = joints[take.pivot - 1]
             dx, dy = x - px, y - py
@@ -235,7 +232,7 @@ class Hands:
             e = self.engine
             pose = e.object_pose()
             a.paths = [take.path(pose) for take in a.takes]
-            a.rel0, a.anchors = [], []
+            a.rel0, a.anchors, a.extra = [], [], [0.0] * len(a.takes)
             for t in a.takes:
                 o = self._other(t)
                 a.rel0.append(pose.angles[t.link - 1] - pose.angles[o - 1] if o else 0.0)

@@ -11,6 +11,7 @@ panels line up.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,6 +25,8 @@ from planhrc.sim.physics.world import PhysicsWorld
 Image = npt.NDArray[np.uint8]
 #: The window's margin beyond the object's reach (m).
 MARGIN = 0.05
+#: How often a resting object is looked at (simulated seconds).
+LOOK_S = 0.1
 #: At most this many stills are kept (a long soak-like run keeps its first ones).
 MAX_STILLS = 200
 
@@ -45,6 +48,7 @@ class RestStills:
         self.mount = mount
         self.stills: list[Still] = []
         self._last: tuple[int, ...] | None = None
+        self._next_look = -math.inf
         self._window = self._crop_window(world)
         self(world)  # the start
 
@@ -67,6 +71,9 @@ class RestStills:
         """A still when the object has come to rest somewhere new."""
         if world.activity is not None or world.hands.busy or len(self.stills) >= MAX_STILLS:
             return
+        if world.now() < self._next_look - 1e-9:  # the world steps at 50 Hz; look at 10 Hz
+            return
+        self._next_look = world.now() + LOOK_S
         config = world.true_configuration()
         if config is None:
             return

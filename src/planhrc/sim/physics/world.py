@@ -141,13 +141,18 @@ class PhysicsWorld(World):
             self.turn_object(degrees, actor)
             return
         side = " upstream" if upstream else ""
-        what = f"rotate j{joint}{side} by {degrees:+.1f} deg"
+        self._turn(actor, f"rotate j{joint}{side} by {degrees:+.1f} deg", joint, degrees, upstream)
+
+    def _turn(self, actor: str, what: str, joint: int, degrees: float, upstream: bool) -> None:
+        """One hand turns the link beyond jk (before it, upstream) about jk, the other holds the
+        link across the joint unless the robot is moving that one."""
         turner = joint - 1 if upstream else joint
         holder = joint if upstream else joint - 1
         takes = [Take(turner, lambda p: turn_path(p, turner, joint, degrees), joint)]
         if holder >= 1 and not self._robot_moves(holder):
             takes.append(Take(holder, lambda p: hold_path(p, holder)))
-        moved = set(range(1, joint)) if upstream else set(range(joint, obj.n + 1))
+        n = self.pose.object.n
+        moved = set(range(1, joint)) if upstream else set(range(joint, n + 1))
         self._act(actor, what, tuple(takes), turn_seconds(degrees), moved)
 
     def turn_object(self, degrees: float, actor: str = "human") -> None:
@@ -176,14 +181,9 @@ class PhysicsWorld(World):
         upstream = cmd.moving_link < cmd.held_link
         self.partial = None
         rest = -turn if upstream else turn
-        what = f"complete the robot's rotation of j{k} ({rest:+.1f} deg)"
-        turner = cmd.moving_link
-        holder = cmd.held_link
-        takes = [Take(turner, lambda p: turn_path(p, turner, k, turn), k)]
-        if holder >= 1:
-            takes.append(Take(holder, lambda p: hold_path(p, holder)))
-        moved = set(range(1, k)) if upstream else set(range(k, self.pose.object.n + 1))
-        self._act(actor, what, tuple(takes), turn_seconds(turn), moved)
+        self._turn(
+            actor, f"complete the robot's rotation of j{k} ({rest:+.1f} deg)", k, turn, upstream
+        )
         return True
 
     def _robot_moves(self, link: int) -> bool:
