@@ -249,6 +249,75 @@ def test_the_human_hand_turns_a_link_to_where_it_means_and_holds_the_one_before(
     assert world.failure is None and world.report()["contacts"]["link-link"] == 0
 
 
+def test_the_human_hands_turn_the_whole_object_as_one_piece() -> None:
+    """A turn of the whole object about j1 (the hands on l1 and l3): every link turns by the
+    turn, the joints do not bend. The hand on l3 once aimed for where l1 lies (it followed a
+    link "across" j1, which l3 does not touch) and the hands threw the object."""
+    _, world, _ = _cell()
+    before, rel = world.pose.angles, world.pose.relative_angles()
+    world.turn_object(60.0)
+    world.wait(0.1)
+    while world.hands.busy:
+        world.wait(0.5)
+    turned = [((a - b + 180) % 360) - 180 for a, b in zip(world.pose.angles, before, strict=True)]
+    bent = [
+        ((a - b + 180) % 360) - 180
+        for a, b in zip(world.pose.relative_angles()[1:], rel[1:], strict=True)
+    ]
+    assert all(abs(t - 60.0) <= 3.0 for t in turned), turned
+    assert max(abs(b) for b in bent) <= 2.0, bent
+    assert world.failure is None and world.report()["contacts"]["link-link"] == 0
+
+
+def test_the_head_camera_sees_the_table_from_the_nearest_line_placement_uses() -> None:
+    """Rays from the head camera to the table along y = view_near, |x| <= view_half_width, meet
+    the table first (not Baxter's torso or arms at home) and land inside the image: what
+    ``Cell.placement`` takes for seen is seen."""
+    import mujoco
+
+    from planhrc.sim.physics.scene import GROUP_SCENE
+
+    _, world, _ = _cell()
+    m, d = world.engine.model, world.engine.data
+    mujoco.mj_forward(m, d)
+    mount = CELL.head
+    cid = m.camera(mount.name).id
+    eye, rot = d.cam_xpos[cid].copy(), d.cam_xmat[cid].reshape(3, 3)
+    groups = np.zeros(6, dtype=np.uint8)
+    groups[1] = groups[GROUP_SCENE] = 1  # what the renderer draws
+    w, h = mount.size
+    for x in np.linspace(-CELL.view_half_width, CELL.view_half_width, 11):
+        target = np.array([x, CELL.view_near, CELL.table_height + 0.001])
+        ray = target - eye
+        hit = np.array([-1], dtype=np.int32)
+        dist = mujoco.mj_ray(m, d, eye, ray / np.linalg.norm(ray), groups, 1, -1, hit)
+        assert abs(dist - np.linalg.norm(ray)) < 0.005, (x, m.geom(hit[0]).name)
+        v = rot.T @ ray
+        u, row = w / 2 + mount.focal_px * v[0] / -v[2], h / 2 - mount.focal_px * v[1] / -v[2]
+        assert 0 <= u < w and 0 <= row < h, (x, u, row)
+
+
+def test_leaning_towards_the_shoulder_reaches_farther() -> None:
+    """A grasp 0.80 m from the right shoulder, straight ahead: out of the IK's reach with the
+    gripper upright, reached with it leant towards the shoulder by 0.5 rad."""
+    import math
+
+    from planhrc.sim.physics.arms import HOME, POSTURE
+    from planhrc.sim.physics.ik import ArmIK, down
+    from planhrc.sim.physics.robot import GRIP_HEIGHT, leaning
+
+    ik = ArmIK(Arm.RIGHT, CELL, POSTURE[Arm.RIGHT])
+    x, y, z = HOME[Arm.RIGHT]
+    home = ik.solve(POSTURE[Arm.RIGHT], np.array([x, y, CELL.table_height + z]), down(1.57), 400)
+    sx, sy = CELL.shoulder(Arm.RIGHT)
+    point = (sx, sy + 0.80)
+    target = np.array([*point, CELL.table_height + GRIP_HEIGHT])
+    upright = ik.solve(home.q, target, down(0.0), 200)
+    leant, _ = leaning(Arm.RIGHT, 0.0, 0.5, point, (sx, sy))
+    assert not upright.reached and ik.solve(home.q, target, leant, 200).reached
+    assert math.degrees(math.acos(-leant[2, 2])) == pytest.approx(28.6, abs=0.1)
+
+
 def test_baxters_joints_are_named_and_read_as_a_real_baxter_reports_them() -> None:
     """The cell's MJCF names (robosuite's prefixes) map to a real Baxter's joint names, one to
     one; the engine reads the 18 joints' positions, velocities and efforts from MuJoCo."""

@@ -30,6 +30,8 @@ Vector = npt.NDArray[np.float64]
 CONTROL_DT = 0.02
 #: Speeds of the gripper in free space (m/s) and of its yaw (rad/s).
 SPEED, YAW_SPEED = 0.35, 1.5
+#: How far the gripper may turn from its set rotation at a free-space waypoint (radians).
+FREE_ANGLE = math.radians(5.0)
 #: A posture per arm that the IK's posture task pulls towards (elbow up, wrist down), radians.
 POSTURE = {
     Arm.RIGHT: np.array([0.35, -0.75, 0.0, 1.65, 0.0, 0.65, 0.0]),
@@ -171,9 +173,15 @@ class Arms:
         points: list[Vector],
         rotation: Vector,
         speed: float = SPEED,
+        free: float = 0.0,
     ) -> Path:
         """Straight segments through ``points`` from ``start`` (q, position, rotation), the
-        gripper turning to ``rotation`` on the way; Unreachable when a waypoint is out of reach."""
+        gripper turning to ``rotation`` on the way; Unreachable when a waypoint is out of reach.
+        ``free`` (metres): in free space the gripper need only pass near its waypoints, all but
+        the last one within this; the last, where the next path starts, within the IK's own
+        tolerance. (Stretched to the far edge of its reach, Baxter's gripper pointing down
+        reaches a few mm less high over the table than at it: measured 0.74 m from the shoulder,
+        3-7 mm short at travel height, not at the grasp.)"""
         q, p, r0 = start
         targets: list[Vector] = []
         total = sum(
@@ -181,7 +189,7 @@ class Arms:
         )
         turn = _angle(r0, rotation)
         done = 0.0
-        for a, b in zip([p, *points[:-1]], points, strict=True):
+        for j, (a, b) in enumerate(zip([p, *points[:-1]], points, strict=True)):
             length = float(np.linalg.norm(b - a))
             share = length / total if total > 1e-9 else 1.0
             secs = max(length / speed, turn * share / YAW_SPEED, 0.2)
@@ -189,7 +197,10 @@ class Arms:
             for i in range(1, n + 1):
                 s = smooth(i / n)
                 frac = (done + length * s) / total if total > 1e-9 else s
-                q = self._solve(arm, q, a + (b - a) * s, slerp(r0, rotation, frac))
+                last = j == len(points) - 1 and i == n
+                q = self._solve(
+                    arm, q, a + (b - a) * s, slerp(r0, rotation, frac), 0.0 if last else free
+                )
                 targets.append(q)
             done += length
         return Path(arm, tuple(targets), points[-1].copy(), rotation)
@@ -232,8 +243,12 @@ class Arms:
         from ``q``; Unreachable when the IK cannot get there."""
         return self._solve(arm, q, point, rotation)
 
-    def _solve(self, arm: Arm, q: Vector, point: Vector, rotation: Vector) -> Vector:
+    def _solve(
+        self, arm: Arm, q: Vector, point: Vector, rotation: Vector, free: float = 0.0
+    ) -> Vector:
         sol = self.ik[arm].solve(q, point, rotation)
+        if free > 0.0 and sol.position_error <= free and sol.angle_error <= FREE_ANGLE:
+            return sol.q
         if not sol.reached:
             raise Unreachable(
                 f"the {arm.value} arm cannot reach ({point[0]:.3f}, {point[1]:.3f}) m: "
@@ -284,7 +299,7 @@ class Clearance:
                 k = int(e.link_of[g])
                 if side is not None and k and grasped.get(side) != k:
                     return (
-                        f"the {arm.value} arm would come within {self.margin * 100:.1f} cm of l{k}"
+                        f"the {side.value} arm would come within {self.margin * 100:.1f} cm of l{k}"
                     )
         return None
 

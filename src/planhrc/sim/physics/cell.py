@@ -68,8 +68,11 @@ class Cell:
     reach: float = 0.76  # the farthest a grasp can be from a shoulder, horizontally (measured)
     near: float = 0.38  # the nearest (an arm cannot fold its gripper onto its own shoulder)
     #: The nearest table y the head camera sees past Baxter's own torso (measured at home: the
-    #: torso fills its image below row 820, the table's y = -0.22 there; 2 cm spare).
+    #: torso fills its image below row 820, the table's y = -0.22 there; 2 cm spare), for |x|
+    #: up to ``view_half_width`` (rays cast from the camera: at x = ±0.6 m the image's sides
+    #: cut the near table off; ``tests/test_physics_world.py`` casts them again).
     view_near: float = -0.20
+    view_half_width: float = 0.5
     head_mount: CameraMount | None = None  # None: the Kinect-like one on Baxter's head
     overhead_mount: CameraMount | None = None  # None: straight down over the table
 
@@ -137,9 +140,13 @@ class Cell:
         return best[1] if best is not None else pose.base
 
     def _in_view(self, pose: ObjectPose) -> bool:
-        """True when every joint lies beyond the nearest table line the head camera sees."""
+        """True when every joint lies beyond the nearest table line the head camera sees, and
+        within the width it sees there."""
         pad = max(link.width for link in pose.object.links)
-        return all(y >= self.view_near + pad for _, y in pose.joints())
+        return all(
+            y >= self.view_near + pad and abs(x - self.robot[0]) <= self.view_half_width - pad
+            for x, y in pose.joints()
+        )
 
     def _on_table(self, pose: ObjectPose) -> bool:
         t = self.table

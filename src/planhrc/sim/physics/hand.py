@@ -19,7 +19,7 @@ import numpy.typing as npt
 from planhrc.model.orientations import wrap180
 from planhrc.model.pose import ObjectPose
 from planhrc.sim.physics.engine import Engine
-from planhrc.sim.physics.scene import hand_park
+from planhrc.sim.physics.scene import HAND_LAG, hand_park
 
 Vector = npt.NDArray[np.float64]
 
@@ -63,6 +63,7 @@ class HandAction:
     extra: list[float] = field(default_factory=list)  # settling: the turn added (degrees)
     rel0: list[float] = field(default_factory=list)  # each link's angle to the one across its
     # joint when taken (degrees)
+    last: list[Vector] = field(default_factory=list)  # each hand's target a period ago
     anchors: list[tuple[float, float, float]] = field(default_factory=list)  # that link's
     # heading and the joint's x, y, where last followed
 
@@ -115,7 +116,22 @@ class Hands:
             s = min(1.0, a.t / max(a.seconds, dt))
             for i, take in enumerate(a.takes):
                 yaw = float(self._pose(i)[3])
-                self._command(i, self._grip_pose(take.link, self._target(a, i, s), yaw))
+                want = self._grip_pose(take.link, self._target(a, i, s), yaw)
+                # a position servo's damping pulls against any motion: a target the robot
+                # carries is led by its speed times the servo's lag (its damping over its
+                # stiffness); without this the hand following j3 as Baxter carried it dragged
+                # on l2 with kv v (5.6 N at 0.14 m/s), and the gripper felt someone else's pull
+                other = self._other(take)
+                prev = a.last[i] if i < len(a.last) else None
+                carried = prev is not None and other != 0 and self.robot_moves(other)
+                lead = (
+                    want + (want - prev) / dt * HAND_LAG if carried and prev is not None else want
+                )
+                if i < len(a.last):
+                    a.last[i] = want
+                else:
+                    a.last.append(want)
+                self._command(i, lead)
             if s >= 1.0:
                 a.phase, a.t = "settle", 0.0
         elif a.phase == "settle":
@@ -161,8 +177,11 @@ class Hands:
         return worst
 
     def _other(self, take: Take) -> int:
-        """The link across the turned link's joint (0: none, a turn of the whole object)."""
-        if take.pivot is None:
+        """The link across the turned link's joint (0: none, a turn of the whole object). Link k
+        touches only joints k and k + 1: in a turn of the whole object about j1 the last link
+        is carried about a joint it does not touch, and has no link across it to follow (that
+        one once sent l_n's hand to where l1 lies, and the two hands threw the object)."""
+        if take.pivot is None or take.link not in (take.pivot, take.pivot - 1):
             return 0
         other = take.pivot - 1 if take.link == take.pivot else take.pivot
         return other if 1 <= other <= self.engine.object.n and other != take.link else 0

@@ -35,6 +35,7 @@ from planhrc.model.orientations import wrap180
 from planhrc.model.pose import ObjectPose
 from planhrc.sim.physics.arms import (
     CONTROL_DT,
+    POSTURE,
     SERVO_LAG,
     Clearance,
     Path,
@@ -55,9 +56,15 @@ Vector = npt.NDArray[np.float64]
 #: The grip site's height above the table when the fingers close (the fingertips clear it by
 #: 3 mm), above the link top before descending, and on the way between grasps (m).
 GRIP_HEIGHT, APPROACH, TRAVEL = 0.021, 0.08, 0.17
+#: How near (m) a gripper in free space must pass its waypoints (``Arms.line``).
+FREE = 0.02
 #: A pull on a grasped link beyond these is not the motion's own load: someone else (N, N·m);
 #: the twist allowed grows by OWN_LOAD times the torque the motion itself needs (``own_torque``).
 PULL, TWIST, OWN_LOAD = 16.0, 0.6, 2.0
+#: A pull beyond those limits is someone else's once it has lasted this long (s): a person's
+#: push lasts, a leg's own start does not (measured on Figure 16: a regrasped leg's first
+#: 0.2 s twisted the grasp by 1.35 N·m, above its 1.21 N·m limit, with no hand on the object).
+DISTURB_S = 0.1
 #: The radius of a finger pad's contact patch (m): each pad also resists a twist over its patch,
 #: 2/3 of μ F r for a uniformly pressed disc, besides the pads' forces a width apart.
 PAD_RADIUS = 0.01
@@ -66,8 +73,31 @@ PAD_RADIUS = 0.01
 LANDED, EASE = 0.006, 0.0015
 #: The turn is good when the grippers' relative yaw is within this of the plan (degrees).
 TURN_TOL = 0.25
-#: How far a gripper may lean its wrist outwards, in the order tried (radians).
-LEANS = (0.0, 0.3, 0.5)
+
+
+@dataclass(frozen=True)
+class Lean:
+    """How a gripper comes down on a link: its wrist leant by ``angle`` (radians, a pitch
+    about the fingers' closing axis) out to the arm's own side, or, with ``reach``, towards the
+    arm's shoulder (the fingertips then reach about 8 cm farther: measured 0.78 m from the
+    shoulder upright, 0.86 m leant by 0.5); with ``flip`` the fingers close the other way
+    round than the one that leaves the wrist's last joint the more room (``_approach``)."""
+
+    angle: float = 0.0
+    reach: bool = False
+    flip: bool = False
+
+
+#: The leans a plan tries, in this order.
+LEANS = (
+    Lean(),
+    Lean(0.3),
+    Lean(0.5),
+    Lean(flip=True),
+    Lean(0.3, reach=True),
+    Lean(0.5, reach=True),
+    Lean(0.5, reach=True, flip=True),
+)
 #: The most one leg of a turn carries the link (degrees): a longer turn lets go and takes the
 #: link again. Two servo-held grippers and the joint between them make a closed chain; what
 #: the arms' tracking errors make it fight grows with the leg (measured: 45 deg legs hold).
@@ -116,6 +146,7 @@ class _Hold:
     twist: float
     offset: float  # the gripper's yaw less the link's (degrees: ±90, the pads square it up)
     base: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    over_since: float | None = None  # since when the pull has been beyond the limits
 
 
 class _Stop(Exception):
@@ -149,6 +180,10 @@ class PhysicsRobot:
         #: The arms each motion's plan chose, by the motion's ordinal: (holding arm or None,
         #: moving arm), for viewers (the dashboard draws them)
         self.arms_in_use: dict[int, tuple[str | None, str]] = {}
+        #: The approach paths worked out within the plan under way (``_approach``)
+        self._approaches: dict[
+            tuple[Arm, GraspSite, Lean, bool], tuple[Path, Path] | Unreachable
+        ] = {}
 
     def cancel(self, reason: str) -> None:
         """Stop at the next control period."""
@@ -174,23 +209,73 @@ class PhysicsRobot:
         self,
         arm: Arm,
         site: GraspSite,
-        lean: float,
+        lean: Lean,
         start: tuple[Vector, Vector, Vector] | None = None,
+        arc: tuple[Vector, float, float] | None = None,
     ) -> tuple[Path, Path]:
         """From ``start`` (where the servos hold the arm now) above the grasp at travel height,
-        then down onto it (two paths); the gripper leans its wrist outwards by ``lean``."""
+        then down onto it (two paths); the gripper leans as ``lean`` says. The fingers are
+        symmetric: they close the nearer way round to the gripper's yaw now, or with
+        ``lean.flip`` the other (the right arm's last wrist joint is 58 deg from its limit at
+        home, and some arcs run into it one way round and not the other).
+
+        Before the paths are planned (most of a plan's IK), the grasp itself is solved and, for
+        the moving arm, the ``arc`` (pivot, degrees, seconds) tried from it: a grasp or a turn
+        out of reach is Unreachable at once. Paths from where the arm is now are reused within
+        one plan (``_plan`` clears them)."""
+        key = (arm, site, lean, arc is None)
+        if start is None and key in self._approaches:
+            known = self._approaches[key]
+            if isinstance(known, Unreachable):
+                raise known
+            return known
+        try:
+            out = self._approach_paths(arm, site, lean, start, arc)
+        except Unreachable as exc:
+            if start is None:
+                self._approaches[key] = exc
+            raise
+        if start is None:
+            self._approaches[key] = out
+        return out
+
+    def _approach_paths(
+        self,
+        arm: Arm,
+        site: GraspSite,
+        lean: Lean,
+        start: tuple[Vector, Vector, Vector] | None,
+        arc: tuple[Vector, float, float] | None,
+    ) -> tuple[Path, Path]:
         q, p, r = start or self.arms.commanded(arm)
         yaw = yaw_of(r)
         top = self.engine.cell.table_height
         x, y = site.point
-        closing = yaw + wrap(math.radians(site.closing) - yaw)
-        if abs(closing - yaw) > math.pi / 2:  # the fingers are symmetric: the nearer of the two
-            closing -= math.copysign(math.pi, closing - yaw)
-        rotation, lift_by = leaning(arm, closing, lean)
+        nearer = yaw + wrap(math.radians(site.closing) - yaw)
+        if abs(nearer - yaw) > math.pi / 2:
+            nearer -= math.copysign(math.pi, nearer - yaw)
+        towards = self.engine.cell.shoulder(arm) if lean.reach else None
+        grasp = np.array([x, y, top + GRIP_HEIGHT])
+        closing = nearer
+        if lean.flip:
+            closing = nearer - math.copysign(math.pi, nearer - yaw or 1.0)
+        rotation, _ = leaning(arm, closing, lean.angle, site.point, towards)
+        sol = self.arms.ik[arm].solve(q, grasp, rotation)
+        if not sol.reached:  # from far away the IK's budget may run out: from the posture
+            sol = self.arms.ik[arm].solve(POSTURE[arm], grasp, rotation, 100)
+        rotation, lift_by = leaning(arm, closing, lean.angle, site.point, towards)
+        if not sol.reached:
+            raise Unreachable(
+                f"the {arm.value} arm cannot reach ({x:.3f}, {y:.3f}) m: "
+                f"{sol.position_error * 1000:.0f} mm, {math.degrees(sol.angle_error):.1f} deg short"
+            )
+        if arc is not None:  # the turn from the grasp, before any path to it
+            pivot, degrees, seconds = arc
+            self.arms.arc(arm, (sol.q, grasp, rotation), pivot, degrees, seconds)
         lift = [np.array([p[0], p[1], top + TRAVEL])] if p[2] < top + TRAVEL - 0.01 else []
         over = np.array([x, y, top + TRAVEL])
         pre = np.array([x, y, top + self.engine.physics.thickness + APPROACH + lift_by])
-        travel = self.arms.line(arm, (q, p, r), [*lift, over, pre], rotation)
+        travel = self.arms.line(arm, (q, p, r), [*lift, over, pre], rotation, free=FREE)
         grasp = np.array([x, y, top + GRIP_HEIGHT + lift_by])
         down = self.arms.line(arm, travel.start_of_next, [grasp], rotation, 0.12)
         return travel, down
@@ -201,6 +286,7 @@ class PhysicsRobot:
         or, regrasping the moving link, in two or three legs; else why there is none."""
         turn = _moving(command, total)
         why: list[str] = []
+        self._approaches.clear()
         first = max(1, math.ceil(abs(turn) / MAX_LEG - 1e-9))
         for legs in range(first, first + 2):
             for hold_arm, move_arm in self._assignments(
@@ -282,7 +368,7 @@ class PhysicsRobot:
         legs: int,
         arm: Arm,
         choice: GraspChoice,
-        lean: float,
+        lean: Lean,
     ) -> tuple[list[GraspSite], list[tuple[Path, Path]], list[Path]]:
         """The moving arm's grasp, approach and arc for each leg (Unreachable when one is not);
         after the first leg the approach starts by rising from where the last one let go."""
@@ -300,11 +386,13 @@ class PhysicsRobot:
             if i > 0:  # let go, rise, and take the link again where the last leg left it
                 q, p, r = arcs[-1].start_of_next
                 top = self.engine.cell.table_height + self.engine.physics.thickness + APPROACH
-                rise = self.arms.line(arm, (q, p, r), [np.array([p[0], p[1], top])], r, 0.2)
+                rise = self.arms.line(
+                    arm, (q, p, r), [np.array([p[0], p[1], top])], r, 0.2, free=FREE
+                )
                 up, start = rise.targets, rise.start_of_next
                 pose = seen.rotated(k, part * i, upstream=upstream)
                 site = site_on(pose, command.moving_link, k, choice.move.fraction)
-            travel, down = self._approach(arm, site, lean, start)
+            travel, down = self._approach(arm, site, lean, start, (pivot, part, secs))
             travel = Path(arm, up + travel.targets, travel.end, travel.rotation)
             sites.append(site)
             moves.append((travel, down))
@@ -429,7 +517,12 @@ class PhysicsRobot:
                 )
             pull = math.hypot(fx - h.base[0], fy - h.base[1])
             twist = abs(tz - h.base[2])
-            if not own_load and (pull > PULL or twist > h.twist):
+            if own_load or (pull <= PULL and twist <= h.twist):
+                h.over_since = None
+                continue
+            if h.over_since is None:
+                h.over_since = w.now()
+            if w.now() - h.over_since >= DISTURB_S - 1e-9:
                 raise _Stop(
                     MotionStatus.DISTURBED,
                     f"the {h.arm.value} gripper holding l{h.link} felt a pull of {pull:.1f} N, "
@@ -717,7 +810,9 @@ class PhysicsRobot:
             if p[2] < top - 0.01:
                 with contextlib.suppress(Unreachable):  # an arm that cannot rise goes home
                     lifts.append(
-                        self.arms.line(arm, (q, p, r), [np.array([p[0], p[1], top])], r, 0.2)
+                        self.arms.line(
+                            arm, (q, p, r), [np.array([p[0], p[1], top])], r, 0.2, free=FREE
+                        )
                     )
         self._together(lifts)
         e.grasp_target.clear()
@@ -734,9 +829,16 @@ class PhysicsRobot:
             self.world.wait(CONTROL_DT)
 
 
-def leaning(arm: Arm, closing: float, lean: float) -> tuple[Vector, float]:
+def leaning(
+    arm: Arm,
+    closing: float,
+    lean: float,
+    point: tuple[float, float] = (0.0, 0.0),
+    towards: tuple[float, float] | None = None,
+) -> tuple[Vector, float]:
     """The grip site's rotation for fingers closing along ``closing`` (radians) whose gripper
-    leans by ``lean`` so that its wrist moves out to the arm's own side: a pitch about the
+    leans by ``lean`` so that its wrist moves out to the arm's own side, or (``towards`` a
+    point: the shoulder) from the grasp at ``point`` towards that point: a pitch about the
     closing axis, which keeps both fingertips at the same height. (A roll about the link's axis
     would lower one fingertip and raise the other over the link's top: the raised finger then
     closes onto the link from above.) Returns the rotation and how much higher the grip site
@@ -744,14 +846,18 @@ def leaning(arm: Arm, closing: float, lean: float) -> tuple[Vector, float]:
     base = down(closing)
     if lean == 0.0:
         return base, 0.0
-    outward = -1.0 if arm is Arm.LEFT else 1.0
+    if towards is None:
+        want = np.array([-1.0 if arm is Arm.LEFT else 1.0, 0.0])
+    else:
+        want = np.array([towards[0] - point[0], towards[1] - point[1]])
     best: tuple[float, Vector] | None = None
     for angle in (lean, -lean):
         c, s = math.cos(angle), math.sin(angle)
         r = base @ np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
-        wrist_x = -float(r[0, 2])  # the wrist lies up the gripper, along -z of the site
-        if best is None or wrist_x * outward > best[0] + 1e-9:
-            best = (wrist_x * outward, r)
+        wrist = -r[:2, 2]  # the wrist lies up the gripper, along -z of the site
+        score = float(wrist @ want)
+        if best is None or score > best[0] + 1e-9:
+            best = (score, r)
     assert best is not None
     return best[1], 0.0
 

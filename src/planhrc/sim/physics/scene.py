@@ -39,6 +39,10 @@ HAND_JOINTS = ("x", "y", "z", "yaw")
 ARM_KP, ARM_KV = 400.0, 30.0
 #: The force a human hand can exert on a link (N), and the torque about the vertical (N·m).
 HAND_FORCE, HAND_TORQUE = 20.0, 1.0
+#: The hands' servos: stiffness and damping of the slides (N/m, N·s/m) and of the yaw (N·m/rad,
+#: N·m·s/rad); each lags a moving target by its damping over its stiffness (s).
+HAND_KP, HAND_KV = (400.0, 20.0), (40.0, 0.6)
+HAND_LAG = np.array([HAND_KV[0] / HAND_KP[0]] * 3 + [HAND_KV[1] / HAND_KP[1]])
 #: The friction of the grippers' rubber finger pads on wood.
 PAD_FRICTION = 1.0
 #: The squeeze of a Rethink electric gripper's fingers (N; robosuite's model has 20).
@@ -369,7 +373,9 @@ def _hands(spec: mujoco.MjSpec, pose: ObjectPose, cell: Cell) -> None:
             act = spec.add_actuator(name=f"{name}_{joint}", target=f"{name}_{joint}")
             act.trntype = mujoco.mjtTrn.mjTRN_JOINT
             rot = joint == "yaw"
-            act.set_to_position(kp=20.0 if rot else 400.0, kv=0.6 if rot else 40.0)
+            act.set_to_position(
+                kp=HAND_KP[1] if rot else HAND_KP[0], kv=HAND_KV[1] if rot else HAND_KV[0]
+            )
             limit = HAND_TORQUE if rot else HAND_FORCE
             act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
             act.forcerange = [-limit, limit]
