@@ -297,6 +297,27 @@ def test_the_head_camera_sees_the_table_from_the_nearest_line_placement_uses() -
         assert 0 <= u < w and 0 <= row < h, (x, u, row)
 
 
+def test_a_free_space_path_passes_near_a_waypoint_just_out_of_reach() -> None:
+    """A path through a waypoint 0.83 m ahead of the right shoulder at travel height (the IK
+    comes 11 mm short) to one at 0.70 m: Unreachable when every waypoint must be met, planned
+    when free-space waypoints need only come within 2 cm, and its last one still met."""
+    from planhrc.sim.physics.arms import Unreachable
+    from planhrc.sim.physics.ik import down
+    from planhrc.sim.physics.robot import FREE, TRAVEL
+
+    _, world, _ = _cell()
+    arms = world.arms
+    sx, sy = CELL.shoulder(Arm.RIGHT)
+    far = np.array([sx, sy + 0.83, CELL.table_height + TRAVEL])
+    end = np.array([sx, sy + 0.70, CELL.table_height + TRAVEL])
+    start = arms.commanded(Arm.RIGHT)
+    with pytest.raises(Unreachable):
+        arms.line(Arm.RIGHT, start, [far, end], down(0.0))
+    path = arms.line(Arm.RIGHT, start, [far, end], down(0.0), free=FREE)
+    reached, _ = arms.ik[Arm.RIGHT].site(path.targets[-1])
+    assert np.linalg.norm(reached - end) <= 0.003
+
+
 def test_leaning_towards_the_shoulder_reaches_farther() -> None:
     """A grasp 0.80 m from the right shoulder, straight ahead: out of the IK's reach with the
     gripper upright, reached with it leant towards the shoulder by 0.5 rad."""
@@ -397,3 +418,17 @@ def test_a_human_turning_the_next_link_while_the_robot_turns_its_own_follows_it(
     # l1's own heading (the chain's as a whole, free once the robot let go) is not asserted:
     # the hand's correction turns the free chain by some degrees (docs/physics.md)
     assert world.report()["contacts"]["link-link"] == 0
+
+
+def test_a_human_turning_the_link_the_robot_holds_is_felt_as_a_disturbance() -> None:
+    """While Baxter holds l1 and turns l2, the human turns l1 about j2 (the hand takes l1, the
+    link a gripper holds): the holding gripper feels a lasting pull and the motion ends
+    `disturbed` (or `failed` when the pull beats the pads), never `succeeded`."""
+    sc, world, robot = _cell()
+    world.humans.append(_TurnsOnce(world.now() + 4.0, 2, 45.0))
+    rotation = Rotation(2, Direction.ANTICLOCKWISE, MovingSide.DOWNSTREAM)
+    out = robot.execute(command_for(sc.task.initial, rotation, 1, 0, world.pose))
+    while world.hands.busy:
+        world.wait(0.5)
+    assert out.status in (MotionStatus.DISTURBED, MotionStatus.FAILED), (out.status, out.reason)
+    assert "someone else" in out.reason or "slipped" in out.reason, out.reason
