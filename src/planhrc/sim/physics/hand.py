@@ -63,7 +63,7 @@ class HandAction:
     extra: list[float] = field(default_factory=list)  # settling: the turn added (degrees)
     rel0: list[float] = field(default_factory=list)  # each link's angle to the one across its
     # joint when taken (degrees)
-    last: list[Vector] = field(default_factory=list)  # each hand's target a period ago
+    last: list[Vector | None] = field(default_factory=list)  # each hand's target a period ago
     anchors: list[tuple[float, float, float]] = field(default_factory=list)  # that link's
     # heading and the joint's x, y, where last followed
 
@@ -122,15 +122,11 @@ class Hands:
                 # stiffness); without this the hand following j3 as Baxter carried it dragged
                 # on l2 with kv v (5.6 N at 0.14 m/s), and the gripper felt someone else's pull
                 other = self._other(take)
-                prev = a.last[i] if i < len(a.last) else None
-                carried = prev is not None and other != 0 and self.robot_moves(other)
-                lead = (
-                    want + (want - prev) / dt * HAND_LAG if carried and prev is not None else want
-                )
-                if i < len(a.last):
-                    a.last[i] = want
-                else:
-                    a.last.append(want)
+                prev = a.last[i]
+                lead = want
+                if prev is not None and other != 0 and self.robot_moves(other):
+                    lead = want + (want - prev) / dt * HAND_LAG
+                a.last[i] = want
                 self._command(i, lead)
             if s >= 1.0:
                 a.phase, a.t = "settle", 0.0
@@ -252,6 +248,7 @@ class Hands:
             pose = e.object_pose()
             a.paths = [take.path(pose) for take in a.takes]
             a.rel0, a.anchors, a.extra = [], [], [0.0] * len(a.takes)
+            a.last = [None] * len(a.takes)
             for t in a.takes:
                 o = self._other(t)
                 a.rel0.append(pose.angles[t.link - 1] - pose.angles[o - 1] if o else 0.0)

@@ -255,15 +255,14 @@ class PhysicsRobot:
         if abs(nearer - yaw) > math.pi / 2:
             nearer -= math.copysign(math.pi, nearer - yaw)
         towards = self.engine.cell.shoulder(arm) if lean.reach else None
-        grasp = np.array([x, y, top + GRIP_HEIGHT])
         closing = nearer
         if lean.flip:
             closing = nearer - math.copysign(math.pi, nearer - yaw or 1.0)
-        rotation, _ = leaning(arm, closing, lean.angle, site.point, towards)
+        rotation, lift_by = leaning(arm, closing, lean.angle, site.point, towards)
+        grasp = np.array([x, y, top + GRIP_HEIGHT + lift_by])
         sol = self.arms.ik[arm].solve(q, grasp, rotation)
         if not sol.reached:  # from far away the IK's budget may run out: from the posture
             sol = self.arms.ik[arm].solve(POSTURE[arm], grasp, rotation, 100)
-        rotation, lift_by = leaning(arm, closing, lean.angle, site.point, towards)
         if not sol.reached:
             raise Unreachable(
                 f"the {arm.value} arm cannot reach ({x:.3f}, {y:.3f}) m: "
@@ -276,7 +275,6 @@ class PhysicsRobot:
         over = np.array([x, y, top + TRAVEL])
         pre = np.array([x, y, top + self.engine.physics.thickness + APPROACH + lift_by])
         travel = self.arms.line(arm, (q, p, r), [*lift, over, pre], rotation, free=FREE)
-        grasp = np.array([x, y, top + GRIP_HEIGHT + lift_by])
         down = self.arms.line(arm, travel.start_of_next, [grasp], rotation, 0.12)
         return travel, down
 
