@@ -400,8 +400,23 @@ def test_a_soak_counts_a_scenario_the_physics_cell_refuses_apart_from_crashes() 
     def refuse(scenario: Scenario) -> Episode:
         raise InvalidValueError(f"scenario {scenario.name}: l2 lies out of both arms' reach")
 
-    report = run_soak(3, seed=7, validate=False, world="physics", build=refuse)
+    seen: list[tuple[int, dict[str, object]]] = []
+    report = run_soak(
+        3,
+        seed=7,
+        validate=False,
+        world="physics",
+        build=refuse,
+        progress=lambda i, outcome: seen.append((i, outcome.as_dict())),
+    )
     assert (report.refused, report.crashed, report.reachable) == (3, 0, 0)
     assert report.refusals[0].startswith("episode 0: scenario soak-7-0: l2 lies out of")
-    kinematic = run_soak(2, seed=7, validate=False, build=refuse)
+    # each episode's line (``soak --out``) says why it was refused, not just its number
+    assert [i for i, _ in seen] == [0, 1, 2]
+    assert seen[1][1] == {"refused": "scenario soak-7-1: l2 lies out of both arms' reach"}
+    crashes: list[dict[str, object]] = []
+    kinematic = run_soak(
+        2, seed=7, validate=False, build=refuse, progress=lambda i, o: crashes.append(o.as_dict())
+    )
     assert (kinematic.refused, kinematic.crashed) == (0, 2)
+    assert list(crashes[0]) == ["crashed"] and "out of both arms' reach" in str(crashes[0])

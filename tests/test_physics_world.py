@@ -212,6 +212,11 @@ def test_the_dashboards_live_run_in_physics_shows_the_head_camera_and_its_arms()
     summary = session.wait(300)
     assert session.error is None and summary is not None and summary.reached
     try:
+        # every frame the loop read, held against MuJoCo's truth: none wrong with certainty
+        assert summary.physics is not None
+        audit = summary.physics["camera"]
+        assert audit["frames"] >= 3 and audit["wrong_certain"] == 0, audit
+        assert audit["links_measured"] >= 3 and audit["max_error_deg"] < 1.0, audit
         assert session.camera is not None and session.camera.count >= 1
         latest = session.camera.latest
         assert latest is not None

@@ -166,6 +166,7 @@ def physics_world(scenario: Scenario) -> WorldFactory:
 
 def head_camera_perceiver(scenario: Scenario, world: World) -> tuple[Perceiver, str]:
     """The physics cell's head camera through the ArUco pipeline (docs/spec.md §6)."""
+    from planhrc.perception.audit import PerceptionAudit
     from planhrc.perception.camera import CameraPerceiver  # needs OpenCV
     from planhrc.sim.physics.camera import PhysicsFrames, Renderer
     from planhrc.sim.physics.world import PhysicsWorld
@@ -174,11 +175,15 @@ def head_camera_perceiver(scenario: Scenario, world: World) -> tuple[Perceiver, 
     renderer = Renderer(world.engine)
     world.renderer = renderer
     frames = PhysicsFrames(renderer, world.engine.cell.head)
+    audit = world.camera_audit = PerceptionAudit()
     perceiver = CameraPerceiver(
         scenario.task.object,
         frames,
         homography=frames.homography,
         tolerance_deg=scenario.noise.tolerance_deg,
+        # every frame held against MuJoCo's truth at the frame's time (frames are rendered
+        # at the call, before the world moves on): the summary's wrong confident readings
+        on_frame=lambda reading: audit.score(reading.perception, world.pose),
     )
     return perceiver, HEAD_CAMERA_LABEL
 

@@ -109,6 +109,14 @@ def register(sub: Any) -> None:
         default="kinematic",
         help="the world of every episode: kinematic (default) or physics (Baxter in MuJoCo)",
     )
+    s.add_argument(
+        "--perception",
+        choices=["simulated", "camera"],
+        default="simulated",
+        help="how every episode perceives: simulated (default: the truth with noise) or camera "
+        "(rendered images through ArUco; in physics the head camera, its frames held against "
+        "MuJoCo's truth in the summary)",
+    )
     s.set_defaults(run=cmd_soak)
 
 
@@ -338,20 +346,40 @@ def _print_summary(s: EpisodeSummary, console: Console) -> None:
     console.print(table)
 
 
+def _soak_needs(world: str, perception: str) -> None:
+    """Raise one line naming what to install when the soak's world or perception cannot run."""
+    if perception == "camera":
+        from planhrc.perception import camera_missing
+
+        missing = camera_missing()
+        if missing is not None:
+            raise UnsupportedError(
+                f"--perception camera needs {missing}: pip install 'planhrc[camera]'"
+            )
+    if world == "physics":
+        from planhrc.sim.physics.assets import require_engine, robosuite_assets
+
+        require_engine()
+        robosuite_assets()
+        if perception == "camera":
+            from planhrc.sim.physics.camera import require_gl
+
+            require_gl()
+
+
 def cmd_soak(args: argparse.Namespace, console: Console) -> int:
     """``planhrc soak --episodes N --seed S``."""
-    from planhrc.sim.soak import run_soak
+    from planhrc.sim.soak import Skipped, run_soak
 
+    _soak_needs(args.world, args.perception)  # one line now, not a crash in every episode
     stream = args.out.open("w") if args.out else None
     try:
         with Progress(console=console, transient=True, disable=args.json) as progress:
             bar = progress.add_task("soak", total=args.episodes)
 
-            def tick(i: int, summary: EpisodeSummary | None) -> None:
+            def tick(i: int, outcome: EpisodeSummary | Skipped) -> None:
                 if stream is not None:
-                    stream.write(
-                        json.dumps({"episode": i, **(summary.as_dict() if summary else {})}) + "\n"
-                    )
+                    stream.write(json.dumps({"episode": i, **outcome.as_dict()}) + "\n")
                     stream.flush()  # each episode kept as it ends (a stopped soak loses none)
                 progress.advance(bar)
 
@@ -362,7 +390,8 @@ def cmd_soak(args: argparse.Namespace, console: Console) -> int:
                 tick,
                 not args.ignore_collisions,
                 args.world,
-                build_episode if args.world == "physics" else None,
+                build_episode if args.world == "physics" or args.perception == "camera" else None,
+                args.perception,
             )
     finally:
         if stream is not None:
@@ -378,6 +407,7 @@ def cmd_soak(args: argparse.Namespace, console: Console) -> int:
         "refused": report.refused,
         "physical": not args.ignore_collisions,
         "world": args.world,
+        "perception": args.perception,
         "physics": report.physics(),
         "contacts": report.contacts,
         "conflicts": report.conflicts,

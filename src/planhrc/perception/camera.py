@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from planhrc.errors import InvalidValueError
@@ -40,6 +42,7 @@ class CameraPerceiver:
         track: bool = True,
         full_every: int = 30,
         compiled: bool = True,
+        on_frame: Callable[[Reading], None] | None = None,
     ) -> None:
         self.reader = SceneReader(
             obj, convention, homography=homography, tolerance_deg=tolerance_deg, compiled=compiled
@@ -54,6 +57,7 @@ class CameraPerceiver:
         self.track = track
         self.full_every = full_every
         self.last: Reading | None = None
+        self.on_frame = on_frame  # sees every frame's own reading (a simulation's audit)
         self._tracked = 0  # frames read around the markers since the last whole frame
 
     @classmethod
@@ -112,5 +116,7 @@ class CameraPerceiver:
     def _push(self, reading: Reading) -> Perception:
         """Keep a frame's reading as the last one and filter it."""
         self.last = reading
+        if self.on_frame is not None:
+            self.on_frame(reading)
         self._tracked = self._tracked + 1 if reading.tracked else 0
         return self.filter.push(reading.perception)

@@ -9,6 +9,7 @@ import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 from planhrc.errors import InvalidValueError
 from planhrc.model.articulated import ArticulatedObject
@@ -131,6 +132,7 @@ class SoakReport:
             "max_lift_mm": max(float(r["contacts"]["max_lift_mm"]) for r in runs),
             "max_joint_error_deg": max(float(r["max_joint_error_deg"]) for r in runs),
             "simulation_failures": sum(1 for r in runs if r["failure"]),
+            **_camera_totals([r["camera"] for r in runs if r.get("camera")]),
         }
 
     def totals(self) -> dict[str, float]:
@@ -158,27 +160,59 @@ class SoakReport:
         }
 
 
+def _camera_totals(audits: list[dict[str, Any]]) -> dict[str, float | int]:
+    """The head camera's frames over the episodes (empty when no episode read it)."""
+    if not audits:
+        return {}
+    measured = sum(int(a["links_measured"]) for a in audits)
+    within = sum(int(a["links_within_1deg"]) for a in audits)
+    return {
+        "camera_frames": sum(int(a["frames"]) for a in audits),
+        "camera_certain_frames": sum(int(a["certain"]) for a in audits),
+        "camera_wrong_certain": sum(int(a["wrong_certain"]) for a in audits),
+        "camera_links_measured": measured,
+        "camera_within_1deg_rate": round(within / measured, 4) if measured else 0.0,
+        "camera_max_error_deg": max(float(a["max_error_deg"]) for a in audits),
+    }
+
+
+@dataclass(frozen=True)
+class Skipped:
+    """An episode that gave no summary: refused at load (``refused``) or raised (``crashed``)."""
+
+    kind: str
+    reason: str
+
+    def as_dict(self) -> dict[str, str]:
+        """JSON-able, for the soak's per-episode lines."""
+        return {self.kind: self.reason}
+
+
 def run_soak(
     episodes: int,
     seed: int,
     validate: bool = True,
-    progress: Callable[[int, EpisodeSummary | None], None] | None = None,
+    progress: Callable[[int, EpisodeSummary | Skipped], None] | None = None,
     physical: bool = True,
     world: str = "kinematic",
     build: Callable[[Scenario], Episode] | None = None,
+    perception: str | None = None,
 ) -> SoakReport:
     """Run the episodes; an episode that raises is counted and reported, never fatal.
     ``world``: the world every episode runs in; ``build`` makes the episode (the composition
-    root's, for the physics world), else the kinematic world's ``build_episode``."""
+    root's, for the physics world), else the kinematic world's ``build_episode``;
+    ``perception``: the perception mode of every episode (``simulated`` unless given)."""
     report = SoakReport()
     t0 = time.perf_counter()
     for i in range(episodes):
         report.episodes += 1
-        summary: EpisodeSummary | None = None
+        outcome: EpisodeSummary | Skipped
         try:
             scenario, reachable = random_scenario(seed, i, validate, physical)
             if world != scenario.world:
                 scenario = dataclasses.replace(scenario, world=world)
+            if perception is not None and perception != scenario.perception_mode:
+                scenario = dataclasses.replace(scenario, perception_mode=perception)
             try:
                 episode = (build or build_episode)(scenario)
             except InvalidValueError as exc:
@@ -190,14 +224,16 @@ def run_soak(
                 report.refused += 1
                 report.refusals.append(f"episode {i}: {exc}")
                 if progress is not None:
-                    progress(i, None)
+                    progress(i, Skipped("refused", str(exc)))
                 continue
             summary = episode.run()
         except Exception as exc:  # a soak counts and reports every failure, never dies
             report.crashed += 1
             tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
             report.crashes.append(f"episode {i}: {tb}")
+            outcome = Skipped("crashed", tb)
         else:
+            outcome = summary
             report.summaries.append(summary)
             report.contacts += summary.contacts
             report.conflicts += summary.conflicts
@@ -210,6 +246,6 @@ def run_soak(
             elif summary.reached:
                 report.unreachable_reached += 1
         if progress is not None:
-            progress(i, summary)
+            progress(i, outcome)
     report.wall_s = time.perf_counter() - t0
     return report

@@ -16,6 +16,7 @@ from planhrc.model.configuration import Goal
 from planhrc.model.geometry import Feasibility
 from planhrc.model.orientations import wrap180
 from planhrc.model.pose import ObjectPose
+from planhrc.perception.audit import PerceptionAudit
 from planhrc.sim.physics.arms import CONTROL_DT, Arms
 from planhrc.sim.physics.engine import Engine
 from planhrc.sim.physics.hand import (
@@ -65,6 +66,8 @@ class PhysicsWorld(World):
         self.hands.robot_moves = self._robot_moves
         self.observers: list[Observer] = []
         self.renderer: Any = None  # the cameras' renderer, once a camera is made (closed last)
+        #: the head camera's frames held against MuJoCo's truth, when perception reads them
+        self.camera_audit: PerceptionAudit | None = None
         super().__init__(engine.object_pose(), goal, tick_s, start, feasibility)
         self._next_tick = start + tick_s
 
@@ -116,6 +119,7 @@ class PhysicsWorld(World):
             "joint_error_deg": [round(e, 3) for e in errors],
             "max_joint_error_deg": round(max(errors), 3),
             "failure": self.failure,
+            **({"camera": self.camera_audit.as_dict()} if self.camera_audit else {}),
         }
 
     def set_pose(self, pose: ObjectPose, actor: str, what: str) -> None:
