@@ -193,6 +193,32 @@ def test_a_scenario_can_ask_for_the_physics_world() -> None:
     assert dataclasses.replace(sc, world="kinematic").world == "kinematic"
 
 
+def test_closing_one_episodes_camera_leaves_the_next_episodes_markers_readable() -> None:
+    """A soak's episodes run one after another in one process, each with its own renderer:
+    freeing the first one's (its episode over) must not free the second one's marker textures,
+    whose context is current then (it did: every marker unseen from the soak's second camera
+    episode on)."""
+    from planhrc.perception.camera import CameraPerceiver
+    from planhrc.sim.physics.camera import PhysicsFrames, Renderer
+
+    def read(world, renderer):  # type: ignore[no-untyped-def]
+        frames = PhysicsFrames(renderer, world.engine.cell.head)
+        return CameraPerceiver(sc.task.object, frames, homography=frames.homography).perceive(0.0)
+
+    sc, first, _ = _cell()
+    _, second, _ = _cell()
+    r1, r2 = Renderer(first.engine), Renderer(second.engine)
+    try:
+        assert read(first, r1).certain and read(second, r2).certain  # r2's context current now
+        first.renderer = r1
+        first.close()
+        assert r1._ctx is None
+        p = read(second, r2)
+        assert p.certain, p.describe()
+    finally:
+        r2.close()
+
+
 def test_the_dashboards_live_run_in_physics_shows_the_head_camera_and_its_arms() -> None:
     """``run --world physics --dashboard``'s session: the camera panel gets the head camera's
     frames, the live tick names the arms the physics robot's plan chose, and a drag on the page

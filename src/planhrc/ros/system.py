@@ -369,9 +369,28 @@ def _shut_down(
             t.join(timeout=10.0)
     if h.cell is not None:  # a world thread still going after 10 s publishes no more
         h.cell.closed = True
+    _flush(h.nodes, 2.0)
     for node in h.nodes:
         node.destroy_node()
     rclpy.try_shutdown(context=context)
+
+
+def _flush(nodes: list[RclNode], seconds: float) -> None:
+    """Wait, ``seconds`` at most in all, until every reliable publisher's samples are
+    acknowledged by the readers matched to it: a node destroyed at once takes the samples not yet
+    delivered with it (under load, the driver's last feedback, the cancellation, was lost)."""
+    from rclpy.duration import Duration
+
+    deadline = time.monotonic() + seconds
+    for node in nodes:
+        for publisher in list(node.publishers):
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return
+            try:
+                publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+            except Exception:  # a publisher already gone has nothing left to deliver
+                continue
 
 
 def _outcome(

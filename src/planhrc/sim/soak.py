@@ -226,7 +226,10 @@ def run_soak(
                 if progress is not None:
                     progress(i, Skipped("refused", str(exc)))
                 continue
-            summary = episode.run()
+            try:
+                summary = episode.run()
+            finally:
+                episode.world.close()
         except Exception as exc:  # a soak counts and reports every failure, never dies
             report.crashed += 1
             tb = traceback.format_exception_only(type(exc), exc)[-1].strip()

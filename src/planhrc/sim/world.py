@@ -278,6 +278,9 @@ class World:
         """True when no human has anything still to come."""
         return not any(h.pending(self) for h in self.humans)
 
+    def close(self) -> None:
+        """Free what the world holds outside Python (nothing, here; a physics world's cameras)."""
+
     def report(self) -> dict[str, Any] | None:
         """What a physics world measured (contacts, lifts, joint errors); None here."""
         return None

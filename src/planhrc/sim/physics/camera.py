@@ -10,6 +10,7 @@ else OSMesa; the rest is MuJoCo's own scene update, render and read-back calls.
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import importlib
 import os
@@ -115,11 +116,20 @@ class Renderer:
         return np.ascontiguousarray(np.flipud(out))
 
     def close(self) -> None:
-        """Free the GL context (OSMesa errors at exit otherwise)."""
+        """Free the GL context (OSMesa errors at exit otherwise), its own made current first:
+        MuJoCo frees a render context's textures and buffers in whichever GL context is current,
+        and freed in another renderer's (a soak's next episode) it took that one's marker
+        textures, every marker then unseen."""
         if self._ctx is not None:
+            self._ctx.make_current()
             self._mjr.free()
             self._ctx.free()
             self._ctx = self._mjr = self._scene = None
+
+    def __del__(self) -> None:
+        # the same when dropped unclosed (an episode the soak let go): never in another's context
+        with contextlib.suppress(Exception):
+            self.close()
 
 
 def homography(engine: Engine, mount: CameraMount, height: float) -> Homography:

@@ -104,6 +104,12 @@ class PhysicsWorld(World):
                 self._note_goal()
                 self._note_contact("physics")
 
+    def close(self) -> None:
+        """Free the cameras' GL context, if a camera was made (a soak's episodes one after
+        another in one process: each frees its own, in its own context)."""
+        if self.renderer is not None:
+            self.renderer.close()
+
     def quiet(self) -> bool:
         """True when no human has anything to come and the hands are idle."""
         return super().quiet() and not self.hands.busy
