@@ -463,3 +463,62 @@ def test_a_human_turning_the_link_the_robot_holds_is_felt_as_a_disturbance() -> 
         world.wait(0.5)
     assert out.status in (MotionStatus.DISTURBED, MotionStatus.FAILED), (out.status, out.reason)
     assert "someone else" in out.reason or "slipped" in out.reason, out.reason
+
+
+def test_an_approach_the_wrist_cannot_follow_in_a_line_crosses_in_joint_space() -> None:
+    """From home to a grasp the right arm reaches (l2 at (0.035, 0.061) m, the fingers closing
+    along 90 deg the other way round): the straight line there, the IK warm-started waypoint
+    after waypoint, winds the wrist into its limit; the approach then rises, crosses in joint
+    space to above the grasp solved back from the grasp's own solution, and goes down. The path
+    is continuous and ends on the grasp."""
+    from planhrc.sim.physics.arms import CONTROL_DT, Unreachable
+    from planhrc.sim.physics.grasp import GraspSite
+    from planhrc.sim.physics.robot import JOINT_SPEED, Lean
+
+    _, world, robot = _cell()
+    site, lean = GraspSite(2, (0.035, 0.061), 90.0, 0.6), Lean(0.0, flip=True)
+    crossed: list[bool] = []
+    cross = robot._approach_from_grasp
+
+    def spy(*args, **kwargs):  # type: ignore[no-untyped-def]
+        crossed.append(True)
+        return cross(*args, **kwargs)
+
+    robot._approach_from_grasp = spy  # type: ignore[method-assign]
+    travel, down = robot._approach_paths(Arm.RIGHT, site, lean, None, None)
+    assert crossed == [True]
+    targets = np.array(travel.targets + down.targets)
+    steps = np.abs(np.diff(targets, axis=0)).max(axis=1)
+    assert steps.max() <= 2 * JOINT_SPEED * CONTROL_DT, steps.max()  # no jump anywhere
+    end, _ = world.arms.ik[Arm.RIGHT].site(down.targets[-1])
+    assert np.linalg.norm(end[:2] - np.array(site.point)) <= 0.003
+
+    def refuse(*args, **kwargs):  # type: ignore[no-untyped-def]
+        raise Unreachable("no crossing")
+
+    robot._approach_from_grasp = refuse  # type: ignore[method-assign]
+    with pytest.raises(Unreachable):  # without the crossing: the line alone cannot get there
+        robot._approach_paths(Arm.RIGHT, site, lean, None, None)
+
+
+def test_a_plan_tries_the_grasps_farthest_apart_after_the_best_ones() -> None:
+    """Half the grasp pairs a plan tries are the best in order; the rest are those whose
+    grippers lie farthest apart (the arms' wrists meet over adjacent links when both grasp near
+    the joint between them), never one twice."""
+    import math
+
+    from planhrc.sim.physics.grasp import grasp_choices, to_try
+
+    obj = parse_scenario(ONE_TURN, "t").task.object
+    pose = ObjectPose(obj, (0.0, 0.0), (0.0, 45.0, 45.0))
+    choices = grasp_choices(pose, 1, 2, 2, -45.0)
+    tried = to_try(choices, 8)
+    assert tried[:4] == choices[:4] and len(set(map(id, tried))) == 8
+
+    def apart(c):  # type: ignore[no-untyped-def]
+        return math.dist(c.hold.point, c.move.point)
+
+    clean = [c for c in choices[4:] if not c.problems]
+    farthest = sorted(clean, key=apart, reverse=True)[:4]
+    assert [apart(c) for c in tried[4:]] == [apart(c) for c in farthest]
+    assert max(apart(c) for c in tried[4:]) > max(apart(c) for c in choices[:4]) + 0.02

@@ -120,11 +120,17 @@ class Renderer:
         MuJoCo frees a render context's textures and buffers in whichever GL context is current,
         and freed in another renderer's (a soak's next episode) it took that one's marker
         textures, every marker then unseen."""
-        if self._ctx is not None:
+        if self._ctx is None:
+            return
+        try:
             self._ctx.make_current()
+            own = True
+        except Exception:  # current in another thread (a live session's world thread): freed
+            own = False  # from here, the textures would be whichever context's is current here
+        if own:
             self._mjr.free()
-            self._ctx.free()
-            self._ctx = self._mjr = self._scene = None
+        self._ctx.free()
+        self._ctx = self._mjr = self._scene = None
 
     def __del__(self) -> None:
         # the same when dropped unclosed (an episode the soak let go): never in another's context

@@ -92,6 +92,22 @@ def grasp_choices(
     return sorted(out, key=lambda c: len(c.problems))
 
 
+def to_try(choices: list[GraspChoice], n: int) -> list[GraspChoice]:
+    """The ``n`` choices a plan tries: the first half in ``grasp_choices``' order, then those
+    whose grippers lie farthest apart (the arms' wrists meet over adjacent links when both
+    grasps sit near the joint between them: soak episodes refused three times over "the arms
+    would come within 1.5 cm of each other" never tried the far ends)."""
+    first = choices[: n // 2]
+    rest = sorted(choices[n // 2 :], key=lambda c: (len(c.problems), -_apart(c)))
+    return first + rest[: n - len(first)]
+
+
+def _apart(choice: GraspChoice) -> float:
+    if choice.hold is None:
+        return 0.0
+    return math.dist(choice.hold.point, choice.move.point)
+
+
 def _problems(
     pose: ObjectPose,
     rects: list[tuple[Point, Point, Point, Point]],

@@ -45,7 +45,7 @@ from planhrc.sim.physics.arms import (
     wrap,
     yaw_of,
 )
-from planhrc.sim.physics.grasp import GraspChoice, GraspSite, grasp_choices, site_on
+from planhrc.sim.physics.grasp import GraspChoice, GraspSite, grasp_choices, site_on, to_try
 from planhrc.sim.physics.ik import down
 from planhrc.sim.physics.scene import PAD_FRICTION
 from planhrc.sim.physics.world import PhysicsWorld
@@ -58,6 +58,9 @@ Vector = npt.NDArray[np.float64]
 GRIP_HEIGHT, APPROACH, TRAVEL = 0.021, 0.08, 0.17
 #: How near (m) a gripper in free space must pass its waypoints (``Arms.line``).
 FREE = 0.02
+
+#: How fast a joint-space crossing turns its fastest joint (rad/s; Baxter's are rated 1.5-4).
+JOINT_SPEED = 1.0
 #: A pull on a grasped link beyond these is not the motion's own load: someone else (N, N·m);
 #: the twist allowed grows by OWN_LOAD times the torque the motion itself needs (``own_torque``).
 PULL, TWIST, OWN_LOAD = 16.0, 0.6, 2.0
@@ -260,21 +263,75 @@ class PhysicsRobot:
             closing = nearer - math.copysign(math.pi, nearer - yaw or 1.0)
         rotation, lift_by = leaning(arm, closing, lean.angle, site.point, towards)
         grasp = np.array([x, y, top + GRIP_HEIGHT + lift_by])
-        sol = self.arms.ik[arm].solve(q, grasp, rotation)
-        if not sol.reached:  # from far away the IK's budget may run out: from the posture
-            sol = self.arms.ik[arm].solve(POSTURE[arm], grasp, rotation, 100)
-        if not sol.reached:
+        ik = self.arms.ik[arm]
+        warm = ik.solve(q, grasp, rotation)
+        # the grasp's solutions: the one warm from where the arm is, and the one from the
+        # posture (from far away the warm one's budget may run out; and it can sit in the other
+        # wrist family, (w0, w1, w2) against (w0 + pi, -w1, w2 + pi), whose w2 has no room for
+        # the turn where the posture's has: soak episode 4's arcs, 3-7 mm short at w2's limit)
+        grasps = [warm] if warm.reached else []
+        fresh = ik.solve(POSTURE[arm], grasp, rotation, 100)
+        if fresh.reached and not (grasps and np.allclose(fresh.q, warm.q, atol=0.1)):
+            grasps.append(fresh)
+        if not grasps:
             raise Unreachable(
                 f"the {arm.value} arm cannot reach ({x:.3f}, {y:.3f}) m: "
-                f"{sol.position_error * 1000:.0f} mm, {math.degrees(sol.angle_error):.1f} deg short"
+                f"{fresh.position_error * 1000:.0f} mm, "
+                f"{math.degrees(fresh.angle_error):.1f} deg short"
             )
+        sol = grasps[0]
         if arc is not None:  # the turn from the grasp, before any path to it
             pivot, degrees, seconds = arc
-            self.arms.arc(arm, (sol.q, grasp, rotation), pivot, degrees, seconds)
+            for i, sol in enumerate(grasps):
+                try:
+                    self.arms.arc(arm, (sol.q, grasp, rotation), pivot, degrees, seconds)
+                    break
+                except Unreachable:
+                    if i == len(grasps) - 1:
+                        raise
         lift = [np.array([p[0], p[1], top + TRAVEL])] if p[2] < top + TRAVEL - 0.01 else []
         over = np.array([x, y, top + TRAVEL])
         pre = np.array([x, y, top + self.engine.physics.thickness + APPROACH + lift_by])
-        travel = self.arms.line(arm, (q, p, r), [*lift, over, pre], rotation, free=FREE)
+        if sol is warm:
+            try:
+                travel = self.arms.line(arm, (q, p, r), [*lift, over, pre], rotation, free=FREE)
+                down = self.arms.line(arm, travel.start_of_next, [grasp], rotation, 0.12)
+                return travel, down
+            except Unreachable:
+                pass
+        # the IK warm-started waypoint after waypoint winds the wrist (w2, w0) the way the
+        # gripper turns and can meet its limit where the grasp itself, solved afresh, is well
+        # within reach (soak episode 4: 20-27 mm short at w2's limit, 0.1-0.8 mm from the
+        # posture), and a line cannot change wrist family: rise, cross in joint space to above
+        # the grasp, solved back from the grasp's own solution, and go down from there
+        # (clearance is checked on it as on any path)
+        travel, down = self._approach_from_grasp(
+            arm, (q, p, r), lift, (over, pre, grasp), sol.q, rotation
+        )
+        return travel, down
+
+    def _approach_from_grasp(
+        self,
+        arm: Arm,
+        start: tuple[Vector, Vector, Vector],
+        lift: list[Vector],
+        points: tuple[Vector, Vector, Vector],
+        grasp_q: Vector,
+        rotation: Vector,
+    ) -> tuple[Path, Path]:
+        """The approach as a rise, a joint-space crossing to ``over`` and a line down to ``pre``,
+        the postures above the grasp solved upwards from the grasp's (the wrist wound as there)."""
+        q, p, r = start
+        over, pre, grasp = points
+        q_pre = self.arms.solve(arm, grasp_q, pre, rotation)
+        q_over = self.arms.solve(arm, q_pre, over, rotation)
+        rise = self.arms.line(arm, (q, p, r), lift, r, free=FREE) if lift else None
+        q_up = rise.start_of_next[0] if rise is not None else q
+        swing = float(np.max(np.abs(q_over - q_up)))
+        cross = self.arms.joints(arm, q_up, q_over, max(0.6, swing / JOINT_SPEED))
+        lower = self.arms.line(arm, (q_over, over, rotation), [pre], rotation)
+        targets = (rise.targets if rise is not None else ()) + cross.targets + lower.targets
+        travel = Path(arm, targets, lower.end, rotation)
         down = self.arms.line(arm, travel.start_of_next, [grasp], rotation, 0.12)
         return travel, down
 
@@ -313,7 +370,7 @@ class PhysicsRobot:
         pivot = np.array([*seen.joints()[k - 1], 0.0])
         for lean in LEANS:
             choices = grasp_choices(seen, command.held_link, command.moving_link, k, part)
-            for choice in choices[:MAX_PLANS]:
+            for choice in to_try(choices, MAX_PLANS):
                 try:
                     hold: tuple[Path, Path] | None = None
                     held = {move_arm: command.moving_link}
