@@ -15,6 +15,7 @@ import pytest
 
 from planhrc.errors import InvalidValueError
 from planhrc.execution.robot import Arm, MotionStatus, command_for
+from planhrc.model.configuration import Configuration
 from planhrc.model.material import physics_of
 from planhrc.model.pose import ObjectPose
 from planhrc.model.rotation import Direction, MovingSide, Rotation
@@ -228,8 +229,9 @@ def test_the_dashboards_live_run_in_physics_shows_the_head_camera_and_its_arms()
     from planhrc.dashboard.live import LiveOptions, LiveSession
 
     text = ONE_TURN.replace("mode: simulated, sigma_deg: 0.5", "mode: camera") + "world: physics\n"
+    sc = parse_scenario(text, "test")
     session = LiveSession(
-        parse_scenario(text, "test"),
+        sc,
         options=LiveOptions(speed=float("inf"), keep_monitoring=False),
     )
     ticks: list[dict[str, object]] = []
@@ -243,6 +245,12 @@ def test_the_dashboards_live_run_in_physics_shows_the_head_camera_and_its_arms()
         audit = summary.physics["camera"]
         assert audit["frames"] >= 3 and audit["wrong_certain"] == 0, audit
         assert audit["links_measured"] >= 3 and audit["max_error_deg"] < 1.0, audit
+        # the storyboard's panels are the overhead camera's stills, as in `run`: the start, the goal
+        stills = session.episode.stills
+        assert stills is not None
+        goal = Configuration(sc.task.object, sc.task.goal.frame, sc.task.goal.full_indices())
+        start, goal = (c.relative_indices() for c in (sc.task.initial, goal))
+        assert [s.indices for s in stills.stills][:2] == [start, goal]  # type: ignore[attr-defined]
         assert session.camera is not None and session.camera.count >= 1
         latest = session.camera.latest
         assert latest is not None
@@ -253,6 +261,9 @@ def test_the_dashboards_live_run_in_physics_shows_the_head_camera_and_its_arms()
         drag = parse_drag(session.scenario.task.object, {"joint": 3, "degrees": -45})
         session.controls.drags.put(drag)  # type: ignore[arg-type]
         world = session.world
+        # this thread steps the world from here on: the stills' renders (GL bound to the
+        # episode's thread, now ended) are left out
+        world.observers.remove(stills)  # type: ignore[attr-defined]
         before = len(world.events)
         world.wait(0.2)
         while world.hands.busy:  # type: ignore[attr-defined]

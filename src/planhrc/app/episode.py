@@ -249,3 +249,23 @@ def _leave_out_rendering(episode: Episode) -> None:
     if isinstance(rendered, float):
         clock = episode.monitor.timer
         episode.monitor.timer = lambda: clock() - float(getattr(frames, "render_s", 0.0))
+
+
+def attach_stills(episode: Episode) -> None:
+    """The storyboard's panels from the physics cell's overhead camera (a still each time the
+    object rests in a new configuration); the drawn panels where no GL context can be had.
+    Called in the thread that steps the world: the renderer's GL context is bound to it."""
+    from planhrc.sim.physics.camera import Renderer
+    from planhrc.sim.physics.stills import RestStills
+    from planhrc.sim.physics.world import PhysicsWorld
+
+    world = episode.world
+    assert isinstance(world, PhysicsWorld)
+    if world.renderer is None:
+        world.renderer = Renderer(world.engine)
+    try:
+        stills = RestStills(world, world.renderer, world.engine.cell.overhead)
+    except UnsupportedError:  # no GL backend: the storyboard is drawn instead
+        return
+    world.observers.append(stills)
+    episode.stills = stills

@@ -17,6 +17,7 @@ from rich.table import Table
 
 from planhrc.app.episode import (
     CAMERA_LABEL,
+    attach_stills,
     build_episode,
     default_knowledge_base,
     ontology_knowledge_base,
@@ -189,7 +190,7 @@ def _run_scenario(plan: RunPlan, args: argparse.Namespace, console: Console) -> 
             )
             video = _attach_video(episode, args) if args.video is not None else None
             if scenario.world == "physics":
-                _attach_stills(episode)
+                attach_stills(episode)
             if not args.quiet and not args.json:
                 console.print(
                     f"[bold]{scenario.name}[/]: {scenario.task.initial.describe()} → "
@@ -237,25 +238,6 @@ def _attach_video(episode: Episode, args: argparse.Namespace) -> Any:
     recorder = VideoRecorder(world, world.renderer, mount, args.video, label=episode.scenario.name)
     world.observers.append(recorder)
     return recorder
-
-
-def _attach_stills(episode: Episode) -> None:
-    """The storyboard's panels from the physics cell's overhead camera (a still each time the
-    object rests in a new configuration); the drawn panels where no GL context can be had."""
-    from planhrc.sim.physics.camera import Renderer
-    from planhrc.sim.physics.stills import RestStills
-    from planhrc.sim.physics.world import PhysicsWorld
-
-    world = episode.world
-    assert isinstance(world, PhysicsWorld)
-    if world.renderer is None:
-        world.renderer = Renderer(world.engine)
-    try:
-        stills = RestStills(world, world.renderer, world.engine.cell.overhead)
-    except UnsupportedError:  # no GL backend: the storyboard is drawn instead
-        return
-    world.observers.append(stills)
-    episode.stills = stills
 
 
 def _write_summary(out: Path, s: EpisodeSummary, interrupted: bool, plan: RunPlan) -> None:

@@ -10,7 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import IO, Any
 
-from planhrc.app.episode import build_episode
+from planhrc.app.episode import attach_stills, build_episode
 from planhrc.dashboard.bus import EventBus
 from planhrc.dashboard.camera import CameraTap
 from planhrc.dashboard.control import OperatorControls, take_all
@@ -24,11 +24,13 @@ from planhrc.sim.world import World
 
 @dataclass(frozen=True)
 class LiveOptions:
-    """Simulated seconds per wall second, live samples per second, and whether the run goes on."""
+    """Simulated seconds per wall second, live samples per second, whether the run goes on,
+    and whether a physics run renders the storyboard's stills."""
 
     speed: float = 1.0
     tick_hz: float = 10.0
     keep_monitoring: bool = True
+    stills: bool = True
 
     def __post_init__(self) -> None:
         if not self.speed > 0 or not self.tick_hz > 0:
@@ -165,6 +167,10 @@ class LiveSession:
 
     def _run(self) -> None:
         try:
+            if self.scenario.world == "physics" and self.options.stills:
+                # the storyboard's panels rendered as in `run`, here in the thread that steps
+                # the world (the renderer's GL context is bound to it)
+                attach_stills(self.episode)
             self.summary = self.episode.run(stop=self._between_passes)
             self.episode.trace.add({"event": "end", "reason": self.summary.end_reason})
         except Exception as exc:  # shown on the page and re-raised by wait(), never swallowed
