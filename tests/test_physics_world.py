@@ -533,3 +533,32 @@ def test_a_plan_tries_the_grasps_farthest_apart_after_the_best_ones() -> None:
     farthest = sorted(clean, key=apart, reverse=True)[:4]
     assert [apart(c) for c in tried[4:]] == [apart(c) for c in farthest]
     assert max(apart(c) for c in tried[4:]) > max(apart(c) for c in choices[:4]) + 0.02
+
+
+def test_the_grippers_rise_to_travel_height_before_heading_home() -> None:
+    """After a turn the grippers let go and rise straight up to travel height before the way
+    home: no gripper is sent across the table low, away from where it worked (from approach
+    height a joint-space way home swept a gripper through the links and threw l1 15 cm up).
+    Where the servos send the grippers, that is: the arms trail their targets by up to 6 cm at
+    speed (docs/physics.md)."""
+    from planhrc.sim.physics.robot import TRAVEL
+
+    sc, world, robot = _cell()
+    top = CELL.table_height
+    samples: list[tuple[float, float, float]] = []
+
+    def watch(w) -> None:  # type: ignore[no-untyped-def]
+        for arm in Arm:
+            p, _ = w.arms.ik[arm].site(w.engine.arm_target(arm))
+            samples.append((float(p[0]), float(p[1]), float(p[2]) - top))
+
+    world.observers.append(watch)
+    rotation = Rotation(2, Direction.ANTICLOCKWISE, MovingSide.DOWNSTREAM)
+    out = robot.execute(command_for(sc.task.initial, rotation, 1, 0, world.pose))
+    assert out.status is MotionStatus.SUCCEEDED, out.reason
+    worked = np.array([s[:2] for s in samples if s[2] < 0.05])  # grasps and the arc
+    assert len(worked) > 0
+    for x, y, z in samples:
+        if z < TRAVEL - 0.02:
+            near = float(np.min(np.linalg.norm(worked - np.array([x, y]), axis=1)))
+            assert near <= 0.06, f"a gripper {z * 100:.0f} cm up, {near * 100:.0f} cm from its work"

@@ -523,7 +523,7 @@ class PhysicsRobot:
             done = self._rotate(command, plan, total, fault)
         except _Stop as stop:
             status, reason, done = stop.status, stop.reason, stop.done
-        self._release_and_go_home()
+        self._release_and_go_home(seen)
         w.end_motion(
             status is MotionStatus.SUCCEEDED, resumable=status is not MotionStatus.OBSTRUCTED
         )
@@ -848,7 +848,7 @@ class PhysicsRobot:
             self._watch(own_load=True)
         self._settle_loads()
 
-    def _release_and_go_home(self) -> None:
+    def _release_and_go_home(self, seen: ObjectPose) -> None:
         """Open the fingers, lift both grippers clear, and go home side by side."""
         w, e = self.world, self.engine
         for h in self._holds:
@@ -859,7 +859,10 @@ class PhysicsRobot:
         w.wait(0.4)
         w.release()
         lifts = []
-        top = e.cell.table_height + e.physics.thickness + APPROACH
+        # up to travel height before the joint-space way home: from approach height that way
+        # swept a gripper through the links (soak episode 28: l1 thrown 15 cm up after a
+        # motion that had succeeded)
+        top = e.cell.table_height + TRAVEL
         for arm in Arm:
             q, p, r = self.arms.commanded(arm)
             if p[2] < top - 0.01:
@@ -870,9 +873,61 @@ class PhysicsRobot:
                         )
                     )
         self._together(lifts)
+        self._reach_targets(0.01, 1.0)  # the servos trail a rising arm by 5 cm (measured)
         e.grasp_target.clear()
-        homes = [self.arms.joints(arm, e.arm_target(arm), self.arms.home[arm], 1.2) for arm in Arm]
-        self._together(homes)
+        homes = {
+            arm: self.arms.joints(arm, e.arm_target(arm), self.arms.home[arm], 1.2) for arm in Arm
+        }
+        for group in self._homeward(homes, seen):
+            self._together([homes[arm] for arm in group])
+
+    def _homeward(self, homes: dict[Arm, Path], seen: ObjectPose) -> list[tuple[Arm, ...]]:
+        """Both arms home together, unless their ways would bring them within the clearance
+        of each other (Figure 17: the arms touched going home from a grasp that closed on
+        nothing): then one after the other, in the first order that keeps them clear."""
+        e = self.engine
+        start = {arm: e.arm_target(arm) for arm in Arm}
+
+        def clear(moving: tuple[Arm, ...], still: dict[Arm, Vector]) -> bool:
+            n = max(len(homes[a].targets) for a in moving)
+            for i in [*range(0, n, CHECK_EVERY), n - 1]:
+                postures = {
+                    **still,
+                    **{a: homes[a].targets[min(i, len(homes[a].targets) - 1)] for a in moving},
+                }
+                problem = self.clearance.check(postures, seen, {})
+                if problem is not None and "of each other" in problem:
+                    return False
+            return True
+
+        if clear(tuple(Arm), {}):
+            return [tuple(Arm)]
+        for first in Arm:
+            second = first.other
+            if clear((first,), {second: start[second]}) and clear(
+                (second,), {first: self.arms.home[first]}
+            ):
+                return [(first,), (second,)]
+        return [tuple(Arm)]
+
+    def _reach_targets(self, tolerance: float, limit: float) -> None:
+        """Wait, ``limit`` simulated seconds at most, until both grippers are within
+        ``tolerance`` (m) of where their servos are sent."""
+        e, w = self.engine, self.world
+        end = w.now() + limit
+        while w.now() < end and w.failure is None:
+            far = max(
+                float(
+                    np.linalg.norm(
+                        self.arms.ik[a].site(e.arm_q(a))[0]
+                        - self.arms.ik[a].site(e.arm_target(a))[0]
+                    )
+                )
+                for a in Arm
+            )
+            if far <= tolerance:
+                return
+            w.wait(CONTROL_DT)
 
     def _together(self, paths: list[Path]) -> None:
         """Play paths of different arms side by side (never stopped: the arms go to safety)."""
