@@ -273,10 +273,14 @@ class Clearance:
         self.margin = margin
 
     def check(
-        self, postures: dict[Arm, Vector], pose: ObjectPose, grasped: dict[Arm, int]
+        self,
+        postures: dict[Arm, Vector],
+        pose: ObjectPose,
+        grasped: dict[Arm, int],
+        arms_only: bool = False,
     ) -> str | None:
         """Why the arms at ``postures`` (the others where they are) with the object at ``pose``
-        are not clear, or None."""
+        are not clear, or None; with ``arms_only``, only whether they keep clear of each other."""
         e, d, m = self.engine, self.data, self.model
         d.qpos[:] = e.data.qpos
         e.write_pose(d.qpos, pose)
@@ -289,6 +293,8 @@ class Clearance:
             a1, a2 = _ROBOT_PARTS.get(p1), _ROBOT_PARTS.get(p2)
             if a1 is not None and a2 is not None and a1 is not a2:
                 return f"the arms would come within {self.margin * 100:.1f} cm of each other"
+            if arms_only:
+                continue
             for side, p, other in ((a1, p1, p2), (a2, p2, p1)):
                 if side is not None and p in _ARM_BODY and other == int(Part.TABLE):
                     return (

@@ -46,7 +46,7 @@ from planhrc.sim.physics.arms import (
     yaw_of,
 )
 from planhrc.sim.physics.grasp import GraspChoice, GraspSite, grasp_choices, site_on, to_try
-from planhrc.sim.physics.ik import down
+from planhrc.sim.physics.ik import Solution, down
 from planhrc.sim.physics.scene import PAD_FRICTION
 from planhrc.sim.physics.world import PhysicsWorld
 from planhrc.sim.robot import Durations, Fault, FaultKind
@@ -265,30 +265,30 @@ class PhysicsRobot:
         grasp = np.array([x, y, top + GRIP_HEIGHT + lift_by])
         ik = self.arms.ik[arm]
         warm = ik.solve(q, grasp, rotation)
-        # the grasp's solutions: the one warm from where the arm is, and the one from the
-        # posture (from far away the warm one's budget may run out; and it can sit in the other
-        # wrist family, (w0, w1, w2) against (w0 + pi, -w1, w2 + pi), whose w2 has no room for
-        # the turn where the posture's has: soak episode 4's arcs, 3-7 mm short at w2's limit)
-        grasps = [warm] if warm.reached else []
-        fresh = ik.solve(POSTURE[arm], grasp, rotation, 100)
-        if fresh.reached and not (grasps and np.allclose(fresh.q, warm.q, atol=0.1)):
-            grasps.append(fresh)
-        if not grasps:
-            raise Unreachable(
-                f"the {arm.value} arm cannot reach ({x:.3f}, {y:.3f}) m: "
-                f"{fresh.position_error * 1000:.0f} mm, "
-                f"{math.degrees(fresh.angle_error):.1f} deg short"
-            )
-        sol = grasps[0]
-        if arc is not None:  # the turn from the grasp, before any path to it
-            pivot, degrees, seconds = arc
-            for i, sol in enumerate(grasps):
-                try:
-                    self.arms.arc(arm, (sol.q, grasp, rotation), pivot, degrees, seconds)
-                    break
-                except Unreachable:
-                    if i == len(grasps) - 1:
-                        raise
+        sol: Solution | None = None
+        failed: Unreachable | None = None
+        if warm.reached:
+            try:
+                self._turn_from(arm, warm, grasp, rotation, arc)
+                sol = warm
+            except Unreachable as exc:
+                failed = exc
+        if sol is None:
+            # from the posture: from far away the warm solution's budget may run out, and it can
+            # sit in the other wrist family, (w0, w1, w2) against (w0 + pi, -w1, w2 + pi),
+            # whose w2 has no room for the turn where the posture's has (soak episode 4's arcs,
+            # 3-7 mm short at w2's limit)
+            fresh = ik.solve(POSTURE[arm], grasp, rotation, 100)
+            if not fresh.reached:
+                raise failed or Unreachable(
+                    f"the {arm.value} arm cannot reach ({x:.3f}, {y:.3f}) m: "
+                    f"{fresh.position_error * 1000:.0f} mm, "
+                    f"{math.degrees(fresh.angle_error):.1f} deg short"
+                )
+            if failed is not None and np.allclose(fresh.q, warm.q, atol=0.1):
+                raise failed  # the same solution: its turn fails the same way
+            self._turn_from(arm, fresh, grasp, rotation, arc)
+            sol = fresh
         lift = [np.array([p[0], p[1], top + TRAVEL])] if p[2] < top + TRAVEL - 0.01 else []
         over = np.array([x, y, top + TRAVEL])
         pre = np.array([x, y, top + self.engine.physics.thickness + APPROACH + lift_by])
@@ -309,6 +309,20 @@ class PhysicsRobot:
             arm, (q, p, r), lift, (over, pre, grasp), sol.q, rotation
         )
         return travel, down
+
+    def _turn_from(
+        self,
+        arm: Arm,
+        sol: Solution,
+        grasp: Vector,
+        rotation: Vector,
+        arc: tuple[Vector, float, float] | None,
+    ) -> None:
+        """Unreachable unless the turn ``arc`` (pivot, degrees, seconds; None: no turn) can be
+        made from the grasp solution ``sol``."""
+        if arc is not None:
+            pivot, degrees, seconds = arc
+            self.arms.arc(arm, (sol.q, grasp, rotation), pivot, degrees, seconds)
 
     def _approach_from_grasp(
         self,
@@ -895,8 +909,7 @@ class PhysicsRobot:
                     **still,
                     **{a: homes[a].targets[min(i, len(homes[a].targets) - 1)] for a in moving},
                 }
-                problem = self.clearance.check(postures, seen, {})
-                if problem is not None and "of each other" in problem:
+                if self.clearance.check(postures, seen, {}, arms_only=True) is not None:
                     return False
             return True
 
